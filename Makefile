@@ -1,0 +1,40 @@
+# The workspace's commands. `make demo` runs the main job, `make test` the whole test suite.
+SHELL := /bin/bash
+ROOT  := $(CURDIR)
+PY    := $(ROOT)/.venv/bin/python
+RUN   := source $(ROOT)/devel/setup.bash &&
+STAGE ?= 1
+ALGO  ?= d3qn
+SEED  ?= 0
+EPISODES ?= 3000
+
+.PHONY: setup build test demo bench train clean help
+
+help:
+	@echo "make setup | build | test | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 | clean"
+
+setup:
+	@bash tools/setup.sh
+
+build: setup
+	@mkdir -p build && touch build/CATKIN_IGNORE
+	@if [ ! -f build/Makefile ]; then \
+	  cmake -S . -B build -DCATKIN_DEVEL_PREFIX=$(ROOT)/devel -DPYTHON_EXECUTABLE=$(PY) \
+	    -DCATKIN_ENABLE_TESTING=OFF > build/cmake.log 2>&1 || { cat build/cmake.log; echo "make build: cmake failed (log above)"; exit 1; }; fi
+	@$(MAKE) --no-print-directory -s -C build > build/make.log 2>&1 || { cat build/make.log; echo "make build: catkin build failed (log above)"; exit 1; }
+	@test -f devel/setup.bash
+
+test: build
+	@$(RUN) $(PY) -m pytest tests $(PYTEST_ARGS)
+
+demo: build
+	@$(RUN) $(PY) tools/demo.py $(DEMO_ARGS)
+
+bench: build
+	@$(RUN) $(PY) bench/run_all.py
+
+train: build
+	@$(RUN) $(PY) -m turtlebot3_dqn.train --stage $(STAGE) --algo $(ALGO) --seed $(SEED) --episodes $(EPISODES) $(TRAIN_ARGS)
+
+clean:
+	rm -rf build devel
