@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""tb3_drl.py: drive a trained model to every goal of a goals file and write a run folder (seed 000, 3.4).
+
+    rosrun turtlebot3_dqn tb3_drl.py _model:=MODEL.pt _out:=runs/d3qn [_goals:=goals.txt] [_stage:=3]
+    rosrun turtlebot3_dqn tb3_drl.py --model MODEL.pt --out runs/d3qn      (the same as flags)
+
+Private params / flags: model, goals (default: the workspace's goals.txt), out, stage (default: the model's),
+max_steps (500), reset_each_episode (false), bag (false; true writes <out>/run.bag, a string is a path),
+overwrite (false), label (default: the model's algorithm), timeout (s to wait for the simulator, 30).
+Topics: /tb3_drl/goal (geometry_msgs/PointStamped, frame_id "episode <n>"), /tb3_drl/result (std_msgs/String,
+one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched: run.json).
+"""
+import argparse
+import json
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve()
+try:
+    import turtlebot3_dqn  # noqa: F401  (in a sourced workspace)
+except ImportError:  # run from the source tree without sourcing: use the package next to this script
+    sys.path.insert(0, str(HERE.parents[1] / "src"))
+    sys.path.insert(0, str(HERE.parents[2] / "tb3_sim_bullet" / "src"))
+
+from turtlebot3_dqn.drl_run import RunSetupError, prepare_run  # noqa: E402
+from turtlebot3_dqn.rosutil import require_master  # noqa: E402
+
+PARAMS = {  # name: (type, default, help)
+    "model": (str, "", "checkpoint .pt (its .json beside it)"),
+    "goals": (str, "", "goals file; default: the workspace's goals.txt"),
+    "out": (str, "", "run folder to write (created; resumed if it holds the same run)"),
+    "stage": (int, 0, "stage 1-4; default: the model's stage"),
+    "max_steps": (int, 500, "steps before a timeout (the reference's 500)"),
+    "reset_each_episode": (bool, False, "reset the simulation before every goal, not only after a failure"),
+    "bag": (str, "", "also write a ROS 1 bag: 'true' for <out>/run.bag, or a path"),
+    "overwrite": (bool, False, "replace a run folder that holds a different run"),
+    "label": (str, "", "name of the model in the evaluation (default: its algorithm)"),
+    "timeout": (float, 30.0, "seconds to wait for the simulator's topics and services"),
+}
+
+
+def _bool(text):
+    return str(text).lower() in ("1", "true", "yes", "on")
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="tb3_drl.py", description=__doc__.split("\n")[0])
+    for name, (typ, default, help_) in PARAMS.items():
+        ap.add_argument("--" + name, type=_bool if typ is bool else typ, default=None, help=f"{help_} (default {default!r})")
+    return ap.parse_args(argv)
+
+
+def main():
+    import rospy
+    args = parse_args(rospy.myargv(sys.argv)[1:])
+    require_master("tb3_drl.py")
+    rospy.init_node("tb3_drl", disable_signals=True)
+    opts = {}
+    for name, (typ, default, _) in PARAMS.items():
+        flag = getattr(args, name)
+        value = flag if flag is not None else rospy.get_param("~" + name, default)
+        opts[name] = _bool(value) if typ is bool else typ(value)
+    from turtlebot3_dqn.drl_ros import run_on_ros
+    try:
+        summary = run_on_ros(opts, log=lambda m: print(m, flush=True), command=" ".join(sys.argv))
+    except RunSetupError as e:
+        print(f"tb3_drl.py: {e}", file=sys.stderr, flush=True)
+        return 2
+    except KeyboardInterrupt:
+        print("tb3_drl.py: interrupted; finished episodes are kept, run the same command again to resume",
+              file=sys.stderr, flush=True)
+        return 130
+    return 0 if summary is not None else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,174 @@
+"""tb3_drl.py over ROS: the GoalRunner with the ROS backend, result topics and an optional bag (rosbags)."""
+from __future__ import annotations
+
+import json
+import signal
+from pathlib import Path
+
+import rospy
+from gazebo_msgs.msg import ModelState, ModelStates
+from gazebo_msgs.srv import GetModelState
+from geometry_msgs.msg import PointStamped
+from std_msgs.msg import String
+
+from .drl_run import RunSetupError, arena_warnings, prepare_run
+from .environment import RosBackend, SimulatorTimeout
+from .inference import GoalRunner, StageObserver, tracked_positions
+from .respawnGoal import Respawn, RespawnError
+from .state_reward import yaw_from_quaternion
+
+GOAL_TOPIC, RESULT_TOPIC, INFO_TOPIC = "/tb3_drl/goal", "/tb3_drl/result", "/tb3_drl/run_info"
+
+
+class BagRecorder:
+    """Writes what the evaluation needs into a ROS 1 bag: per step /odom and /gazebo/model_states, and the
+    run's /tb3_drl/* messages. Raw rospy serialisation with the classes' own definitions and md5sums."""
+
+    def __init__(self, path: Path):
+        from rosbags.rosbag1 import Writer
+        from nav_msgs.msg import Odometry
+        self.path = Path(path)
+        self.path.unlink(missing_ok=True)  # a bag cannot be appended to; it holds the latest (resumed) part
+        self.writer = Writer(self.path)
+        self.writer.open()
+        self.conns = {}
+        for topic, cls in (("/odom", Odometry), ("/gazebo/model_states", ModelStates), (GOAL_TOPIC, PointStamped),
+                           (RESULT_TOPIC, String), (INFO_TOPIC, String)):
+            self.conns[topic] = self.writer.add_connection(topic, cls._type, msgdef=cls._full_text,
+                                                           md5sum=cls._md5sum, callerid="/tb3_drl")
+
+    def write(self, topic: str, msg, t: float) -> None:
+        from io import BytesIO
+        buf = BytesIO()
+        msg.serialize(buf)
+        self.writer.write(self.conns[topic], int(round(t * 1e9)), buf.getvalue())
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class RosModelPoses:
+    """Poses of the tracked obstacle models, by get_model_state on a persistent connection (exact in lockstep:
+    nothing moves between the scan and the next command)."""
+
+    def __init__(self, timeout: float):
+        rospy.wait_for_service("/gazebo/get_model_state", timeout=timeout)
+        self.proxy = rospy.ServiceProxy("/gazebo/get_model_state", GetModelState, persistent=True)
+        self.last = {}
+
+    def pose(self, name: str):
+        try:
+            r = self.proxy(name, "world")
+        except rospy.ServiceException:  # a persistent connection dropped: reconnect once
+            self.proxy = rospy.ServiceProxy("/gazebo/get_model_state", GetModelState, persistent=True)
+            r = self.proxy(name, "world")
+        if not r.success:
+            raise SimulatorTimeout(f"get_model_state {name!r}: {r.status_message}")
+        p, q = r.pose.position, r.pose.orientation
+        self.last[name] = r.pose, r.twist
+        return p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w)
+
+
+def simulator_settings() -> dict:
+    """The simulator's timing and sensor settings, read from the `gazebo` node's parameters."""
+    lockstep = bool(rospy.get_param("/gazebo/lockstep", False))
+    return {"mode": "ros-lockstep" if lockstep else "ros-realtime", "lockstep": lockstep,
+            "real_time_factor": float(rospy.get_param("/gazebo/real_time_factor", 1.0)),
+            "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24))}
+
+
+def run_on_ros(opts: dict, log=print, command: str = ""):
+    timeout = float(opts.get("timeout", 30.0))
+    try:
+        rospy.wait_for_service("/gazebo/reset_simulation", timeout=timeout)
+    except rospy.ROSException:
+        raise RunSetupError(f"no simulator: /gazebo/reset_simulation not advertised within {timeout:.0f} s "
+                            f"(start one, e.g. roslaunch tb3_sim_bullet turtlebot3_stage_3.launch)") from None
+    settings = simulator_settings()
+    prep = prepare_run(opts, settings, command)
+    for w in arena_warnings(prep.goals, prep.world):
+        log("warning: " + w)
+    if prep.folder.done and not settings["lockstep"]:
+        log("warning: resuming in real-time mode: the finished episodes are replayed, which only reproduces "
+            "them in lockstep")
+    pub_goal = rospy.Publisher(GOAL_TOPIC, PointStamped, queue_size=10)
+    pub_result = rospy.Publisher(RESULT_TOPIC, String, queue_size=10)
+    pub_info = rospy.Publisher(INFO_TOPIC, String, queue_size=1, latch=True)
+    info = String(data=json.dumps(prep.folder.meta, sort_keys=True))
+    pub_info.publish(info)
+    bag = None
+    if opts.get("bag") and str(opts["bag"]).lower() not in ("false", "0", "no"):
+        path = prep.folder.path / "run.bag" if str(opts["bag"]).lower() in ("true", "1", "yes") else Path(opts["bag"])
+        bag = BagRecorder(path)
+        bag.write(INFO_TOPIC, info, 0.0)
+    try:
+        respawn = Respawn(prep.stage, timeout=timeout, quiet_period=0.02)
+        backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
+        poses = RosModelPoses(timeout)
+    except (RespawnError, SimulatorTimeout, rospy.ROSException) as e:
+        raise RunSetupError(f"simulator not answering: {e}") from None
+
+    obstacles = lambda _pose, _t: tracked_positions(prep.tracked, poses.pose)  # noqa: E731
+    if bag is not None:
+        obstacles = _recording(obstacles, poses, bag)
+
+    def on_goal(ep, x, y, t):
+        msg = PointStamped()
+        msg.header.stamp = rospy.Time.from_sec(t)
+        msg.header.frame_id = f"episode {ep}"
+        msg.point.x, msg.point.y = x, y
+        pub_goal.publish(msg)
+        if bag is not None:
+            bag.write(GOAL_TOPIC, msg, t)
+
+    def on_result(r):
+        msg = String(data=json.dumps({"episode": r.episode, "goal_x": r.goal_x, "goal_y": r.goal_y,
+                                      "travel_time": round(r.travel_time, 3), "succeeded": r.succeeded,
+                                      "outcome": r.outcome}))
+        pub_result.publish(msg)
+        if bag is not None:
+            bag.write(RESULT_TOPIC, msg, backend._last_stamp or 0.0)
+
+    stop = {"flag": False}
+    signal.signal(signal.SIGTERM, lambda *_: stop.update(flag=True))
+    runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action, obstacles,
+                        prep.folder, max_steps=int(opts.get("max_steps", 500)),
+                        reset_each_episode=bool(opts.get("reset_each_episode")), log=log, on_goal=on_goal,
+                        on_result=on_result, stop_requested=lambda: stop["flag"] or rospy.is_shutdown())
+    finished = False
+    try:
+        summary = runner.run(prep.goals)
+        finished = len(prep.folder.done) == len(prep.goals)
+        return summary
+    except (SimulatorTimeout, RespawnError) as e:
+        raise RunSetupError(f"{e}; the simulator stopped answering after {len(prep.folder.done)} finished episodes "
+                            f"(kept in {prep.folder.path}/episodes.txt; run again to resume)") from None
+    finally:
+        prep.folder.close(finished=finished)
+        if bag is not None:
+            bag.close()
+        log(f"run folder: {prep.folder.path}" + (f" (bag {bag.path})" if bag is not None else ""))
+
+
+def _recording(obstacles, poses, bag):
+    """Wrap the obstacle probe so that each step also writes the step's odom pose and model states to the bag."""
+    import math
+    from nav_msgs.msg import Odometry
+
+    def probe(robot_pose, t):
+        pts = obstacles(robot_pose, t)
+        odom = Odometry()
+        odom.header.stamp = rospy.Time.from_sec(t)
+        odom.header.frame_id, odom.child_frame_id = "odom", "base_footprint"
+        x, y, yaw = robot_pose
+        odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
+        odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        bag.write("/odom", odom, t)
+        states = ModelStates()
+        for name, (pose, twist) in poses.last.items():
+            states.name.append(name)
+            states.pose.append(pose)
+            states.twist.append(twist)
+        bag.write("/gazebo/model_states", states, t)
+        return pts
+    return probe

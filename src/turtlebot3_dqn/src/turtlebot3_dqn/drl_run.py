@@ -1,0 +1,116 @@
+"""Setting up a tb3_drl run (model, goals, run folder, run.json) without rospy; shared by the ROS node and the
+in-process evaluator. Every problem becomes one `RunSetupError` naming the file and what is wrong."""
+from __future__ import annotations
+
+import math
+import platform
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from .checkpoint import CheckpointError, load_checkpoint
+from .goals import GoalsFileError, load_goals
+from .run_folder import RunFolder, RunFolderError, now_iso, sha256_of
+from .stages import get_stage
+
+WORKSPACE_GOALS = Path(__file__).resolve().parents[4] / "goals.txt"
+PROJECT_VERSION = "0.1.0"
+
+
+class RunSetupError(RuntimeError):
+    pass
+
+
+@dataclass
+class PreparedRun:
+    agent: object
+    model_meta: dict
+    stage: int
+    goals: list
+    folder: RunFolder
+    tracked: list  # World.tracked_obstacles()
+    world: object
+
+
+def default_goals(stage: int) -> Path:
+    """goals.txt for stages 1-3, goals_stage_4.txt for the plaza (both at the workspace top level)."""
+    return WORKSPACE_GOALS if stage != 4 else WORKSPACE_GOALS.with_name("goals_stage_4.txt")
+
+
+def software_versions() -> dict:
+    out = {"python": platform.python_version(), "project": PROJECT_VERSION}
+    for mod in ("torch", "numpy", "pybullet", "rospy"):
+        m = sys.modules.get(mod)
+        if m is None:
+            try:
+                m = __import__(mod)
+            except Exception:  # noqa: BLE001 - a version we cannot read is just not recorded
+                continue
+        out[mod] = str(getattr(m, "__version__", "") or ("api %s" % m.getAPIVersion() if mod == "pybullet" else ""))
+    return out
+
+
+def arena_warnings(goals, world) -> list[str]:
+    """A goal outside the arena's free interior is warned about (and still run)."""
+    half = world_half_extent(world)
+    return [f"goal {i} ({x:.2f}, {y:.2f}) lies outside the arena interior (|x|, |y| < {half:.2f} m)"
+            for i, (x, y) in enumerate(goals) if not (abs(x) < half and abs(y) < half)]
+
+
+def world_half_extent(world) -> float:
+    """Half the side of the free square interior, from the outer walls' inner faces."""
+    geo = world.geometry()
+    faces = []
+    for b in geo.get("boxes", []):
+        (cx, cy), (lx, ly), yaw = b["center"], b["size"], b.get("yaw", 0.0)
+        thick = min(lx, ly)
+        if max(lx, ly) >= 3.0:  # an outer wall
+            faces.append(max(abs(cx), abs(cy)) - thick / 2)
+    return min(faces) if faces else math.inf
+
+
+def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
+    """Load model and goals, check them against the stage, open (or resume) the run folder."""
+    from tb3_sim_bullet.world import WorldError, load_world
+    if not opts.get("model"):
+        raise RunSetupError("no model given: set _model:=PATH.pt (or --model PATH.pt)")
+    if not opts.get("out"):
+        raise RunSetupError("no run folder given: set _out:=FOLDER (or --out FOLDER)")
+    model = Path(opts["model"]).expanduser()
+    try:
+        probe_stage = opts.get("stage") or None
+        agent, meta = load_checkpoint(model, stage=probe_stage)
+    except CheckpointError as e:
+        raise RunSetupError(str(e)) from None
+    stage = int(opts.get("stage") or meta["stage"])
+    try:
+        get_stage(stage)
+    except ValueError as e:
+        raise RunSetupError(str(e)) from None
+    goals_path = Path(opts.get("goals") or default_goals(stage)).expanduser()
+    try:
+        goals = load_goals(goals_path)
+        world = load_world(get_stage(stage).world)
+    except (GoalsFileError, WorldError) as e:
+        raise RunSetupError(str(e)) from None
+    tracked = world.tracked_obstacles()
+    pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
+    run_meta = {
+        "label": opts.get("label") or meta["algorithm"],
+        "model": {"path": str(pt.resolve()), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
+                  "trained_stage": meta["stage"], "episode": meta.get("episode")},
+        "stage": stage,
+        "goals": {"path": str(goals_path.resolve()), "sha256": sha256_of(goals_path), "count": len(goals)},
+        "settings": dict(settings, max_steps=int(opts.get("max_steps", 500)),
+                         reset_each_episode=bool(opts.get("reset_each_episode", False))),
+        "software": software_versions(),
+        "started": now_iso(),
+        "obstacles": [label for label, _m, _o in tracked],
+        "world": world.geometry(),
+        "command": command,
+    }
+    try:
+        folder = RunFolder(Path(opts["out"]).expanduser(), run_meta, overwrite=bool(opts.get("overwrite")))
+    except RunFolderError as e:
+        raise RunSetupError(str(e)) from None
+    return PreparedRun(agent, meta, stage, goals, folder, tracked, world)

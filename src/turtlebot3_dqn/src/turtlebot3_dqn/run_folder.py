@@ -1,0 +1,199 @@
+"""Writing a tb3_drl.py run folder (format in ARCHITECTURE.md, "Files on disk"); no rospy.
+
+Every line already written stays valid when a run is interrupted: a step file is written as `<ep>.txt.part`
+and renamed when its episode ends, then the episode's line is appended to episodes.txt and flushed.
+A restarted run reads what is there, checks it was produced by the same model, goals and settings, and
+continues after the last finished episode.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+FORMAT = "tb3_run/1"
+EPISODES_HEADER = "# episode goal_x goal_y travel_time succeeded outcome"
+OUTCOMES = ("goal", "collision", "timeout")
+# run.json keys that must match for a resume to continue an existing run
+IDENTITY_KEYS = ("stage", "model.sha256", "goals.sha256", "settings")
+
+
+class RunFolderError(RuntimeError):
+    """A run folder that cannot be written, or that belongs to a different run."""
+
+
+def sha256_of(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def now_iso() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def _get(d: dict, dotted: str):
+    for part in dotted.split("."):
+        d = d.get(part, {}) if isinstance(d, dict) else {}
+    return d
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    episode: int
+    goal_x: float
+    goal_y: float
+    travel_time: float
+    outcome: str
+
+    @property
+    def succeeded(self) -> bool:
+        return self.outcome == "goal"
+
+    def line(self) -> str:
+        return (f"{self.episode} {self.goal_x:.3f} {self.goal_y:.3f} {self.travel_time:.3f} "
+                f"{self.succeeded} {self.outcome}")
+
+    @classmethod
+    def parse(cls, text: str, where: str) -> "EpisodeResult":
+        parts = text.split()
+        if len(parts) != 6:
+            raise RunFolderError(f"{where}: expected 6 columns (episode goal_x goal_y travel_time succeeded outcome), "
+                                 f"got {len(parts)}: {text!r}")
+        try:
+            ep, gx, gy, tt = int(parts[0]), float(parts[1]), float(parts[2]), float(parts[3])
+        except ValueError as e:
+            raise RunFolderError(f"{where}: {e}: {text!r}") from None
+        if parts[4] not in ("True", "False") or parts[5] not in OUTCOMES or (parts[4] == "True") != (parts[5] == "goal"):
+            raise RunFolderError(f"{where}: bad succeeded/outcome {parts[4]!r} {parts[5]!r}")
+        return cls(ep, gx, gy, tt, parts[5])
+
+
+class StepWriter:
+    """One episode's step file, `robot_x robot_y <obstacle xy ...> t` a line, renamed into place on close."""
+
+    def __init__(self, folder: Path, episode: int, obstacle_labels: list[str]):
+        self.final = folder / f"{episode}.txt"
+        self.part = folder / f"{episode}.txt.part"
+        self._f = open(self.part, "w")
+        cols = ["robot_x", "robot_y"] + [f"{l}_{a}" for l in obstacle_labels for a in ("x", "y")] + ["t"]
+        self._f.write("# " + " ".join(cols) + "\n")
+        self.n_obstacles = len(obstacle_labels)
+
+    def add(self, robot_xy, obstacles_xy, t: float) -> None:
+        if len(obstacles_xy) != self.n_obstacles:
+            raise ValueError(f"{self.final}: {len(obstacles_xy)} obstacle positions, expected {self.n_obstacles}")
+        vals = [f"{robot_xy[0]:.4f}", f"{robot_xy[1]:.4f}"]
+        for ox, oy in obstacles_xy:
+            vals += [f"{ox:.4f}", f"{oy:.4f}"]
+        vals.append(f"{t:.3f}")
+        self._f.write(" ".join(vals) + "\n")
+
+    def close(self) -> None:
+        self._f.flush()
+        os.fsync(self._f.fileno())
+        self._f.close()
+        os.replace(self.part, self.final)
+
+    def discard(self) -> None:
+        self._f.close()
+        self.part.unlink(missing_ok=True)
+
+
+class RunFolder:
+    """A run folder opened for writing; `done` holds the episodes already finished (for resume)."""
+
+    def __init__(self, path: str | Path, meta: dict, overwrite: bool = False):
+        self.path = Path(path)
+        self.meta = dict(meta, format=FORMAT)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            probe = self.path / ".write_test"
+            probe.write_text("")
+            probe.unlink()
+        except OSError as e:
+            raise RunFolderError(f"cannot write to run folder {self.path}: {e.strerror or e}") from None
+        self.done: list[EpisodeResult] = []
+        run_json = self.path / "run.json"
+        episodes = self.path / "episodes.txt"
+        if run_json.exists() and not overwrite:
+            self._check_same_run(run_json)
+            _drop_torn_last_line(episodes)
+            self.done = read_episodes(episodes) if episodes.exists() else []
+            self.meta["started"] = self._old.get("started", self.meta.get("started"))
+            self.meta["resumed"] = self._old.get("resumed", 0) + 1
+        elif overwrite:
+            for f in list(self.path.glob("*.txt")) + list(self.path.glob("*.txt.part")) + [run_json]:
+                f.unlink(missing_ok=True)
+        for part in self.path.glob("*.txt.part"):
+            part.unlink()  # a step file of an episode that never finished
+        # step files beyond the last finished episode are stale (e.g. killed between rename and append)
+        for f in self.path.glob("*.txt"):
+            if f.stem.isdigit() and int(f.stem) >= len(self.done):
+                f.unlink()
+        self.meta["finished"] = None
+        self._write_meta()
+        if not episodes.exists() or not self.done:
+            episodes.write_text(EPISODES_HEADER + "\n")
+        self._episodes = open(episodes, "a")
+
+    def _check_same_run(self, run_json: Path) -> None:
+        try:
+            self._old = json.loads(run_json.read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise RunFolderError(f"{run_json}: cannot read the existing run's description ({e}); "
+                                 f"use a new folder or ask to overwrite") from None
+        diffs = [k for k in IDENTITY_KEYS if _get(self._old, k) != _get(self.meta, k)]
+        if diffs:
+            details = "; ".join(f"{k}: existing {_get(self._old, k)!r} vs now {_get(self.meta, k)!r}" for k in diffs)
+            raise RunFolderError(f"{self.path} holds a run with different settings ({details}); "
+                                 f"use another out folder or set overwrite (~overwrite:=true / --overwrite)")
+
+    def _write_meta(self) -> None:
+        tmp = self.path / "run.json.tmp"
+        tmp.write_text(json.dumps(self.meta, indent=2, sort_keys=True) + "\n")
+        os.replace(tmp, self.path / "run.json")
+
+    def steps(self, episode: int) -> StepWriter:
+        return StepWriter(self.path, episode, self.meta.get("obstacles", []))
+
+    def finish_episode(self, result: EpisodeResult, steps: StepWriter) -> None:
+        steps.close()
+        self._episodes.write(result.line() + "\n")
+        self._episodes.flush()
+        os.fsync(self._episodes.fileno())
+        self.done.append(result)
+
+    def close(self, finished: bool) -> None:
+        self._episodes.close()
+        if finished:
+            self.meta["finished"] = now_iso()
+            self._write_meta()
+
+
+def _drop_torn_last_line(path: Path) -> None:
+    """A run killed while writing a line leaves it without its newline: that episode did not finish."""
+    if not path.exists():
+        return
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        with open(path, "r+b") as f:
+            f.truncate(data.rfind(b"\n") + 1)
+
+
+def read_episodes(path: Path) -> list[EpisodeResult]:
+    """Finished episodes of a run folder, checked to be numbered 0, 1, 2, ..."""
+    out = []
+    for n, line in enumerate(Path(path).read_text().splitlines(), 1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        res = EpisodeResult.parse(line, f"{path}:{n}")
+        if res.episode != len(out):
+            raise RunFolderError(f"{path}:{n}: episode {res.episode} out of order (expected {len(out)})")
+        out.append(res)
+    return out
