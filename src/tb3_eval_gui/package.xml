@@ -6,5 +6,9 @@
   <maintainer email="tb3@example.invalid">tb3 workspace</maintainer>
   <license>Apache-2.0</license>
   <buildtool_depend>catkin</buildtool_depend>
-
+  <!-- No ROS at run time: Python, the run folders and these libraries (pinned in requirements.txt). -->
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-pyqt5</exec_depend>
+  <exec_depend>python3-pyqtgraph</exec_depend>
 </package>

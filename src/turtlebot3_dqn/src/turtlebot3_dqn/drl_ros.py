@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import signal
+import time
 from pathlib import Path
 
 import rospy
@@ -32,16 +33,20 @@ class BagRecorder:
         self.writer = Writer(self.path)
         self.writer.open()
         self.conns = {}
+        self._t = 0
         for topic, cls in (("/odom", Odometry), ("/gazebo/model_states", ModelStates), (GOAL_TOPIC, PointStamped),
                            (RESULT_TOPIC, String), (INFO_TOPIC, String)):
             self.conns[topic] = self.writer.add_connection(topic, cls._type, msgdef=cls._full_text,
                                                            md5sum=cls._md5sum, callerid="/tb3_drl")
 
-    def write(self, topic: str, msg, t: float) -> None:
+    def write(self, topic: str, msg) -> None:
+        """Record time is wall time (strictly increasing, as `rosbag record` does): sim time goes back to 0 at
+        every reset, so it cannot order a bag; the messages keep their sim-time header stamps."""
         from io import BytesIO
         buf = BytesIO()
         msg.serialize(buf)
-        self.writer.write(self.conns[topic], int(round(t * 1e9)), buf.getvalue())
+        self._t = max(time.time_ns(), self._t + 1)
+        self.writer.write(self.conns[topic], self._t, buf.getvalue())
 
     def close(self) -> None:
         self.writer.close()
@@ -100,7 +105,7 @@ def run_on_ros(opts: dict, log=print, command: str = ""):
     if opts.get("bag") and str(opts["bag"]).lower() not in ("false", "0", "no"):
         path = prep.folder.path / "run.bag" if str(opts["bag"]).lower() in ("true", "1", "yes") else Path(opts["bag"])
         bag = BagRecorder(path)
-        bag.write(INFO_TOPIC, info, 0.0)
+        bag.write(INFO_TOPIC, info)
     try:
         respawn = Respawn(prep.stage, timeout=timeout, quiet_period=0.02)
         backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
@@ -119,7 +124,7 @@ def run_on_ros(opts: dict, log=print, command: str = ""):
         msg.point.x, msg.point.y = x, y
         pub_goal.publish(msg)
         if bag is not None:
-            bag.write(GOAL_TOPIC, msg, t)
+            bag.write(GOAL_TOPIC, msg)
 
     def on_result(r):
         msg = String(data=json.dumps({"episode": r.episode, "goal_x": r.goal_x, "goal_y": r.goal_y,
@@ -127,7 +132,7 @@ def run_on_ros(opts: dict, log=print, command: str = ""):
                                       "outcome": r.outcome}))
         pub_result.publish(msg)
         if bag is not None:
-            bag.write(RESULT_TOPIC, msg, backend._last_stamp or 0.0)
+            bag.write(RESULT_TOPIC, msg)
 
     stop = {"flag": False}
     signal.signal(signal.SIGTERM, lambda *_: stop.update(flag=True))
@@ -163,12 +168,12 @@ def _recording(obstacles, poses, bag):
         x, y, yaw = robot_pose
         odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
         odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        bag.write("/odom", odom, t)
+        bag.write("/odom", odom)
         states = ModelStates()
         for name, (pose, twist) in poses.last.items():
             states.name.append(name)
             states.pose.append(pose)
             states.twist.append(twist)
-        bag.write("/gazebo/model_states", states, t)
+        bag.write("/gazebo/model_states", states)
         return pts
     return probe

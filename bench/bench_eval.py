@@ -1,0 +1,90 @@
+#!/usr/bin/env python3
+"""Benchmark: open two run folders of 99 episodes in the tb3_eval_gui window and draw the first episode.
+
+Generates the runs (tests/evalfixtures.py, stage 2, 4 obstacles) in a temporary folder, then times in one process
+`MainWindow([run_a, run_b])` (read episodes.txt and every step file, metrics, statistics, tables, first episode)
+plus the first paint of the plot. Two cases: "typical" (the toy robot at 0.15 m/s, tens of steps per episode) and
+"long" (every episode a 500-step timeout, about 100 000 step lines). Qt/pyqtgraph import and QApplication start-up
+are timed separately. Target: open + draw < 1 s. Writes bench/results/eval.json (or --out).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src" / "tb3_eval_gui" / "src"))
+sys.path.insert(0, str(ROOT / "tests"))
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+TARGET_S = 1.0
+CASES = {"typical": {}, "long": {"speed": 0.001, "max_steps": 500}}
+
+
+def time_open(app, runs, repeat):
+    from tb3_eval_gui.app import MainWindow
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        win = MainWindow([str(r) for r in runs])
+        win.show()
+        app.processEvents()
+        win.plot.grab()  # force the first paint of the plot
+        times.append(time.perf_counter() - t)
+        assert len(win.models) == 2 and win.episode == 0
+        win.close()
+        win.deleteLater()
+        app.processEvents()
+    return times
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=99)
+    ap.add_argument("--repeat", type=int, default=5, help="timed repetitions per case (first and median reported)")
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "eval.json"))
+    args = ap.parse_args()
+
+    import evalfixtures as fx
+    t = time.perf_counter()
+    from PyQt5 import QtWidgets
+    import pyqtgraph  # noqa: F401
+    import tb3_eval_gui.app  # noqa: F401
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(["bench"])
+    import_s = time.perf_counter() - t
+
+    result = {"benchmark": "tb3_eval_gui: open two runs and draw the first episode", "target_s": TARGET_S,
+              "episodes_per_run": args.episodes, "qt_import_and_app_s": round(import_s, 4), "cases": {},
+              "python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count(),
+              "qt_platform": os.environ.get("QT_QPA_PLATFORM"), "when": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    ok = True
+    for name, kw in CASES.items():
+        with tempfile.TemporaryDirectory(prefix=f"bench_eval_{name}_") as tmp:
+            runs = fx.two_runs(tmp, args.episodes, **kw)
+            lines = sum(len((r / f"{i}.txt").read_text().splitlines()) - 1
+                        for r in runs for i in range(args.episodes))
+            times = time_open(app, runs, args.repeat)
+        first, med = times[0], statistics.median(times)
+        ok &= first < TARGET_S
+        result["cases"][name] = {"step_lines_total": lines, "open_and_draw_s_first": round(first, 4),
+                                 "open_and_draw_s_median": round(med, 4), "all_s": [round(x, 4) for x in times],
+                                 "meets_target": first < TARGET_S}
+        print(f"{name}: open 2 x {args.episodes} episodes ({lines} step lines) + draw episode 0: "
+              f"first {first:.3f} s, median {med:.3f} s (target < {TARGET_S} s)")
+    print(f"Qt + pyqtgraph import and QApplication: {import_s:.3f} s (once per process, not in the figures above)")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"-> {out}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,398 @@
+"""The comparison window (PyQt5 + pyqtgraph): paths of one episode for every open run, scale sliders, replay,
+per-episode and aggregate tables, PNG / CSV export. Errors go to the status bar and the Messages tab."""
+from __future__ import annotations
+
+import traceback
+from pathlib import Path
+
+import pyqtgraph as pg
+from PyQt5 import QtCore, QtGui, QtWidgets
+
+from . import analysis, tables
+from .drawing import EpisodeView, colour
+from .runfolder import RunFormatError, read_run
+
+MAX_COLUMN = 250  # px; longer cells are elided, the full text is the tooltip
+SCALE_MIN, SCALE_MAX = 20, 1000  # slider units: half of the visible span, in cm (0.2 m .. 10 m)
+
+
+def _fill(table: QtWidgets.QTableWidget, header, rows) -> None:
+    table.clear()
+    table.setColumnCount(len(header))
+    table.setRowCount(len(rows))
+    table.setHorizontalHeaderLabels([str(h) for h in header])
+    for i, row in enumerate(rows):
+        for j, cell in enumerate(row):
+            item = QtWidgets.QTableWidgetItem(str(cell))
+            item.setToolTip(str(cell))
+            item.setFlags(item.flags() & ~QtCore.Qt.ItemIsEditable)
+            table.setItem(i, j, item)
+    table.resizeColumnsToContents()
+    for j in range(table.columnCount()):
+        table.setColumnWidth(j, min(table.columnWidth(j), MAX_COLUMN))
+    table.verticalHeader().setVisible(False)
+
+
+def _table_rows(table: QtWidgets.QTableWidget):
+    header = [table.horizontalHeaderItem(j).text() for j in range(table.columnCount())]
+    rows = [[(table.item(i, j).text() if table.item(i, j) else "") for j in range(table.columnCount())]
+            for i in range(table.rowCount())]
+    return header, rows
+
+
+class MainWindow(QtWidgets.QMainWindow):
+    """Open runs with `open_runs(paths)`; everything else is driven by the widgets."""
+
+    def __init__(self, run_paths=(), subset: str = "success"):
+        super().__init__()
+        self.setWindowTitle("tb3_eval_gui: model evaluation")
+        self.models: list[analysis.Model] = []
+        self.numbers: list[int] = []
+        self.subset = subset
+        self.messages: list[str] = []
+        self._build()
+        self.resize(1250, 820)
+        if run_paths:
+            self.open_runs(run_paths)
+        else:
+            self.status("Open run folders with File > Open run folder (or give them on the command line).")
+
+    # --- construction --------------------------------------------------------------------------------------
+    def _build(self) -> None:
+        pg.setConfigOptions(antialias=True, background="w", foreground="k")
+        self.plot = pg.PlotWidget()
+        self.view = EpisodeView(self.plot.getPlotItem())
+        self.plot.getViewBox().sigRangeChangedManually.connect(self._sync_sliders)
+
+        self.xscale = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.yscale = QtWidgets.QSlider(QtCore.Qt.Vertical)
+        for s, tip in ((self.xscale, "x scale: visible width"), (self.yscale, "y scale: visible height")):
+            s.setRange(SCALE_MIN, SCALE_MAX)
+            s.setValue(220)
+            s.setToolTip(tip)
+            s.valueChanged.connect(self._apply_scale)
+
+        plot_box = QtWidgets.QGridLayout()
+        plot_box.addWidget(self.yscale, 0, 0)
+        plot_box.addWidget(self.plot, 0, 1)
+        plot_box.addWidget(self.xscale, 1, 1)
+
+        self.ep_slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.ep_spin = QtWidgets.QSpinBox()
+        self.prev_btn = QtWidgets.QPushButton("< Prev")
+        self.next_btn = QtWidgets.QPushButton("Next >")
+        self.ep_slider.valueChanged.connect(lambda i: self.show_episode_index(i))
+        self.ep_spin.valueChanged.connect(self._spin_changed)
+        self.prev_btn.clicked.connect(lambda: self.ep_slider.setValue(self.ep_slider.value() - 1))
+        self.next_btn.clicked.connect(lambda: self.ep_slider.setValue(self.ep_slider.value() + 1))
+        ep_row = QtWidgets.QHBoxLayout()
+        for w in (QtWidgets.QLabel("Episode"), self.prev_btn, self.ep_slider, self.ep_spin, self.next_btn):
+            ep_row.addWidget(w)
+
+        self.step_slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.step_slider.valueChanged.connect(self._step_changed)
+        self.step_label = QtWidgets.QLabel("step -")
+        self.step_label.setMinimumWidth(170)
+        self.play_btn = QtWidgets.QPushButton("Play")
+        self.play_btn.setCheckable(True)
+        self.play_btn.toggled.connect(self._play)
+        self.timer = QtCore.QTimer(self)
+        self.timer.setInterval(60)
+        self.timer.timeout.connect(self._tick)
+        step_row = QtWidgets.QHBoxLayout()
+        for w in (QtWidgets.QLabel("Step"), self.play_btn, self.step_slider, self.step_label):
+            step_row.addWidget(w)
+
+        left = QtWidgets.QWidget()
+        lv = QtWidgets.QVBoxLayout(left)
+        lv.addLayout(plot_box, 1)
+        lv.addLayout(ep_row)
+        lv.addLayout(step_row)
+
+        self.ep_table = QtWidgets.QTableWidget()
+        self.stats_table = QtWidgets.QTableWidget()
+        self.cmp_table = QtWidgets.QTableWidget()
+        self.msg_list = QtWidgets.QPlainTextEdit()
+        self.msg_list.setReadOnly(True)
+        self.tabs = QtWidgets.QTabWidget()
+        self.tabs.addTab(self.ep_table, "Episode")
+        self.tabs.addTab(self.stats_table, "Statistics")
+        self.tabs.addTab(self.cmp_table, "Comparison")
+        self.tabs.addTab(self.msg_list, "Messages")
+
+        split = QtWidgets.QSplitter()
+        split.addWidget(left)
+        split.addWidget(self.tabs)
+        split.setStretchFactor(0, 3)
+        split.setStretchFactor(1, 2)
+        split.setSizes([720, 530])
+        self.setCentralWidget(split)
+        self._menus()
+        self._set_enabled(False)
+
+    def _menus(self) -> None:
+        m = self.menuBar().addMenu("&File")
+        for text, key, slot in (("&Open run folder...", "Ctrl+O", self.open_dialog),
+                                ("&Close all runs", None, self.close_all),
+                                ("Export view as &PNG...", "Ctrl+E", self.export_png_dialog),
+                                ("Export tables as &CSV...", None, self.export_csv_dialog),
+                                ("&Quit", "Ctrl+Q", self.close)):
+            act = m.addAction(text, slot)
+            if key:
+                act.setShortcut(QtGui.QKeySequence(key))
+        v = self.menuBar().addMenu("&View")
+        v.addAction("&Fit to arena", self.fit)
+        self.all_act = v.addAction("Statistics over &all episodes (not only reached goals)")
+        self.all_act.setCheckable(True)
+        self.all_act.setChecked(self.subset == "all")
+        self.all_act.toggled.connect(lambda on: self.set_subset("all" if on else "success"))
+
+    def _set_enabled(self, on: bool) -> None:
+        for w in (self.ep_slider, self.ep_spin, self.prev_btn, self.next_btn, self.step_slider, self.play_btn):
+            w.setEnabled(on)
+
+    # --- messages --------------------------------------------------------------------------------------------
+    def status(self, text: str, error: bool = False) -> None:
+        self.statusBar().showMessage(text)
+        if error:
+            self.messages.append(text)
+            self.msg_list.appendPlainText(text)
+
+    def report_exception(self, exc: BaseException) -> None:
+        """Show an unexpected error instead of crashing (also used as sys.excepthook by the CLI)."""
+        self.status(f"error: {exc}", error=True)
+        self.msg_list.appendPlainText("".join(traceback.format_exception(type(exc), exc, exc.__traceback__)))
+
+    # --- runs ------------------------------------------------------------------------------------------------
+    def open_dialog(self) -> None:
+        path = QtWidgets.QFileDialog.getExistingDirectory(self, "Open run folder")
+        if path:
+            self.open_runs([path])
+
+    def open_runs(self, paths) -> int:
+        """Add run folders; returns how many opened. Bad folders are reported, the rest still open."""
+        runs, errors = [], []
+        for p in paths:
+            try:
+                runs.append(read_run(p))
+            except RunFormatError as exc:
+                errors.append(str(exc))
+            except OSError as exc:
+                errors.append(f"{p}: {exc}")
+        for e in errors:
+            self.status(e, error=True)
+        if runs:
+            labels = analysis.unique_labels([m.label for m in self.models] + [r.label for r in runs])
+            new = [analysis.evaluate(r, lab) for r, lab in zip(runs, labels[len(self.models):])]
+            for m in new:
+                for w in m.warnings:
+                    self.status(w, error=True)
+            self.models.extend(new)
+            self._refresh_all()
+            if not errors:
+                self.status(f"opened {', '.join(m.label for m in new)}; {len(self.models)} run(s) open")
+        return len(runs)
+
+    def close_all(self) -> None:
+        self.models = []
+        self._refresh_all()
+        self.status("all runs closed")
+
+    def set_subset(self, subset: str) -> None:
+        self.subset = subset
+        self._refresh_stats()
+
+    def _refresh_all(self) -> None:
+        try:
+            self._refresh()
+        except Exception as exc:  # noqa: BLE001 - a surprise in one run must not take the window down
+            self.report_exception(exc)
+
+    def _refresh(self) -> None:
+        stages = {m.run.stage for m in self.models if m.run.stage is not None}
+        if len(stages) > 1:
+            self.status(f"runs of different stages open ({', '.join(map(str, sorted(stages, key=str)))}); "
+                        f"the arena of {self.models[0].label} is drawn", error=True)
+        world = next((m.run.world for m in self.models if m.run.world), None)
+        if self.models and world is None:
+            self.status("no world geometry in run.json: walls and static obstacles are not drawn", error=True)
+        for problem in self.view.set_world(world):
+            self.status(problem, error=True)
+        self.numbers = sorted({e.number for m in self.models for e in m.run.episodes})
+        self._set_enabled(bool(self.numbers))
+        for w in (self.ep_slider, self.ep_spin):
+            w.blockSignals(True)
+        self.ep_slider.setRange(0, max(0, len(self.numbers) - 1))
+        self.ep_spin.setRange(self.numbers[0] if self.numbers else 0, self.numbers[-1] if self.numbers else 0)
+        self.ep_slider.setValue(0)
+        for w in (self.ep_slider, self.ep_spin):
+            w.blockSignals(False)
+        self._refresh_stats()
+        self.fit()
+        if self.numbers:
+            self.show_episode_index(0)
+        else:
+            self.view.clear_episode()
+            _fill(self.ep_table, ["quantity"], [])
+            if self.models:
+                self.status("the open runs have no episodes (empty runs)", error=True)
+
+    def _refresh_stats(self) -> None:
+        aggs = [analysis.aggregate(m, self.subset) for m in self.models]
+        _fill(self.stats_table, *tables.statistics_table(aggs, compact=False))
+        comps = analysis.compare_all(self.models)
+        _fill(self.cmp_table, *tables.comparison_table(comps))
+        for c in comps:
+            if c.warning:
+                self.status(c.warning, error=True)
+
+    # --- episode and step ------------------------------------------------------------------------------------
+    @property
+    def episode(self) -> int | None:
+        return self.numbers[self.ep_slider.value()] if self.numbers else None
+
+    def _spin_changed(self, number: int) -> None:
+        if not self.numbers:
+            return
+        i = min(range(len(self.numbers)), key=lambda k: abs(self.numbers[k] - number))
+        if i != self.ep_slider.value():
+            self.ep_slider.setValue(i)
+        elif self.numbers[i] != number:
+            self.ep_spin.blockSignals(True)
+            self.ep_spin.setValue(self.numbers[i])
+            self.ep_spin.blockSignals(False)
+
+    def show_episode_index(self, i: int) -> None:
+        if not self.numbers:
+            return
+        i = max(0, min(i, len(self.numbers) - 1))
+        number = self.numbers[i]
+        self.ep_spin.blockSignals(True)
+        self.ep_spin.setValue(number)
+        self.ep_spin.blockSignals(False)
+        entries, problems = [], []
+        for j, m in enumerate(self.models):
+            ep = m.run.episode(number)
+            steps = None
+            if ep is None:
+                problems.append(f"{m.label} has no episode {number}")
+            else:
+                try:
+                    steps = m.run.steps(number)
+                except RunFormatError as exc:
+                    problems.append(str(exc))
+            entries.append((m.label, colour(j), ep, steps))
+        self.view.set_episode(entries)
+        self.step_slider.blockSignals(True)
+        self.step_slider.setRange(0, max(0, self.view.n_steps - 1))
+        self.step_slider.setValue(self.view.step)
+        self.step_slider.blockSignals(False)
+        self._step_label()
+        _fill(self.ep_table, *tables.episode_table(self.models, number))
+        if problems:
+            for p in problems:
+                self.status(p, error=True)
+        else:
+            outcomes = ", ".join(f"{lab}: {ep.outcome}" for lab, _, ep, _ in entries if ep)
+            self.status(f"episode {number}: {outcomes}")
+
+    def _step_changed(self, k: int) -> None:
+        self.view.set_step(k)
+        self._step_label()
+
+    def _step_label(self) -> None:
+        t = self.view.time_at_step()
+        ts = f", t = {t:.1f} s" if t is not None else ""
+        self.step_label.setText(f"step {self.view.step} / {max(0, self.view.n_steps - 1)}{ts}")
+
+    def _play(self, on: bool) -> None:
+        if on:
+            if self.step_slider.value() >= self.step_slider.maximum():
+                self.step_slider.setValue(0)
+            self.timer.start()
+        else:
+            self.timer.stop()
+        self.play_btn.setText("Pause" if on else "Play")
+
+    def _tick(self) -> None:
+        if self.step_slider.value() >= self.step_slider.maximum():
+            self.play_btn.setChecked(False)
+        else:
+            self.step_slider.setValue(self.step_slider.value() + 1)
+
+    # --- scale -----------------------------------------------------------------------------------------------
+    def fit(self) -> None:
+        """Show the whole arena with equal scales on x and y (as far as the sliders allow)."""
+        xmin, xmax, ymin, ymax = self.view.bounds()
+        half = max(xmax - xmin, ymax - ymin) / 2
+        self._centre = ((xmin + xmax) / 2, (ymin + ymax) / 2)
+        vb = self.plot.getViewBox()
+        w, h = vb.width(), vb.height()
+        aspect = w / h if w > 10 and h > 10 else 1.0
+        halves = (half * max(1.0, aspect), half * max(1.0, 1 / aspect))
+        for s, hv in zip((self.xscale, self.yscale), halves):
+            s.blockSignals(True)
+            s.setValue(int(round(min(max(hv * 100, SCALE_MIN), SCALE_MAX))))
+            s.blockSignals(False)
+        self._apply_scale()
+
+    def showEvent(self, event) -> None:  # noqa: N802 - Qt name
+        super().showEvent(event)
+        if not getattr(self, "_shown", False):
+            self._shown = True
+            QtCore.QTimer.singleShot(0, self.fit)  # once laid out, so the widget's aspect is known
+
+    def _apply_scale(self) -> None:
+        """Horizontal slider = half the visible x span, vertical slider = half the y span (cm), about the centre."""
+        (x0, x1), (y0, y1) = self.plot.getViewBox().viewRange()
+        cx, cy = getattr(self, "_centre", ((x0 + x1) / 2, (y0 + y1) / 2))
+        hx, hy = self.xscale.value() / 100, self.yscale.value() / 100
+        self.plot.getViewBox().setRange(xRange=(cx - hx, cx + hx), yRange=(cy - hy, cy + hy), padding=0)
+
+    def _sync_sliders(self, *_):
+        """After a mouse pan or zoom the sliders follow the view."""
+        (x0, x1), (y0, y1) = self.plot.getViewBox().viewRange()
+        self._centre = ((x0 + x1) / 2, (y0 + y1) / 2)
+        for s, half in ((self.xscale, (x1 - x0) / 2), (self.yscale, (y1 - y0) / 2)):
+            s.blockSignals(True)
+            s.setValue(int(round(min(max(half * 100, SCALE_MIN), SCALE_MAX))))
+            s.blockSignals(False)
+
+    # --- export ----------------------------------------------------------------------------------------------
+    def export_png(self, path) -> None:
+        from .render import export_png
+        export_png(self.plot.getPlotItem(), path, width=max(800, self.plot.width()))
+        self.status(f"view written to {path}")
+
+    def export_csv(self, path) -> list[Path]:
+        base = Path(path)
+        stem = base.with_suffix("")
+        out = []
+        for name, table in (("episode", self.ep_table), ("statistics", self.stats_table),
+                            ("comparison", self.cmp_table)):
+            p = Path(f"{stem}_{name}.csv")
+            tables.write_csv(p, *_table_rows(table))
+            out.append(p)
+        self.status("tables written to " + ", ".join(str(p) for p in out))
+        return out
+
+    def _save_dialog(self, title, default, filt):
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(self, title, default, filt)
+        return path
+
+    def export_png_dialog(self) -> None:
+        path = self._save_dialog("Export view", f"episode_{self.episode}.png", "PNG images (*.png)")
+        if path:
+            try:
+                self.export_png(path)
+            except Exception as exc:  # noqa: BLE001 - shown, not raised
+                self.status(f"cannot write {path}: {exc}", error=True)
+
+    def export_csv_dialog(self) -> None:
+        path = self._save_dialog("Export tables (writes <name>_episode.csv, _statistics.csv, _comparison.csv)",
+                                 "tables.csv", "CSV files (*.csv)")
+        if path:
+            try:
+                self.export_csv(path)
+            except OSError as exc:
+                self.status(f"cannot write {path}: {exc}", error=True)

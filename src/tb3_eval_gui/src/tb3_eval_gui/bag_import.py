@@ -1,0 +1,283 @@
+"""ROS 1 bag of a run -> run folder, with rosbags (no ROS needed).
+
+Topics read (as published by tb3_drl.py and the simulator):
+- `/tb3_drl/run_info` std_msgs/String: run.json as JSON (latched, at start). Optional.
+- `/tb3_drl/goal` geometry_msgs/PointStamped: a new goal; the episode number is the integer at the end of
+  `header.frame_id`, else `header.seq`.
+- `/tb3_drl/result` std_msgs/String: {"episode", "goal_x", "goal_y", "travel_time", "succeeded", "outcome"}; ends it.
+- `/odom` nav_msgs/Odometry: robot x, y; `header.stamp` gives the step time `t`.
+- `/gazebo/model_states` gazebo_msgs/ModelStates: obstacle positions (the message nearest in bag time to each step).
+- `/scan` sensor_msgs/LaserScan, optional: one step per scan, as tb3_drl.py steps. Without it: one step per odom
+  message when odom was recorded once per step (median interval >= 0.1 s, as tb3_drl.py's own `~bag` writes it),
+  else one step every `step_period` s of odom time (default 0.2 s, the scan period) plus the episode's last odom.
+  Giving `step_period` always resamples.
+The first step of an episode is the first odom after its goal message. Messages are ordered by bag time.
+Obstacle label -> model: `world.tracked[i]` `model`/`offset` keys if present, else a model named like the label,
+else the stage 2/3 body `obstacle` with the cylinder offsets of the reference (obstacle_1..4).
+"""
+from __future__ import annotations
+
+import bisect
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .geometry import BODY_MODEL, BODY_OFFSETS
+from .runfolder import OUTCOMES
+
+TOPIC_INFO = "/tb3_drl/run_info"
+TOPIC_GOAL = "/tb3_drl/goal"
+TOPIC_RESULT = "/tb3_drl/result"
+TOPIC_ODOM = "/odom"
+TOPIC_STATES = "/gazebo/model_states"
+TOPIC_SCAN = "/scan"
+DEFAULT_PERIOD = 0.2
+PER_MESSAGE_DT = 0.1  # odom recorded at most this often (median interval) = one message per step (tb3_drl.py ~bag)
+MODEL_STATES_MSG = """string[] name
+geometry_msgs/Pose[] pose
+geometry_msgs/Twist[] twist
+"""
+
+
+class BagImportError(ValueError):
+    """The bag cannot be turned into a run folder; the message says why."""
+
+
+@dataclass
+class _Goal:
+    bag_t: int
+    number: int | None
+    x: float
+    y: float
+
+
+def _typestore(reader):
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    store = get_typestore(Stores.ROS1_NOETIC)
+    for conn in reader.connections:
+        if conn.msgtype not in store.types:
+            text = conn.msgdef.data if conn.msgtype != "gazebo_msgs/msg/ModelStates" else MODEL_STATES_MSG
+            try:
+                store.register(get_types_from_msg(text, conn.msgtype))
+            except Exception:  # noqa: BLE001 - a topic we do not read may have a definition we cannot parse
+                pass
+    return store
+
+
+def _yaw(q) -> float:
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def _stamp(header) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def _episode_number(header) -> int | None:
+    m = re.search(r"(\d+)\s*$", header.frame_id or "")
+    if m:
+        return int(m.group(1))
+    return int(header.seq) if header.seq is not None else None
+
+
+def _read(bag: Path):
+    from rosbags.rosbag1 import Reader
+    data = {"info": None, "goals": [], "results": [], "odom": [], "states": [], "scan": []}
+    try:
+        reader_cm = Reader(bag)
+        reader_cm.open()
+    except Exception as exc:  # noqa: BLE001 - rosbags raises its own error types
+        raise BagImportError(f"{bag}: cannot read the bag: {exc}") from None
+    try:
+        store = _typestore(reader_cm)
+        topics = {c.topic for c in reader_cm.connections}
+        for need in (TOPIC_ODOM, TOPIC_GOAL, TOPIC_RESULT):
+            if need not in topics:
+                raise BagImportError(f"{bag}: no {need} topic (found: {', '.join(sorted(topics)) or 'none'})")
+        wanted = [c for c in reader_cm.connections if c.topic in
+                  (TOPIC_INFO, TOPIC_GOAL, TOPIC_RESULT, TOPIC_ODOM, TOPIC_STATES, TOPIC_SCAN)]
+        for conn, t, raw in reader_cm.messages(connections=wanted):
+            msg = store.deserialize_ros1(raw, conn.msgtype)
+            if conn.topic == TOPIC_ODOM:
+                p = msg.pose.pose.position
+                data["odom"].append((t, _stamp(msg.header), p.x, p.y))
+            elif conn.topic == TOPIC_STATES:
+                data["states"].append((t, list(msg.name), [(p.position.x, p.position.y, _yaw(p.orientation))
+                                                           for p in msg.pose]))
+            elif conn.topic == TOPIC_SCAN:
+                data["scan"].append(t)
+            elif conn.topic == TOPIC_GOAL:
+                data["goals"].append(_Goal(t, _episode_number(msg.header), msg.point.x, msg.point.y))
+            elif conn.topic == TOPIC_RESULT:
+                try:
+                    data["results"].append((t, json.loads(msg.data)))
+                except json.JSONDecodeError as exc:
+                    raise BagImportError(f"{bag}: {TOPIC_RESULT} message is not JSON: {exc}") from None
+            elif conn.topic == TOPIC_INFO:
+                try:
+                    data["info"] = json.loads(msg.data)
+                except json.JSONDecodeError as exc:
+                    raise BagImportError(f"{bag}: {TOPIC_INFO} message is not JSON: {exc}") from None
+    finally:
+        reader_cm.close()
+    return data
+
+
+class _Locator:
+    """Obstacle label -> world position from a ModelStates sample."""
+
+    def __init__(self, labels, world):
+        self.labels = list(labels)
+        self.spec = {}
+        for t in (world or {}).get("tracked", []):
+            if "model" in t:
+                self.spec[t["label"]] = (t["model"], tuple(t.get("offset", (0.0, 0.0))))
+
+    def positions(self, names, poses) -> list[tuple[float, float]]:
+        index = {n: i for i, n in enumerate(names)}
+        out = []
+        for lab in self.labels:
+            if lab in self.spec:
+                model, off = self.spec[lab]
+            elif lab in index:
+                model, off = lab, (0.0, 0.0)
+            elif lab in BODY_OFFSETS and BODY_MODEL in index:
+                model, off = BODY_MODEL, BODY_OFFSETS[lab]
+            else:
+                raise BagImportError(f"obstacle {lab!r}: no such model in {TOPIC_STATES} "
+                                     f"(models: {', '.join(names)})")
+            if model not in index:
+                raise BagImportError(f"obstacle {lab!r}: model {model!r} not in {TOPIC_STATES}")
+            x, y, yaw = poses[index[model]]
+            c, s = math.cos(yaw), math.sin(yaw)
+            out.append((x + c * off[0] - s * off[1], y + s * off[0] + c * off[1]))
+        return out
+
+
+def _default_labels(states) -> list[str]:
+    if not states:
+        return []
+    names = states[0][1]
+    if BODY_MODEL in names:
+        return list(BODY_OFFSETS)
+    return sorted(n for n in names if re.fullmatch(r"obstacle_\d+", n))
+
+
+def _step_indices(odom_t, odom_stamp, lo, hi, scans, period):
+    """Indices into odom of the steps of an episode whose odom messages are odom[lo:hi]."""
+    if hi <= lo:
+        return []
+    idx = [lo]
+    if scans == "odom":
+        return list(range(lo, hi))
+    if scans is not None:
+        for st in scans:
+            j = bisect.bisect_right(odom_t, st) - 1
+            if lo <= j < hi and j > idx[-1]:
+                idx.append(j)
+        return idx
+    t0 = odom_stamp[lo]
+    next_t = t0 + period
+    for j in range(lo + 1, hi):
+        if odom_stamp[j] >= next_t - 1e-9:
+            idx.append(j)
+            next_t = t0 + period * (math.floor((odom_stamp[j] - t0) / period + 1e-9) + 1)
+    if idx[-1] != hi - 1:
+        idx.append(hi - 1)
+    return idx
+
+
+def _nearest(times, t) -> int:
+    k = bisect.bisect_left(times, t)
+    if k == 0:
+        return 0
+    if k == len(times):
+        return k - 1
+    return k if times[k] - t < t - times[k - 1] else k - 1
+
+
+def import_bag(bag, out, step_period: float | None = None, label: str | None = None) -> Path:
+    """Write the run folder `out` (must not hold a run already) from `bag`; returns its path."""
+    bag, out = Path(bag), Path(out)
+    if not bag.is_file():
+        raise BagImportError(f"{bag}: no such bag file")
+    if (out / "episodes.txt").exists():
+        raise BagImportError(f"{out}: already holds a run (episodes.txt); choose another folder")
+    if step_period is not None and not step_period > 0:
+        raise BagImportError(f"step period must be > 0, got {step_period}")
+    d = _read(bag)
+    info = dict(d["info"] or {})
+    if not info:
+        info = {"format": "tb3_run/1", "label": bag.stem, "finished": None}
+    info["format"] = info.get("format", "tb3_run/1")
+    if label:
+        info["label"] = label
+    info.setdefault("label", bag.stem)
+    labels = info.get("obstacles")
+    if labels is None:
+        labels = _default_labels(d["states"])
+        info["obstacles"] = labels
+    info["imported_from"] = {"bag": str(bag.resolve())}
+    locator = _Locator(labels, info.get("world"))
+
+    odom = d["odom"]
+    odom_t = [o[0] for o in odom]
+    odom_stamp = [o[1] for o in odom]
+    states_t = [s[0] for s in d["states"]]
+    period = step_period or DEFAULT_PERIOD
+    if step_period is not None:
+        scans, how = None, f"every {period} s of /odom time"
+    elif d["scan"]:
+        scans, how = d["scan"], "one per /scan"
+    elif len(odom_stamp) > 1 and float(np.median(np.diff(odom_stamp))) >= PER_MESSAGE_DT:
+        scans, how = "odom", "one per /odom message"
+    else:
+        scans, how = None, f"every {period} s of /odom time"
+    info["imported_from"]["steps"] = how
+
+    out.mkdir(parents=True, exist_ok=True)
+    header = "# robot_x robot_y " + "".join(f"{lab}_x {lab}_y " for lab in labels) + "t"
+    ep_lines = ["# episode goal_x goal_y travel_time succeeded outcome"]
+    goals = sorted(d["goals"], key=lambda g: g.bag_t)
+    results = sorted(d["results"], key=lambda r: r[0])
+    if not results:
+        raise BagImportError(f"{bag}: no {TOPIC_RESULT} message, so no finished episode")
+    for rt, res in results:
+        started = [g for g in goals if g.bag_t <= rt]
+        if not started:
+            raise BagImportError(f"{bag}: a {TOPIC_RESULT} message at {rt} ns comes before any goal")
+        goal = started[-1]
+        try:
+            number = int(res.get("episode", goal.number))
+            gx = float(res.get("goal_x", goal.x))
+            gy = float(res.get("goal_y", goal.y))
+            travel = float(res["travel_time"])
+            ok = res["succeeded"]
+            ok = ok.strip().lower() == "true" if isinstance(ok, str) else bool(ok)
+            outcome = str(res.get("outcome", "goal" if ok else "collision"))
+            if outcome not in OUTCOMES:
+                raise ValueError(f"outcome {outcome!r} is not one of {', '.join(OUTCOMES)}")
+        except (KeyError, TypeError, ValueError) as exc:
+            raise BagImportError(f"{bag}: {TOPIC_RESULT} message {res!r} lacks a field or has a bad one: {exc}") \
+                from None
+        lo = bisect.bisect_left(odom_t, goal.bag_t)
+        hi = bisect.bisect_right(odom_t, rt)
+        lines = []
+        for j in _step_indices(odom_t, odom_stamp, lo, hi, scans, period):
+            _, stamp, x, y = odom[j]
+            row = [x, y]
+            if labels:
+                if not states_t:
+                    raise BagImportError(f"{bag}: obstacles {labels} but no {TOPIC_STATES} messages")
+                _, names, poses = d["states"][_nearest(states_t, odom_t[j])]
+                for px, py in locator.positions(names, poses):
+                    row += [px, py]
+            lines.append(" ".join(f"{v:.4f}" for v in row) + f" {stamp:.3f}")
+        (out / f"{number}.txt").write_text(header + "\n" + "".join(s + "\n" for s in lines))
+        ep_lines.append(f"{number} {gx:.3f} {gy:.3f} {travel:.3f} {ok} {outcome}")
+    (out / "episodes.txt").write_text("\n".join(ep_lines) + "\n")
+    (out / "run.json").write_text(json.dumps(info, indent=1) + "\n")
+    return out

@@ -1,0 +1,80 @@
+"""run.json `world` geometry (pure, no Qt): validation, wall corners, bounds, which models are tracked.
+
+`world` = `World.geometry()` of tb3_sim_bullet: `boxes` [{center, size, yaw}], `cylinders` [{center, radius, model}]
+(every cylinder at its initial pose) and `tracked` [{label, radius[, model, offset]}] (the obstacles whose positions
+the step files carry). Cylinders of tracked models are left to the per-step drawing.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+DEFAULT_RADIUS = 0.15
+BODY_MODEL = "obstacle"  # stages 2 and 3: one body holding four cylinders
+BODY_OFFSETS = {"obstacle_1": (-0.6, -0.6), "obstacle_2": (-0.6, 0.6), "obstacle_3": (0.6, -0.6),
+                "obstacle_4": (0.6, 0.6)}
+
+
+def tracked_models(world: dict, labels=()) -> set[str]:
+    """Names of the models whose positions the step files carry: `tracked[].model` when given, else a model named
+    like a label, else the stage 2/3 body `obstacle` when the labels are its cylinders."""
+    tracked = world.get("tracked", []) if isinstance(world, dict) else []
+    labels = set(labels) | {t.get("label") for t in tracked if isinstance(t, dict)}
+    names = {t["model"] for t in tracked if isinstance(t, dict) and "model" in t}
+    if names:
+        return names
+    names = set(labels)
+    if labels & set(BODY_OFFSETS):
+        names.add(BODY_MODEL)
+    return names
+
+
+def box_corners(box: dict) -> np.ndarray:
+    (cx, cy), (lx, ly) = box["center"][:2], box["size"][:2]
+    a = float(box.get("yaw", 0.0))
+    c, s = math.cos(a), math.sin(a)
+    local = np.array([[-lx, -ly], [lx, -ly], [lx, ly], [-lx, ly]]) / 2
+    return local @ np.array([[c, s], [-s, c]]) + (cx, cy)
+
+
+def clean_world(world, labels=()) -> tuple[dict, list[str]]:
+    """The drawable part of run.json's `world` (cylinders of tracked models dropped) and a message for each entry
+    that was left out because it is malformed."""
+    out = {"boxes": [], "cylinders": [], "tracked": []}
+    problems = []
+    if world is None:
+        return out, problems
+    if not isinstance(world, dict):
+        return out, [f"run.json 'world' is not an object: {world!r:.60}"]
+    checks = {"boxes": lambda b: (box_corners(b), float(b.get("yaw", 0.0))),
+              "cylinders": lambda c: (float(c["center"][0]), float(c["center"][1]), float(c["radius"])),
+              "tracked": lambda t: (str(t["label"]), float(t.get("radius", DEFAULT_RADIUS)))}
+    for key, check in checks.items():
+        entries = world.get(key, [])
+        if not isinstance(entries, list):
+            problems.append(f"run.json world.{key} is not a list")
+            continue
+        for i, e in enumerate(entries):
+            try:
+                check(e)
+                out[key].append(e)
+            except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
+                problems.append(f"run.json world.{key}[{i}] left out: {exc!r}")
+    moving = tracked_models(world, labels)
+    out["cylinders"] = [c for c in out["cylinders"] if c.get("model") not in moving]
+    return out, problems
+
+
+def world_bounds(world: dict | None, margin: float = 0.2) -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) of the walls and cylinders, or a 4 x 4 m square around the origin."""
+    pts = []
+    for b in (world or {}).get("boxes", []):
+        pts.extend(box_corners(b))
+    for c in (world or {}).get("cylinders", []):
+        (x, y), r = c["center"][:2], c["radius"]
+        pts.extend([(x - r, y - r), (x + r, y + r)])
+    if not pts:
+        return -2.0 - margin, 2.0 + margin, -2.0 - margin, 2.0 + margin
+    p = np.array(pts)
+    return p[:, 0].min() - margin, p[:, 0].max() + margin, p[:, 1].min() - margin, p[:, 1].max() + margin

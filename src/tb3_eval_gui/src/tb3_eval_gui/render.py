@@ -1,0 +1,124 @@
+"""Offscreen PNG rendering with pyqtgraph: the paths of chosen episodes and the per-metric distributions."""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+
+def ensure_app():
+    """The QApplication; without a display, the offscreen platform is used (set before Qt is imported)."""
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from PyQt5 import QtWidgets
+    app = QtWidgets.QApplication.instance()
+    if app is None:
+        app = QtWidgets.QApplication(["tb3_eval_gui"])
+    return app
+
+
+def export_png(item, path, width: int | None = None) -> None:
+    """Render a pyqtgraph item or scene to PNG (ImageExporter)."""
+    import pyqtgraph.exporters as pex
+    exp = pex.ImageExporter(item)
+    if width:
+        exp.parameters()["width"] = int(width)
+    exp.export(str(path))
+
+
+def _grid(n: int, cols: int):
+    cols = max(1, min(cols, n))
+    return cols, max(1, math.ceil(n / cols))
+
+
+def _layout(width: int, height: int):
+    import pyqtgraph as pg
+    app = ensure_app()
+    pg.setConfigOptions(antialias=True, background="w", foreground="k")
+    from PyQt5 import QtCore
+    win = pg.GraphicsLayoutWidget()
+    win.setAttribute(QtCore.Qt.WA_DontShowOnScreen, True)  # laid out at its size, never on screen
+    win.resize(width, height)
+    win.show()
+    app.processEvents()
+    return app, win
+
+
+def paths_png(models, episodes, path, cols: int = 3, cell: int = 460) -> list[str]:
+    """One plot per episode number with every model's path, the world and the obstacles at the end; returns
+    messages about what could not be drawn."""
+    from .drawing import EpisodeView, colour
+    episodes = list(episodes) or [0]
+    c, r = _grid(len(episodes), cols)
+    app, win = _layout(c * cell, r * cell)
+    world = next((m.run.world for m in models if m.run.world), None)
+    messages = []
+    for i, number in enumerate(episodes):
+        plot = win.addPlot(row=i // c, col=i % c)
+        view = EpisodeView(plot)
+        problems = view.set_world(world)
+        if i == 0:
+            messages += problems
+        entries = []
+        for j, m in enumerate(models):
+            ep = m.run.episode(number)
+            try:
+                steps = m.run.steps(number) if ep is not None else None
+            except ValueError as exc:
+                steps = None
+                messages.append(f"paths.png: {exc}")
+            entries.append((m.label, colour(j), ep, steps))
+        view.set_episode(entries)
+        plot.setAspectLocked(True)
+        outcomes = ", ".join(f"{lab}: {ep.outcome if ep else 'missing'}" for lab, _, ep, _ in entries)
+        plot.setTitle(f"episode {number} ({outcomes})", size="9pt")
+        view.fit()
+    app.processEvents()
+    export_png(win.scene(), path)
+    win.close()
+    return messages
+
+
+def _box(plot, x: float, v: np.ndarray, col: str, rng) -> None:
+    import pyqtgraph as pg
+    q1, med, q3 = np.percentile(v, [25, 50, 75])
+    iqr = q3 - q1
+    lo = v[v >= q1 - 1.5 * iqr].min()
+    hi = v[v <= q3 + 1.5 * iqr].max()
+    pen = pg.mkPen(col, width=2)
+    c = pg.mkColor(col)
+    c.setAlpha(50)
+    plot.addItem(pg.BarGraphItem(x=[x], y0=[q1], height=[q3 - q1], width=0.6, pen=pen, brush=pg.mkBrush(c)))
+    for xs, ys in (([x - 0.3, x + 0.3], [med, med]), ([x, x], [q3, hi]), ([x, x], [q1, lo]),
+                   ([x - 0.15, x + 0.15], [hi, hi]), ([x - 0.15, x + 0.15], [lo, lo])):
+        plot.addItem(pg.PlotDataItem(xs, ys, pen=pen))
+    jitter = rng.uniform(-0.22, 0.22, len(v))
+    plot.addItem(pg.ScatterPlotItem(x + jitter, v, size=5, pen=None, brush=pg.mkBrush(c.red(), c.green(),
+                                                                                        c.blue(), 140)))
+
+
+def distributions_png(models, path, subset: str = "success", cols: int = 4, cell: int = 330) -> None:
+    """One plot per metric: a box plot (quartiles, 1.5 IQR whiskers) and the points of each model."""
+    from .drawing import colour
+    from .metrics import METRICS
+    c, r = _grid(len(METRICS), cols)
+    app, win = _layout(c * cell, r * cell + 30)
+    over = "reached goals" if subset == "success" else "all episodes"
+    win.addLabel(f"Per-episode metrics over {over}", row=0, col=0, colspan=c)
+    rng = np.random.default_rng(0)
+    ticks = [(j, m.label) for j, m in enumerate(models)]
+    for i, info in enumerate(METRICS):
+        plot = win.addPlot(row=1 + i // c, col=i % c)
+        plot.setTitle(f"{info.title} [{info.unit}]", size="9pt")
+        plot.getAxis("bottom").setTicks([ticks])
+        plot.showGrid(y=True, alpha=0.2)
+        plot.setXRange(-0.6, len(models) - 0.4, padding=0)
+        for j, m in enumerate(models):
+            v = m.values(info.name, subset)
+            v = v[np.isfinite(v)]
+            if len(v):
+                _box(plot, j, v, colour(j), rng)
+    app.processEvents()
+    export_png(win.scene(), path)
+    win.close()

@@ -1,0 +1,104 @@
+"""Synthetic, format-correct run folders (stage 2, four static cylinders) for the tb3_eval_gui tests and bench.
+
+A toy unicycle drives from (0, 0) toward each goal at 0.15 m/s, one step per 0.2 s, steering with a gain and a
+seeded weave; it collides within 0.26 m of a cylinder centre or a wall face, times out after `max_steps`.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+LABELS = ("obstacle_1", "obstacle_2", "obstacle_3", "obstacle_4")
+CYLINDERS = ((-0.6, -0.6), (-0.6, 0.6), (0.6, -0.6), (0.6, 0.6))
+DT = 0.2
+
+
+def stage2_geometry() -> dict:
+    walls = [((0, 1.925), 0.0), ((0, -1.925), 0.0), ((-1.925, 0), -math.pi / 2), ((1.925, 0), math.pi / 2)]
+    return {"boxes": [{"center": [x, y], "size": [4.0, 0.15], "yaw": yaw} for (x, y), yaw in walls],
+            "cylinders": [],
+            "tracked": [{"label": lab, "radius": 0.15} for lab in LABELS]}
+
+
+def goals(n: int, seed: int = 7) -> list[tuple[float, float]]:
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        x, y = rng.uniform(-1.5, 1.5, 2)
+        if all(abs(x - cx) > 0.4 or abs(y - cy) > 0.4 for cx, cy in CYLINDERS) and math.hypot(x, y) > 0.5:
+            out.append((round(float(x), 3), round(float(y), 3)))
+    return out
+
+
+def drive(goal, gain: float, weave: float, rng, max_steps: int = 300, speed: float = 0.15):
+    """Return (points (N, 2), outcome)."""
+    x = y = 0.0
+    yaw = float(rng.uniform(-math.pi, math.pi))
+    pts = [(x, y)]
+    for k in range(max_steps):
+        ax, ay = goal[0] - x, goal[1] - y
+        n = math.hypot(ax, ay)
+        ax, ay = ax / n, ay / n
+        for cx, cy in CYLINDERS:  # push away from nearby cylinders
+            dx, dy = x - cx, y - cy
+            d = math.hypot(dx, dy)
+            if d < 0.6:
+                ax, ay = ax + 0.5 * (0.6 - d) / 0.3 * dx / d, ay + 0.5 * (0.6 - d) / 0.3 * dy / d
+        err = math.atan2(ay, ax) - yaw
+        err = (err + math.pi) % (2 * math.pi) - math.pi
+        w = max(-1.5, min(1.5, gain * err + weave * math.sin(0.9 * k) + rng.normal(0, 0.05)))
+        yaw += w * DT
+        v = speed if abs(err) < 1.2 else speed / 7.5
+        x += v * DT * math.cos(yaw)
+        y += v * DT * math.sin(yaw)
+        pts.append((x, y))
+        if math.hypot(goal[0] - x, goal[1] - y) < 0.2:
+            return np.array(pts), "goal"
+        if abs(x) > 1.85 - 0.105 or abs(y) > 1.85 - 0.105 or any(
+                math.hypot(x - cx, y - cy) < 0.26 for cx, cy in CYLINDERS):
+            return np.array(pts), "collision"
+    return np.array(pts), "timeout"
+
+
+def write_run(folder, label: str = "d3qn", n_episodes: int = 10, seed: int = 0, gain: float = 2.0,
+              weave: float = 0.0, goal_list=None, max_steps: int = 300, run_json: bool = True,
+              newline_at_end: bool = True, speed: float = 0.15) -> Path:
+    """Write a stage-2 run folder and return its path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    gl = goal_list if goal_list is not None else goals(n_episodes)
+    lines = ["# episode goal_x goal_y travel_time succeeded outcome"]
+    header = "# robot_x robot_y " + " ".join(f"{lab}_x {lab}_y" for lab in LABELS) + " t"
+    obs = " ".join(f"{cx:.3f} {cy:.3f}" for cx, cy in CYLINDERS)
+    t0 = 0.0
+    for ep, goal in enumerate(gl):
+        pts, outcome = drive(goal, gain, weave, rng, max_steps, speed)
+        ts = t0 + DT * np.arange(len(pts))
+        body = "\n".join(f"{px:.4f} {py:.4f} {obs} {t:.3f}" for (px, py), t in zip(pts, ts))
+        (folder / f"{ep}.txt").write_text(header + "\n" + body + ("\n" if newline_at_end else ""))
+        lines.append(f"{ep} {goal[0]:.3f} {goal[1]:.3f} {ts[-1] - ts[0]:.3f} {outcome == 'goal'} {outcome}")
+        t0 = float(ts[-1]) + 0.6
+    (folder / "episodes.txt").write_text("\n".join(lines) + ("\n" if newline_at_end else ""))
+    if run_json:
+        info = {"format": "tb3_run/1", "label": label,
+                "model": {"path": f"save_model/{label}.pt", "sha256": "0" * 64, "algorithm": label},
+                "stage": 2, "goals": {"path": "goals.txt", "sha256": "0" * 64, "count": len(gl)},
+                "settings": {"max_steps": max_steps, "reset_each_episode": False, "lockstep": True,
+                             "real_time_factor": 0.0, "seed": seed, "lidar_beams": 24},
+                "software": {"python": "3.11", "torch": None, "pybullet": None, "rospy": None, "project": "test"},
+                "started": "2024-01-01T00:00:00Z", "finished": "2024-01-01T00:10:00Z",
+                "obstacles": list(LABELS), "world": stage2_geometry(), "command": "evalfixtures"}
+        (folder / "run.json").write_text(json.dumps(info, indent=1))
+    return folder
+
+
+def two_runs(root, n_episodes: int = 10, **kw) -> tuple[Path, Path]:
+    """A straight-driving 'd3qn' and a weaving 'd2qn' on the same goals (`kw` goes to write_run)."""
+    root = Path(root)
+    a = write_run(root / "d3qn", "d3qn", n_episodes, seed=1, gain=2.0, weave=0.1, **kw)
+    b = write_run(root / "d2qn", "d2qn", n_episodes, seed=2, gain=1.2, weave=0.8, **kw)
+    return a, b

@@ -1,0 +1,71 @@
+"""Headless report from two small runs, in-process and as the `tb3_eval_gui --report` command."""
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+os.environ["QT_QPA_PLATFORM"] = "offscreen"
+
+import pytest  # noqa: E402
+
+import evalfixtures as fx  # noqa: E402
+from tb3_eval_gui import report  # noqa: E402
+
+NODE = Path(__file__).resolve().parents[1] / "src" / "tb3_eval_gui" / "nodes" / "tb3_eval_gui"
+
+
+def png_size(path):
+    data = Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+def test_report_files(tmp_path):
+    a, b = fx.two_runs(tmp_path, 12)
+    out = tmp_path / "report"
+    files = report.write_report(out, [a, b], episodes=[0, 1, 2])
+    names = {f.name for f in files}
+    assert {"summary.csv", "summary.md", "episodes.csv", "paths.png", "distributions.png", "paired.csv"} <= names
+    rows = list(csv.DictReader(open(out / "summary.csv")))
+    sr = {r["model"]: float(r["value"]) for r in rows if r["quantity"] == "success_rate"}
+    assert set(sr) == {"d3qn", "d2qn"} and all(0 <= v <= 1 for v in sr.values())
+    pl = [r for r in rows if r["quantity"] == "path_length"]
+    assert len(pl) == 2 and all(float(r["ci_low"]) <= float(r["mean"]) <= float(r["ci_high"]) for r in pl)
+    md = (out / "summary.md").read_text()
+    for text in ("## Statistics per model", "## Paired comparison", "## In plain words", "d3qn vs d2qn",
+                 "Wilcoxon", "path curvature"):
+        assert text in md
+    assert "d3qn is better" in md  # the straight driver turns less
+    w, h = png_size(out / "paths.png")
+    assert w >= 3 * 400 and h >= 400
+    w, h = png_size(out / "distributions.png")
+    assert w >= 1000 and h >= 600
+    assert len(list(csv.reader(open(out / "episodes.csv")))) == 1 + 24
+
+
+def test_parse_episodes():
+    assert report.parse_episodes("0,1, 5-7") == [0, 1, 5, 6, 7]
+    assert report.parse_episodes(None) is None
+    with pytest.raises(ValueError, match="--episodes"):
+        report.parse_episodes("a")
+
+
+def test_report_command_with_bad_input(tmp_path):
+    a, b = fx.two_runs(tmp_path, 5)
+    g = fx.goals(7)
+    c = fx.write_run(tmp_path / "other", "other", goal_list=g[2:7], seed=5)
+    (tmp_path / "notarun").mkdir()
+    env = dict(os.environ, PYTHONPATH=":".join(p for p in sys.path if p), QT_QPA_PLATFORM="offscreen")
+    env["PATH"] = f"{Path(sys.executable).parent}:{env.get('PATH', '')}"
+    r = subprocess.run([str(NODE), "--report", str(tmp_path / "rep"), str(a), str(b), str(c),
+                        str(tmp_path / "notarun"), "--episodes", "0-1"],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "not a run folder" in r.stderr and "goal sets differ" in r.stderr
+    assert (tmp_path / "rep" / "summary.md").exists()
+    md = (tmp_path / "rep" / "summary.md").read_text()
+    assert "d3qn vs other" in md and "common goals" in md
+    r = subprocess.run([str(NODE), "--report", str(tmp_path / "rep2"), str(tmp_path / "notarun")],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 2 and "no run could be opened" in r.stderr
