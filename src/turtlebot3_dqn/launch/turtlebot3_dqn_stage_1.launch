@@ -1,0 +1,21 @@
+<launch>
+  <!-- Training node of stage 1 (start the simulator first: roslaunch tb3_sim_bullet turtlebot3_stage_1.launch) -->
+  <arg name="stage" default="1"/>
+  <arg name="algorithm" default="dqn"/>     <!-- dqn | d2qn | d3qn -->
+  <arg name="episodes" default="3000"/>
+  <arg name="seed" default="0"/>
+  <arg name="save_dir" default=""/>         <!-- default: $ROS_HOME/turtlebot3_dqn/stage_1_<algorithm> -->
+  <arg name="save_every" default="10"/>
+  <arg name="resume" default=""/>           <!-- a checkpoint .pt to continue from -->
+  <arg name="stop_at_success" default="-1"/>
+  <param name="stage_number" value="$(arg stage)"/>
+  <node pkg="turtlebot3_dqn" type="turtlebot3_dqn_stage_1" name="turtlebot3_dqn_stage_1" output="screen" required="true">
+    <param name="algorithm" value="$(arg algorithm)"/>
+    <param name="episodes" value="$(arg episodes)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="save_dir" value="$(arg save_dir)"/>
+    <param name="save_every" value="$(arg save_every)"/>
+    <param name="resume" value="$(arg resume)"/>
+    <param name="stop_at_success" value="$(arg stop_at_success)"/>
+  </node>
+</launch>

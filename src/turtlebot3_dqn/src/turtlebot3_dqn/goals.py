@@ -1,0 +1,174 @@
+"""Goal positions: the reference respawnGoal samplers (reference section 5), a goals-file parser and generator.
+
+Samplers share one interface: `initial()` gives the first goal (no sampling), `next()` a new one.
+They draw from a seeded `numpy.random.Generator`, so a seed fixes the whole goal sequence (the reference used
+the unseeded `random` module).
+
+Run `python -m turtlebot3_dqn.goals --count 99 --seed 0 --stage 1` to print a goals file.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .stages import FIRST_GOAL, get_stage
+
+# Stages 1-3: centres of the axis-aligned exclusion squares (|dx| <= 0.4 and |dy| <= 0.4), the four cylinders'
+# initial positions and the spawn point; applied in stage 1 too, as in the reference (quirk 15).
+GRID_EXCLUSIONS = ((0.6, 0.6), (0.6, -0.6), (-0.6, 0.6), (-0.6, -0.6), (0.0, 0.0))
+GRID_EXCLUSION_HALF = 0.4
+GRID_STEPS = (-12, 13)  # x, y = k / 10 for k in -12..12
+LAST_GOAL_MIN_SHIFT = 1.0  # the new goal must differ from the last by >= 1 m in x or in y
+
+# Stage 4: the fixed list, drawn by index (reference section 5).
+STAGE4_GOALS = ((0.6, 0.0), (1.9, -0.5), (0.5, -1.9), (0.2, 1.5), (-0.8, -0.9), (-1.0, 1.0), (-1.9, 1.1),
+                (0.5, -1.5), (2.0, 1.5), (0.5, 1.8), (0.0, -1.0), (-0.1, 1.6), (-2.0, -0.8))
+
+
+def _rng(seed_or_rng) -> np.random.Generator:
+    if isinstance(seed_or_rng, np.random.Generator):
+        return seed_or_rng
+    return np.random.default_rng(seed_or_rng)
+
+
+def grid_goal_allowed(x: float, y: float, last: tuple[float, float]) -> bool:
+    """The stage 1-3 acceptance test, with the reference's float arithmetic (limits inclusive)."""
+    for cx, cy in GRID_EXCLUSIONS:
+        if abs(x - cx) <= GRID_EXCLUSION_HALF and abs(y - cy) <= GRID_EXCLUSION_HALF:
+            return False
+    return not (abs(x - last[0]) < LAST_GOAL_MIN_SHIFT and abs(y - last[1]) < LAST_GOAL_MIN_SHIFT)
+
+
+class GridGoals:
+    """Stages 1-3: x, y drawn independently from {-1.2, -1.1, ..., 1.2} until `grid_goal_allowed`."""
+
+    def __init__(self, seed=0):
+        self.rng = _rng(seed)
+        self.last = FIRST_GOAL
+
+    def initial(self) -> tuple[float, float]:
+        self.last = FIRST_GOAL
+        return FIRST_GOAL
+
+    def next(self) -> tuple[float, float]:
+        while True:
+            x = int(self.rng.integers(*GRID_STEPS)) / 10.0
+            y = int(self.rng.integers(*GRID_STEPS)) / 10.0
+            if grid_goal_allowed(x, y, self.last):
+                self.last = (x, y)
+                return x, y
+
+
+class ListGoals:
+    """Stage 4: a uniform index into STAGE4_GOALS, redrawn while it equals the previous index (starts at 0)."""
+
+    def __init__(self, seed=0, goals=STAGE4_GOALS):
+        self.rng = _rng(seed)
+        self.goals = tuple(goals)
+        self.last_index = 0
+
+    def initial(self) -> tuple[float, float]:
+        self.last_index = 0
+        return FIRST_GOAL
+
+    def next(self) -> tuple[float, float]:
+        while True:
+            index = int(self.rng.integers(0, len(self.goals)))
+            if index != self.last_index:
+                self.last_index = index
+                return self.goals[index]
+
+
+class GoalSequence:
+    """Goals from a list (e.g. goals.txt) in order: initial() is the first, next() the following ones."""
+
+    def __init__(self, goals):
+        self.goals = [tuple(map(float, g)) for g in goals]
+        if not self.goals:
+            raise ValueError("GoalSequence needs at least one goal")
+        self.index = 0
+
+    def initial(self) -> tuple[float, float]:
+        self.index = 0
+        return self.goals[0]
+
+    def next(self) -> tuple[float, float]:
+        self.index += 1
+        if self.index >= len(self.goals):
+            raise IndexError(f"all {len(self.goals)} goals used")
+        return self.goals[self.index]
+
+
+def make_sampler(stage, seed=0):
+    """The reference sampler of a stage (number or `stages.Stage`), seeded."""
+    stage = stage if hasattr(stage, "respawn") else get_stage(stage)
+    return ListGoals(seed) if stage.respawn == "list" else GridGoals(seed)
+
+
+class GoalsFileError(ValueError):
+    pass
+
+
+def load_goals(path) -> list[tuple[float, float]]:
+    """Parse a goals file: `x y` a line (whitespace separated), `#` starts a comment, blank lines skipped."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise GoalsFileError(f"{path}: cannot read goals file: {exc.strerror or exc}") from None
+    goals = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        content = line.split("#", 1)[0].strip()
+        if not content:
+            continue
+        fields = content.split()
+        try:
+            if len(fields) != 2:
+                raise ValueError
+            x, y = float(fields[0]), float(fields[1])
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise ValueError
+        except ValueError:
+            raise GoalsFileError(f"{path}:{lineno}: expected two finite numbers 'x y', got {line.strip()!r}") from None
+        goals.append((x, y))
+    if not goals:
+        raise GoalsFileError(f"{path}: no goals in file")
+    return goals
+
+
+def generate_goals(n: int, seed: int = 0, world="stage_1") -> list[tuple[float, float]]:
+    """n goals from the stage's reference sampler seeded with `seed`, each a `next()` after the first goal (0.6, 0).
+
+    `world` is a stage number, a `Stage`, or a world name `stage_N`."""
+    if isinstance(world, str) and world.startswith("stage_"):
+        world = world[len("stage_"):]
+    sampler = make_sampler(world, seed)
+    sampler.initial()
+    return [sampler.next() for _ in range(int(n))]
+
+
+def format_goals(goals, header: str = "") -> str:
+    lines = [f"# {h}" for h in header.splitlines()] + ["# x y"]
+    lines += [f"{x:.3f} {y:.3f}" for x, y in goals]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description="Print goals drawn by the reference respawn sampler of a stage.")
+    parser.add_argument("--count", type=int, default=99)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--stage", type=int, default=1)
+    args = parser.parse_args(argv)
+    goals = generate_goals(args.count, args.seed, args.stage)
+    command = "python -m turtlebot3_dqn.goals " + " ".join(sys.argv[1:] if argv is None else argv)
+    sys.stdout.write(format_goals(goals, f"{args.count} goals, reference stage-{args.stage} sampler, seed {args.seed}\n"
+                                         f"made by: {command.strip()}"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,157 @@
+"""The ROS nodes' bodies (the scripts in nodes/ call these): training nodes and obstacle movers.
+
+Training node `turtlebot3_dqn_stage_N`, private params (defaults):
+    ~algorithm (dqn)  ~episodes (3000)  ~seed (0)  ~save_dir ($ROS_HOME/turtlebot3_dqn/stage_N_<algorithm>)
+    ~save_every (10)  ~resume ("")  ~stop_at_success (-1 = off)  ~scan_timeout (10 s)
+publishes `result` [score, max Q] per episode and `get_action` [action, score, reward] per step (reference 3.1).
+
+Movers `moving_obstacle`, `combination_obstacle_1`, `combination_obstacle_2` drive the obstacles through the
+/gazebo/set_model_state topic at 10 ticks per second of ROS time (sim time under use_sim_time), from the latest
+/gazebo/model_states of a persistent subscriber (the reference slept 0.1 s of wall time per tick).
+`moving_obstacle` sends its pose + 0.5 rad/s twist only while the group is not already turning at that rate
+(after start or a reset; under friction in Gazebo whenever it slowed down): re-sending the pose read from a
+model_states message every tick, as the reference did, sets the group back by the message latency each time.
+"""
+from __future__ import annotations
+
+import os
+import shlex
+import sys
+import threading
+
+import rospy
+from gazebo_msgs.msg import ModelState, ModelStates
+from std_msgs.msg import Float32MultiArray
+
+from .movers import ROTATION_RATE, TICK_SECONDS, mover_for
+
+
+def _training_command(stage: int, params: dict) -> str:
+    args = " ".join(f"_{k}:={shlex.quote(str(v))}" for k, v in params.items())
+    return f"rosrun turtlebot3_dqn turtlebot3_dqn_stage_{stage} {args}".strip()
+
+
+def train_node(stage: int) -> int:
+    import torch
+    torch.set_num_threads(1)
+    from .checkpoint import CheckpointError
+    from .environment import Env, SimulatorTimeout
+    from .respawnGoal import RespawnError
+    from .train_loop import TrainConfig, make_agent, train
+
+    rospy.init_node(f"turtlebot3_dqn_stage_{stage}")
+    algorithm = rospy.get_param("~algorithm", "dqn")
+    default_dir = os.path.join(os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
+                               f"stage_{stage}_{algorithm}")
+    params = {
+        "algorithm": algorithm,
+        "episodes": int(rospy.get_param("~episodes", 3000)),
+        "seed": int(rospy.get_param("~seed", 0)),
+        "save_dir": rospy.get_param("~save_dir", "") or default_dir,
+        "save_every": int(rospy.get_param("~save_every", 10)),
+        "resume": rospy.get_param("~resume", "") or "",
+        "stop_at_success": float(rospy.get_param("~stop_at_success", -1.0)),
+    }
+    scan_timeout = float(rospy.get_param("~scan_timeout", 10.0))
+    cfg = TrainConfig(stage=stage, algorithm=params["algorithm"], episodes=params["episodes"], seed=params["seed"],
+                      save_dir=params["save_dir"], save_every=params["save_every"], resume=params["resume"] or None,
+                      stop_at_success=params["stop_at_success"] if params["stop_at_success"] >= 0 else None,
+                      command=_training_command(stage, params))
+    pub_result = rospy.Publisher("result", Float32MultiArray, queue_size=5)
+    pub_get_action = rospy.Publisher("get_action", Float32MultiArray, queue_size=5)
+
+    def on_step(action, score, reward):
+        pub_get_action.publish(Float32MultiArray(data=[float(action), float(score), float(reward)]))
+
+    def on_episode(score, max_q):
+        pub_result.publish(Float32MultiArray(data=[float(score), float(max_q)]))
+
+    try:
+        agent, first = make_agent(cfg)
+        env = Env(stage=stage, seed=cfg.seed, scan_timeout=scan_timeout)
+        rospy.loginfo("training %s on stage %d, episodes %d..%d, save dir %s", cfg.algorithm, stage, first,
+                      cfg.episodes, cfg.save_dir)
+        result = train(env, agent, cfg, first, log=rospy.loginfo, on_step=on_step, on_episode=on_episode,
+                       should_stop=rospy.is_shutdown)
+    except (CheckpointError, ValueError, SimulatorTimeout, RespawnError) as exc:
+        rospy.logfatal("%s", exc)
+        return 1
+    rospy.loginfo("%s: episodes %d..%d, log %s", result.stopped, result.first_episode, result.last_episode,
+                  result.csv_path)
+    return 0
+
+
+class _LatestStates:
+    """Persistent /gazebo/model_states subscriber keeping the newest message."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self.msg = None
+        self.sub = rospy.Subscriber("gazebo/model_states", ModelStates, self._cb, queue_size=1)
+
+    def _cb(self, msg):
+        with self._lock:
+            self.msg = msg
+
+    def _entry(self, name, field):
+        with self._lock:
+            msg = self.msg
+        if msg is None or name not in msg.name:
+            return None
+        return getattr(msg, field)[msg.name.index(name)]
+
+    def pose_of(self, name):
+        return self._entry(name, "pose")
+
+    def twist_of(self, name):
+        return self._entry(name, "twist")
+
+
+def _run_ticks(node_name: str, tick) -> int:
+    rospy.init_node(node_name)
+    rate = rospy.Rate(1.0 / TICK_SECONDS)  # ROS time: sim time under use_sim_time
+    states = _LatestStates()
+    pub = rospy.Publisher("gazebo/set_model_state", ModelState, queue_size=1)
+    while not rospy.is_shutdown():
+        tick(states, pub)
+        try:
+            rate.sleep()
+        except rospy.ROSTimeMovedBackwardsException:  # reset_simulation sets sim time back to 0
+            continue
+        except rospy.ROSInterruptException:
+            break
+    return 0
+
+
+def moving_obstacle() -> int:
+    """Stage 3: keep the cylinder group `obstacle` turning at 0.5 rad/s about the origin."""
+    def tick(states, pub):
+        pose, twist = states.pose_of("obstacle"), states.twist_of("obstacle")
+        if pose is None:
+            return
+        if abs(twist.angular.z - ROTATION_RATE) < 0.01:
+            return  # already turning: re-sending a (latency-old) pose would pull the group back every tick
+        msg = ModelState(model_name="obstacle", pose=pose)
+        msg.twist.angular.z = ROTATION_RATE
+        pub.publish(msg)
+    return _run_ticks("moving_obstacle", tick)
+
+
+def combination_obstacle(model_name: str) -> int:
+    """Stage 4: the waypoint loop of `obstacle_1` or `obstacle_2` (movers.MOVERS)."""
+    mover = mover_for(model_name)
+
+    def tick(states, pub):
+        pose = states.pose_of(model_name)
+        if pose is None:
+            return
+        x, y = mover.step(pose.position.x, pose.position.y)
+        msg = ModelState(model_name=model_name, pose=pose)
+        msg.pose.position.x, msg.pose.position.y = x, y
+        pub.publish(msg)
+    return _run_ticks("combination_" + model_name, tick)
+
+
+def run(fn, *args) -> None:
+    """Entry point for the scripts in nodes/."""
+    sys.exit(fn(*args))

@@ -1,0 +1,203 @@
+"""The training episode loop of the reference nodes (reference 6.3), shared by the ROS nodes and `train.py`.
+
+    agent, start = make_agent(cfg)                 # fresh, or resumed from cfg.resume (weights, epsilon, episode)
+    result = train(env, agent, cfg, start)         # env: env_core.Env over any backend
+
+Per episode: reset; per step: epsilon-greedy action, env.step, remember, one minibatch update, the timeout test of
+the stage (t >= 500, stage 2: t > 500), global_step += 1 except on the last step; at the end: target copy and
+epsilon decay, one CSV row, one progress line, a checkpoint every `save_every` episodes and after the last one.
+
+Files in `save_dir`: `training.csv` (columns CSV_COLUMNS), `stage_<N>_<episode>.{pt,json}` and
+`stage_<N>_latest.{pt,json}` (see checkpoint.py). Episodes are numbered from 1; a resumed run continues at the
+checkpoint's episode + 1 and keeps the CSV rows before it.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .agent import Agent, AgentConfig, check_algorithm
+from .checkpoint import CheckpointError, check_writable, load_checkpoint, save_checkpoint
+from .env_core import Shutdown
+from .stages import get_stage
+
+CSV_NAME = "training.csv"
+CSV_COLUMNS = ("episode", "score", "max_q", "epsilon", "steps", "goals", "outcome", "sim_seconds", "wall_seconds")
+EPISODE_STEP_CAP = 6000  # reference episode_step; the 500-step timeout always comes first
+
+
+@dataclass
+class TrainConfig:
+    stage: int
+    algorithm: str = "d3qn"
+    episodes: int = 3000  # last episode number
+    seed: int = 0
+    save_dir: str = "save_model"
+    save_every: int = 10
+    resume: str | None = None
+    stop_at_success: float | None = None  # stop when the goal rate over the last `success_window` episodes >= this
+    success_window: int = 100
+    command: str = ""  # recorded in every checkpoint
+    agent: AgentConfig = field(default_factory=AgentConfig)
+
+
+@dataclass
+class TrainResult:
+    first_episode: int
+    last_episode: int
+    checkpoints: list
+    csv_path: Path
+    stopped: str  # "done", "success", "interrupted"
+    global_step: int
+    wall_seconds: float
+    env_steps: int
+
+
+def checkpoint_name(save_dir, stage: int, episode) -> Path:
+    return Path(save_dir) / f"stage_{stage}_{episode}"
+
+
+def make_agent(cfg: TrainConfig):
+    """(agent, first_episode): a fresh agent, or the one in cfg.resume with its weights, epsilon and global_step."""
+    check_algorithm(cfg.algorithm)
+    stage = get_stage(cfg.stage)
+    if cfg.resume:
+        agent, meta = load_checkpoint(cfg.resume, stage=stage.number, algorithm=cfg.algorithm, seed=cfg.seed,
+                                      config=cfg.agent)
+        first = int(meta["episode"]) + 1
+        agent.rng = np.random.default_rng([cfg.seed, first])  # not the stream episode 1 already used
+        return agent, first
+    return Agent(stage.state_size, 5, cfg.algorithm, seed=cfg.seed, config=cfg.agent), 1
+
+
+def success_rate(window) -> float:
+    """Goals per goal attempt over (goals, ended_without_goal) episode records: every goal is a success and every
+    episode end (collision or timeout) a failed attempt."""
+    goals = sum(g for g, _ in window)
+    attempts = goals + sum(f for _, f in window)
+    return goals / attempts if attempts else 0.0
+
+
+def _open_csv(path: Path, first_episode: int):
+    """Open the CSV log for appending; rows of episodes >= first_episode (left by a run that went on) are dropped."""
+    kept = []
+    if first_episode > 1 and path.exists():
+        with open(path, newline="") as f:
+            for row in csv.DictReader(f):
+                try:
+                    if int(row["episode"]) < first_episode:
+                        kept.append(row)
+                except (KeyError, ValueError):
+                    continue
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, CSV_COLUMNS, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(kept)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(buf.getvalue())
+    os.replace(tmp, path)
+    f = open(path, "a", newline="")
+    return f, csv.DictWriter(f, CSV_COLUMNS, lineterminator="\n")
+
+
+def run_episode(env, agent: Agent, stage, on_step=None):
+    """One training episode; returns a dict with score, max_q, steps, goals, outcome, sim_seconds."""
+    state = env.reset()
+    score, max_qs, outcome, steps = 0.0, [], "timeout", 0
+    for t in range(EPISODE_STEP_CAP):
+        action = agent.act(state)
+        max_qs.append(float(np.max(agent.q_value)))
+        next_state, reward, done = env.step(action)
+        agent.remember(state, action, reward, next_state, done)
+        agent.train_step()
+        score += reward
+        state = next_state
+        steps = t + 1
+        if on_step:
+            on_step(action, score, reward)
+        if done:
+            outcome = "collision"
+            break
+        if stage.is_timeout(t):
+            break
+        agent.global_step += 1
+    return {"score": score, "max_q": float(np.mean(max_qs)), "steps": steps, "goals": env.goals_reached,
+            "outcome": outcome, "sim_seconds": env.stamp}
+
+
+def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print, on_step=None, on_episode=None,
+          should_stop=None) -> TrainResult:
+    """Run episodes first_episode..cfg.episodes; see the module docstring. Ctrl-C saves the last finished episode.
+
+    on_step(action, score, reward) and on_episode(score, max_q) are the ROS node's `get_action` / `result`."""
+    stage = get_stage(cfg.stage)
+    if agent.state_size != stage.state_size:
+        raise CheckpointError(f"agent state size {agent.state_size} does not match stage {stage.number} "
+                              f"({stage.state_size})")
+    save_dir = check_writable(cfg.save_dir)
+    csv_path = save_dir / CSV_NAME
+    csv_file, writer = _open_csv(csv_path, first_episode)
+    window = deque(maxlen=cfg.success_window)
+    checkpoints, stopped, episode_done = [], "done", first_episode - 1
+    t_start, env_steps = time.monotonic(), 0
+
+    def save(episode):
+        for name in (episode, "latest"):
+            path = save_checkpoint(agent, checkpoint_name(save_dir, stage.number, name), stage.number, episode,
+                                   cfg.command)
+        checkpoints.append(checkpoint_name(save_dir, stage.number, episode))
+        return path
+
+    try:
+        for e in range(first_episode, cfg.episodes + 1):
+            if should_stop and should_stop():
+                stopped = "interrupted"
+                break
+            t0 = time.monotonic()
+            epsilon = agent.epsilon
+            row = run_episode(env, agent, stage, on_step)
+            agent.end_episode()
+            wall = time.monotonic() - t0
+            env_steps += row["steps"]
+            episode_done = e
+            row.update(episode=e, epsilon=round(epsilon, 6), wall_seconds=round(wall, 3),
+                       score=round(row["score"], 4), max_q=round(row["max_q"], 4),
+                       sim_seconds=round(row["sim_seconds"], 3))
+            writer.writerow(row)
+            csv_file.flush()
+            window.append((row["goals"], 1))
+            rate = success_rate(window)
+            if on_episode:
+                on_episode(row["score"], row["max_q"])
+            log(f"ep {e}/{cfg.episodes} score {row['score']:.2f} max_q {row['max_q']:.2f} goals {row['goals']} "
+                f"{row['outcome']} steps {row['steps']} eps {epsilon:.3f} sim {row['sim_seconds']:.1f}s "
+                f"wall {wall:.1f}s ({row['steps'] / max(wall, 1e-9):.0f} steps/s) goal_rate {rate:.2f} "
+                f"memory {len(agent.memory)} global_step {agent.global_step}")
+            if cfg.save_every and e % cfg.save_every == 0:
+                save(e)
+            if (cfg.stop_at_success is not None and len(window) == window.maxlen
+                    and rate >= cfg.stop_at_success):
+                log(f"goal rate {rate:.3f} over the last {len(window)} episodes >= {cfg.stop_at_success}; stopping")
+                stopped = "success"
+                break
+    except (KeyboardInterrupt, Shutdown):
+        stopped = "interrupted"
+        log(f"interrupted during episode {episode_done + 1}; saving episode {episode_done}")
+    finally:
+        csv_file.close()
+    if episode_done >= first_episode and (not checkpoints or checkpoints[-1] != checkpoint_name(
+            save_dir, stage.number, episode_done)):
+        save(episode_done)
+    if checkpoints:
+        log(f"checkpoint {checkpoints[-1]}.pt")
+    return TrainResult(first_episode, episode_done, checkpoints, csv_path, stopped, agent.global_step,
+                       time.monotonic() - t_start, env_steps)

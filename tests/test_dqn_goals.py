@@ -1,0 +1,95 @@
+"""Goal samplers (reference respawnGoal), the goals-file parser and the seeded generator."""
+import pytest
+
+from turtlebot3_dqn import goals
+
+
+def grid_points():
+    return [(x / 10, y / 10) for x in range(-12, 13) for y in range(-12, 13)]
+
+
+def test_grid_exclusions_leave_256_points():
+    far = (100.0, 100.0)  # no last-goal constraint
+    allowed = [p for p in grid_points() if goals.grid_goal_allowed(*p, far)]
+    assert len(allowed) == 256
+    # inclusive limits: x = 0.2 and x = 1.0 are excluded around cx = 0.6 (for y near 0.6)
+    assert not goals.grid_goal_allowed(0.2, 0.6, far) and not goals.grid_goal_allowed(1.0, 0.6, far)
+    assert goals.grid_goal_allowed(1.1, 0.6, far)
+    assert not goals.grid_goal_allowed(0.4, 0.0, far) and goals.grid_goal_allowed(0.5, 0.0, far)
+
+
+def test_grid_sampler_rules_and_seed():
+    s = goals.GridGoals(7)
+    assert s.initial() == (0.6, 0.0)
+    last = (0.6, 0.0)
+    seq = []
+    for _ in range(300):
+        g = s.next()
+        assert g in grid_points()
+        assert goals.grid_goal_allowed(*g, (1e9, 1e9))
+        assert abs(g[0] - last[0]) >= 1 or abs(g[1] - last[1]) >= 1
+        last = g
+        seq.append(g)
+    s2 = goals.GridGoals(7)
+    s2.initial()
+    assert [s2.next() for _ in range(300)] == seq
+    s3 = goals.GridGoals(8)
+    s3.initial()
+    assert [s3.next() for _ in range(300)] != seq
+
+
+def test_stage4_list_sampler_never_repeats_index():
+    s = goals.ListGoals(1)
+    assert s.initial() == (0.6, 0.0)
+    prev = 0
+    for _ in range(300):
+        g = s.next()
+        idx = goals.STAGE4_GOALS.index(g)
+        assert idx != prev
+        prev = idx
+    assert len(goals.STAGE4_GOALS) == 13
+
+
+def test_make_sampler_by_stage():
+    assert isinstance(goals.make_sampler(1), goals.GridGoals)
+    assert isinstance(goals.make_sampler(3), goals.GridGoals)
+    assert isinstance(goals.make_sampler(4), goals.ListGoals)
+
+
+def test_load_goals(tmp_path):
+    f = tmp_path / "goals.txt"
+    f.write_text("# x y\n0.5 -1.2\n\n  1.0\t0.3   # comment\n-0.7 0\n")
+    assert goals.load_goals(f) == [(0.5, -1.2), (1.0, 0.3), (-0.7, 0.0)]
+
+
+@pytest.mark.parametrize("line", ["0.5", "0.5 1 2", "a b", "nan 1", "1 inf"])
+def test_load_goals_error_names_file_and_line(tmp_path, line):
+    f = tmp_path / "goals.txt"
+    f.write_text(f"# header\n0.1 0.2\n{line}\n")
+    with pytest.raises(goals.GoalsFileError, match=r"goals\.txt:3: "):
+        goals.load_goals(f)
+
+
+def test_load_goals_missing_and_empty(tmp_path):
+    with pytest.raises(goals.GoalsFileError, match="cannot read"):
+        goals.load_goals(tmp_path / "nope.txt")
+    (tmp_path / "empty.txt").write_text("# nothing\n")
+    with pytest.raises(goals.GoalsFileError, match="no goals"):
+        goals.load_goals(tmp_path / "empty.txt")
+
+
+def test_generate_goals_seeded_and_parseable(tmp_path):
+    a = goals.generate_goals(99, seed=0, world="stage_1")
+    assert len(a) == 99 and a == goals.generate_goals(99, 0, "stage_1")
+    assert a != goals.generate_goals(99, 1, "stage_1")
+    f = tmp_path / "g.txt"
+    f.write_text(goals.format_goals(a, "test"))
+    assert goals.load_goals(f) == a
+    assert all(g in goals.STAGE4_GOALS for g in goals.generate_goals(20, 0, 4))
+
+
+def test_goal_sequence():
+    s = goals.GoalSequence([(1, 2), (3, 4)])
+    assert s.initial() == (1.0, 2.0) and s.next() == (3.0, 4.0)
+    with pytest.raises(IndexError):
+        s.next()

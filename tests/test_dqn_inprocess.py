@@ -1,0 +1,191 @@
+"""The reference Env through the in-process simulator (no ROS): reset, step, collision, goal respawn, timeout;
+and short training runs of train.py that write checkpoints and the CSV, and resume."""
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from turtlebot3_dqn import train as train_cli
+from turtlebot3_dqn.agent import Agent
+from turtlebot3_dqn.inprocess import make_env
+from turtlebot3_dqn.stages import get_stage
+from turtlebot3_dqn.train_loop import CSV_COLUMNS, run_episode
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture
+def env1():
+    env = make_env(1, seed=0)
+    yield env
+    env.backend.close()
+
+
+def test_reset_state(env1):
+    s = env1.reset()
+    assert s.shape == (26,)
+    assert env1.getGoal() == (0.6, 0.0) and env1.goal_distance == 0.6
+    assert env1.position == (0.0, 0.0) and env1.stamp == 0.0
+    assert s[-2:].tolist() == [0.0, 0.6]
+    # arena walls 1.85 from the centre, lidar 3.2 cm behind: forward beam ~1.88, noise 0.01
+    assert s[0] == pytest.approx(1.882, abs=0.05) and s[12] == pytest.approx(1.818, abs=0.05)
+    assert env1.backend.sim.has_model("goal")
+
+
+def test_step_moves_one_scan_period(env1):
+    env1.reset()
+    s, r, done = env1.step(2)
+    assert not done and env1.stamp == pytest.approx(0.2)
+    assert env1.position[0] == pytest.approx(0.15 * 0.2, abs=1e-3) and abs(env1.position[1]) < 1e-9
+    assert s[-1] == 0.57 and s[-2] == 0.0
+    assert r == pytest.approx(5.0 * 2 ** (0.57 / 0.6))
+    s, r, done = env1.step(0)   # left turn: heading to the goal becomes negative (goal to the right)
+    assert env1.yaw == pytest.approx(1.5 * 0.2, abs=1e-6) and s[-2] < 0
+
+
+def test_goal_respawns_and_episode_continues_then_collision_ends_it(env1):
+    env1.reset()
+    events = []
+    for t in range(200):
+        s, r, done = env1.step(2)   # straight ahead along +x: over the first goal (0.6, 0), into the wall
+        if env1.last_event:
+            events.append((t, env1.last_event, r, done))
+        if done:
+            break
+    assert [e[1] for e in events] == ["goal", "collision"]
+    t_goal, _, r_goal, done_goal = events[0]
+    assert r_goal == 200.0 and not done_goal
+    assert env1.getGoal() != (0.6, 0.0)
+    assert env1.goals_reached == 1
+    t_col, _, r_col, done_col = events[1]
+    assert r_col == -200.0 and done_col and t_col > t_goal
+    assert 1.6 < env1.position[0] < 1.85   # the robot's front is at the wall (inner face 1.85)
+    # reset: robot back at the spawn, the goal stays where it was respawned
+    goal = env1.getGoal()
+    s = env1.reset()
+    assert env1.position == (0.0, 0.0) and env1.getGoal() == goal and env1.stamp == 0.0
+
+
+class FixedActionAgent(Agent):
+    def __init__(self, action, *a, **kw):
+        super().__init__(*a, **kw)
+        self.fixed = action
+
+    def act(self, state):
+        self.q_value = self.q_values(state)
+        return self.fixed
+
+
+@pytest.mark.parametrize("stage,expected_steps", [(1, 501), (2, 502)])
+def test_timeout_by_stage_rule(stage, expected_steps):
+    env = make_env(stage, seed=0)
+    try:
+        agent = FixedActionAgent(0, get_stage(stage).state_size)   # tight left circle: no goal, no collision
+        row = run_episode(env, agent, get_stage(stage))
+    finally:
+        env.backend.close()
+    assert row["outcome"] == "timeout" and row["steps"] == expected_steps and row["goals"] == 0
+    assert row["sim_seconds"] == pytest.approx(0.2 * expected_steps)
+    assert agent.global_step == expected_steps - 1     # not counted on the last step (reference)
+    assert not agent.memory.dones[:len(agent.memory)].any()   # the timeout step stays non-terminal (quirk 8)
+
+
+def test_same_seed_same_actions_same_run():
+    def run(seed):
+        env = make_env(3, seed=seed)
+        out = [env.reset()]
+        rng = np.random.default_rng(1)
+        for _ in range(60):
+            s, r, d = env.step(int(rng.integers(5)))
+            out.append(np.append(s, [r, d]))
+            if d:
+                out.append(env.reset())
+        env.backend.close()
+        return np.concatenate(out)
+    a, b = run(0), run(0)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, run(1))
+
+
+@pytest.mark.parametrize("stage", [2, 3, 4])
+def test_other_stages_reset_and_step(stage):
+    env = make_env(stage, seed=0)
+    try:
+        s = env.reset()
+        st = get_stage(stage)
+        assert s.shape == (28,) and env.position == st.spawn_pose[:2]
+        assert s[-3] == round(math.hypot(0.6 - st.spawn_pose[0], 0.0), 2)
+        assert s[-2] == round(float(np.min(s[:24])), 2) and s[-1] == float(np.argmin(s[:24]))
+        s2, r, d = env.step(2)
+        assert np.isfinite(r) and s2.shape == (28,)
+    finally:
+        env.backend.close()
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_short_training_run_writes_checkpoints_csv_and_resumes(tmp_path, capsys):
+    save = tmp_path / "run"
+    rc = train_cli.main(["--stage", "1", "--algo", "d3qn", "--seed", "0", "--episodes", "3", "--save-dir", str(save),
+                         "--save-every", "2"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert out.count("ep ") >= 3 and "ep 3/3" in out
+    names = sorted(p.name for p in save.iterdir())
+    assert names == ["stage_1_2.json", "stage_1_2.pt", "stage_1_3.json", "stage_1_3.pt", "stage_1_latest.json",
+                     "stage_1_latest.pt", "training.csv"]
+    rows = read_csv(save / "training.csv")
+    assert tuple(rows[0].keys()) == CSV_COLUMNS
+    assert [int(r["episode"]) for r in rows] == [1, 2, 3]
+    assert all(r["outcome"] in ("collision", "timeout") for r in rows)
+    assert float(rows[0]["epsilon"]) == 1.0 and float(rows[1]["epsilon"]) == pytest.approx(0.99)
+    meta = json.loads((save / "stage_1_3.json").read_text())
+    assert meta["episode"] == 3 and meta["epsilon"] == pytest.approx(0.99 ** 3)
+    assert meta["training_command"].startswith("python -m turtlebot3_dqn.train --stage 1 --algo d3qn")
+    steps = sum(int(r["steps"]) for r in rows)
+    assert meta["global_step"] == steps - 3
+
+    rc = train_cli.main(["--stage", "1", "--algo", "d3qn", "--episodes", "5", "--save-dir", str(save),
+                         "--resume", str(save / "stage_1_latest.pt")])
+    assert rc == 0
+    rows2 = read_csv(save / "training.csv")
+    assert [int(r["episode"]) for r in rows2] == [1, 2, 3, 4, 5]
+    assert rows2[:3] == rows
+    assert float(rows2[3]["epsilon"]) == pytest.approx(0.99 ** 3)
+    meta5 = json.loads((save / "stage_1_5.json").read_text())
+    assert meta5["episode"] == 5 and "--resume" in meta5["training_command"]
+
+
+def test_cli_bad_inputs(tmp_path, capsys):
+    save = tmp_path / "run"
+    assert train_cli.main(["--stage", "2", "--algo", "dqn", "--episodes", "1", "--save-dir", str(save),
+                           "--save-every", "1"]) == 0
+    capsys.readouterr()
+    # a stage-2 checkpoint (28 inputs) on stage 1 (26)
+    assert train_cli.main(["--stage", "1", "--algo", "dqn", "--episodes", "2", "--save-dir", str(tmp_path / "x"),
+                           "--resume", str(save / "stage_2_1.pt")]) == 2
+    assert "does not match stage 1" in capsys.readouterr().err
+    assert train_cli.main(["--stage", "2", "--algo", "dqn", "--episodes", "2", "--save-dir", str(tmp_path / "y"),
+                           "--resume", str(save / "missing.pt")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert train_cli.main(["--stage", "1", "--episodes", "1", "--save-dir", str(blocker / "sub")]) == 2
+    assert "not writable" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train_cli.main(["--stage", "1", "--algo", "a3c", "--save-dir", str(tmp_path)])
+    assert not (tmp_path / "x").exists() or not any((tmp_path / "x").glob("*.pt"))
+
+
+def test_stop_at_success(tmp_path):
+    rc = train_cli.main(["--stage", "1", "--episodes", "50", "--save-dir", str(tmp_path), "--stop-at-success", "0",
+                         "--success-window", "2", "--quiet"])
+    assert rc == 0
+    assert [int(r["episode"]) for r in read_csv(tmp_path / "training.csv")] == [1, 2]
+    assert (tmp_path / "stage_1_2.pt").is_file()
