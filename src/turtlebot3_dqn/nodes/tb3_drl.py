@@ -60,6 +60,8 @@ def main():
         flag = getattr(args, name)
         value = flag if flag is not None else rospy.get_param("~" + name, default)
         opts[name] = _bool(value) if typ is bool else typ(value)
+        if rospy.has_param("~" + name):  # `_name:=value` stays on the parameter server: do not leak into the next run
+            rospy.delete_param("~" + name)
     from turtlebot3_dqn.drl_ros import run_on_ros
     try:
         summary = run_on_ros(opts, log=lambda m: print(m, flush=True), command=" ".join(sys.argv))

@@ -36,7 +36,8 @@ class BagRecorder:
         self._t = 0
         for topic, cls in (("/odom", Odometry), ("/gazebo/model_states", ModelStates), (GOAL_TOPIC, PointStamped),
                            (RESULT_TOPIC, String), (INFO_TOPIC, String)):
-            self.conns[topic] = self.writer.add_connection(topic, cls._type, msgdef=cls._full_text,
+            pkg, name = cls._type.split("/")
+            self.conns[topic] = self.writer.add_connection(topic, f"{pkg}/msg/{name}", msgdef=cls._full_text,
                                                            md5sum=cls._md5sum, callerid="/tb3_drl")
 
     def write(self, topic: str, msg) -> None:

@@ -30,6 +30,8 @@ def parse_args(argv=None):
     p.add_argument("--stop-at-success", type=float, metavar="RATE",
                    help="stop once goals / goal attempts over the last --success-window episodes >= RATE")
     p.add_argument("--success-window", type=int, default=100)
+    p.add_argument("--plateau", type=int, metavar="N",
+                   help="stop when that goal rate has not improved by 0.01 for N episodes (the success plateau)")
     p.add_argument("--lidar-beams", type=int, default=24)
     p.add_argument("--extra-terminal-rows", action="store_true",
                    help="reproduce the reference's extra s'->[r]*5 training rows for terminal samples")
@@ -42,7 +44,7 @@ def main(argv=None) -> int:
     command = "python -m turtlebot3_dqn.train " + shlex.join(sys.argv[1:] if argv is None else list(argv))
     cfg = TrainConfig(stage=args.stage, algorithm=args.algo, episodes=args.episodes, seed=args.seed,
                       save_dir=args.save_dir, save_every=args.save_every, resume=args.resume,
-                      stop_at_success=args.stop_at_success, success_window=args.success_window, command=command,
+                      stop_at_success=args.stop_at_success, success_window=args.success_window, plateau=args.plateau, command=command,
                       agent=AgentConfig(extra_terminal_rows=args.extra_terminal_rows))
     try:
         agent, first = make_agent(cfg)

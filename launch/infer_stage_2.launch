@@ -1,0 +1,34 @@
+<launch>
+  <!-- Drive a trained model to every goal and write a run folder (tb3_drl.py), on stage 2.
+       roslaunch launch/infer_stage_2.launch model:=$(pwd)/src/turtlebot3_dqn/save_model/stage_2_d3qn.pt out:=$(pwd)/runs/s2_d3qn
+       The simulator runs in lockstep (deterministic, fast); real_time:=true runs it at real_time_factor. -->
+  <arg name="model"/>
+  <arg name="out"/>
+  <arg name="goals" default="$(find turtlebot3_dqn)/../../goals.txt"/>
+  <arg name="max_steps" default="500"/>
+  <arg name="reset_each_episode" default="false"/>
+  <arg name="bag" default="false"/>
+  <arg name="overwrite" default="false"/>
+  <arg name="label" default=""/>
+  <arg name="seed" default="0"/>
+  <arg name="real_time" default="false"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="gui" default="false"/>
+  <include file="$(find tb3_sim_bullet)/launch/turtlebot3_stage_2.launch">
+    <arg name="lockstep" value="$(eval not real_time)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="gui" value="$(arg gui)"/>
+  </include>
+  <node pkg="turtlebot3_dqn" type="tb3_drl.py" name="tb3_drl" output="screen" required="true">
+    <param name="model" value="$(arg model)"/>
+    <param name="out" value="$(arg out)"/>
+    <param name="goals" value="$(arg goals)"/>
+    <param name="stage" value="2"/>
+    <param name="max_steps" value="$(arg max_steps)"/>
+    <param name="reset_each_episode" value="$(arg reset_each_episode)"/>
+    <param name="bag" value="$(arg bag)"/>
+    <param name="overwrite" value="$(arg overwrite)"/>
+    <param name="label" value="$(arg label)"/>
+  </node>
+</launch>

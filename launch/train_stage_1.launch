@@ -1,0 +1,33 @@
+<launch>
+  <!-- Train on stage 1: the simulator (lockstep by default) and the training node, with one master.
+       roslaunch launch/train_stage_1.launch algorithm:=d3qn seed:=0 save_dir:=$HOME/tb3/stage_1_d3qn
+       real_time:=true runs the simulator at real_time_factor (Gazebo-like)
+       resume:=PATH.pt continues from a checkpoint (weights, epsilon, episode). -->
+  <arg name="algorithm" default="d3qn"/>
+  <arg name="episodes" default="3000"/>
+  <arg name="seed" default="0"/>
+  <arg name="save_dir" default=""/>
+  <arg name="save_every" default="10"/>
+  <arg name="resume" default=""/>
+  <arg name="real_time" default="false"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="gui" default="false"/>
+  <arg name="graphs" default="false" doc="also open result_graph and action_graph"/>
+  <include file="$(find tb3_sim_bullet)/launch/turtlebot3_stage_1.launch">
+    <arg name="lockstep" value="$(eval not real_time)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="gui" value="$(arg gui)"/>
+    <arg name="scripted_motion" value="true"/>
+  </include>
+  <include file="$(find turtlebot3_dqn)/launch/turtlebot3_dqn_stage_1.launch">
+    <arg name="algorithm" value="$(arg algorithm)"/>
+    <arg name="episodes" value="$(arg episodes)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="save_dir" value="$(arg save_dir)"/>
+    <arg name="save_every" value="$(arg save_every)"/>
+    <arg name="resume" value="$(arg resume)"/>
+
+  </include>
+  <include if="$(arg graphs)" file="$(find turtlebot3_dqn)/launch/result_graph.launch"/>
+</launch>
