@@ -1,0 +1,24 @@
+"""Simulation time: integer ticks of 1/30 s (the diff-drive rate); the lidar fires every 6th tick (5 Hz).
+
+Time is kept as an integer so that stamps are exact and identical for every message of one tick.
+"""
+TICK_RATE = 30
+TICK = 1.0 / TICK_RATE
+SCAN_PERIOD_TICKS = 6
+SCAN_PERIOD = SCAN_PERIOD_TICKS * TICK
+
+_NSEC_PER_TICK = 1_000_000_000 / TICK_RATE
+
+
+def ticks_to_stamp(ticks):
+    """(secs, nsecs) of a tick count, exact to the nanosecond and the same for every caller."""
+    secs, rem = divmod(ticks, TICK_RATE)
+    return secs, int(round(rem * _NSEC_PER_TICK))
+
+
+def seconds_to_ticks(seconds, what="duration"):
+    """Whole number of ticks in `seconds`; ValueError if it is not a positive multiple of TICK."""
+    n = round(seconds * TICK_RATE)
+    if n < 1 or abs(n - seconds * TICK_RATE) > 1e-6:
+        raise ValueError(f"{what} {seconds!r} s is not a positive multiple of the 1/{TICK_RATE} s tick")
+    return int(n)

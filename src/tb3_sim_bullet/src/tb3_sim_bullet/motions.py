@@ -1,0 +1,86 @@
+"""Scripted obstacle motions: the data read from world files and the small state machines that run them.
+
+Both stand in for the reference's mover nodes (moving_obstacle, combination_obstacle_1/2), but run on sim time, so a
+lockstep run moves the obstacles identically every time.
+"""
+import math
+from dataclasses import dataclass
+
+from .clock import TICK, seconds_to_ticks
+from .transforms import quat_from_yaw, quat_mul, normalize_quat
+
+
+@dataclass(frozen=True)
+class Rotate:
+    """Rigid rotation of the whole model about the vertical axis through `center` at `rate` rad/s (CCW positive)."""
+    center: tuple
+    rate: float
+
+    def runner(self):
+        return RotateRunner(self)
+
+
+@dataclass(frozen=True)
+class Waypoints:
+    """The reference waypoint loop: every `period` s of sim time add (dx, dy) of the current state to the model's
+    position; after the move, if within `tolerance` (per axis) of the state's target, go to the next state; before the
+    move, if within `tolerance` of `start`, force state 0 (this re-synchronises the loop after a reset)."""
+    period: float
+    tolerance: float
+    start: tuple
+    steps: tuple  # ((dx, dy, target_x, target_y), ...)
+
+    def runner(self):
+        return WaypointRunner(self)
+
+
+class RotateRunner:
+    def __init__(self, spec):
+        self.cx, self.cy = spec.center
+        self.rate = spec.rate
+        d = spec.rate * TICK
+        self._dtheta = abs(d)
+        self._c, self._s = math.cos(d), math.sin(d)
+        self._q = quat_from_yaw(d)
+
+    def reset(self):
+        pass
+
+    def step(self, ticks, pose, reach):
+        """New pose after one tick and a bound on how far any point of the model moved."""
+        rx, ry = pose[0] - self.cx, pose[1] - self.cy
+        nx = self.cx + self._c * rx - self._s * ry
+        ny = self.cy + self._s * rx + self._c * ry
+        q = normalize_quat(quat_mul(self._q, pose[3:7]))
+        return (nx, ny, pose[2]) + q, (math.hypot(rx, ry) + reach) * self._dtheta
+
+    def twist(self, pose):
+        return (-self.rate * (pose[1] - self.cy), self.rate * (pose[0] - self.cx), 0.0, 0.0, 0.0, self.rate)
+
+
+class WaypointRunner:
+    def __init__(self, spec):
+        self.spec = spec
+        self.period_ticks = seconds_to_ticks(spec.period, "waypoint period")
+        self.state = 0
+
+    def reset(self):
+        self.state = 0
+
+    def step(self, ticks, pose, reach):
+        if ticks % self.period_ticks:
+            return None, 0.0
+        tol = self.spec.tolerance
+        x, y = pose[0], pose[1]
+        sx, sy = self.spec.start
+        if abs(x - sx) < tol and abs(y - sy) < tol:
+            self.state = 0
+        dx, dy, tx, ty = self.spec.steps[self.state]
+        x += dx
+        y += dy
+        if abs(x - tx) < tol and abs(y - ty) < tol:
+            self.state = (self.state + 1) % len(self.spec.steps)
+        return (x, y) + tuple(pose[2:]), math.hypot(dx, dy)
+
+    def twist(self, pose):
+        return (0.0,) * 6  # a teleport, as the reference movers publish it (zero twist)

@@ -1,0 +1,38 @@
+"""Where the package's data files live (worlds/, models/), in the source tree or an install space."""
+import os
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def package_dir():
+    """The tb3_sim_bullet package directory (the one holding package.xml, worlds/ and models/)."""
+    src = os.path.normpath(os.path.join(_HERE, "..", ".."))
+    if os.path.isfile(os.path.join(src, "package.xml")):
+        return src
+    try:  # installed: data is under share/tb3_sim_bullet
+        import rospkg
+        return rospkg.RosPack().get_path("tb3_sim_bullet")
+    except Exception as e:  # pragma: no cover - only without a source tree
+        raise FileNotFoundError(f"cannot find the tb3_sim_bullet package directory (looked in {src}): {e}")
+
+
+def worlds_dir():
+    return os.path.join(package_dir(), "worlds")
+
+
+def world_file(name):
+    return os.path.join(worlds_dir(), name + ".yaml")
+
+
+def world_names():
+    return sorted(f[:-5] for f in os.listdir(worlds_dir()) if f.endswith(".yaml"))
+
+
+def goal_box_sdf():
+    """Path of the goal marker SDF (the reference's turtlebot3_square/goal_box/model.sdf)."""
+    return os.path.join(package_dir(), "models", "goal_box", "model.sdf")
+
+
+def read_goal_box_sdf():
+    with open(goal_box_sdf(), encoding="utf-8") as f:
+        return f.read()

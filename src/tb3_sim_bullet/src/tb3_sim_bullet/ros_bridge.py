@@ -1,0 +1,493 @@
+"""The ROS face of the simulator: Gazebo's topics and services (node `gazebo`) over a `Simulator`.
+
+Two timing modes. Real time: a loop ticks the simulator at real_time_factor x wall speed (0 = as fast as it can) and
+publishes /clock, /odom, /tf, /gazebo/model_states every tick and /scan every 6th tick. Lockstep: every /cmd_vel
+message advances exactly one scan period (6 ticks, published as above) in the subscriber's thread and ends with the
+scan; a reset publishes a scan at once. Nothing is published when nobody listens, but the scan noise is drawn at every
+scan time all the same, so the noise sequence never depends on who is connected.
+"""
+import math
+import socket
+import sys
+import threading
+import time
+import warnings
+
+from .clock import SCAN_PERIOD_TICKS, TICK, ticks_to_stamp
+from .errors import SimError
+
+_NO_MASTER = ("gazebo_sim: no ROS master at {uri} (ROS_MASTER_URI); start one with `roscore` first, or use "
+              "`roslaunch tb3_sim_bullet turtlebot3_stage_1.launch`, which starts one")
+
+
+def master_online(timeout=3.0):
+    import rosgraph
+    old = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(timeout)
+    try:
+        return rosgraph.is_master_online()
+    finally:
+        socket.setdefaulttimeout(old)
+
+
+def main(argv=None):
+    """Entry point of nodes/gazebo_sim. Returns the exit code."""
+    import rosgraph
+    if not master_online():
+        print(_NO_MASTER.format(uri=rosgraph.get_master_uri()), file=sys.stderr)
+        return 1
+    import rospy
+    rospy.init_node("gazebo", argv=argv)
+    try:
+        node = GazeboNode.from_params()
+    except Exception as e:  # bad world file, bad parameter, no display for the GUI: one clear line
+        rospy.logfatal(f"gazebo_sim: {e}")
+        return 1
+    try:
+        node.run()
+    finally:
+        node.close()
+    return 0
+
+
+def _low_latency_sockets():
+    """Publish with TCP_NODELAY on every connection, not only for subscribers that ask for it.
+
+    rospy sets TCP_NODELAY only when the subscriber requests it, and the reference scripts do not. Without it a
+    message written while the previous one is unacknowledged waits (Nagle) for the subscriber's delayed ACK, up to
+    40 ms, when the client runs on another machine; on loopback Linux acknowledges at once, so this makes no
+    measurable difference there."""
+    import rospy.impl.tcpros_pubsub as tp
+    original = tp._configure_pub_socket
+    if getattr(original, "_tb3_nodelay", False):
+        return
+
+    def configure(sock, is_tcp_nodelay):
+        original(sock, True)
+    configure._tb3_nodelay = True
+    tp._configure_pub_socket = configure
+
+
+def _own_clock():
+    """With use_sim_time rospy subscribes this node to /clock, i.e. to itself: every tick would be sent back to us
+    and parsed. Drop that subscription; run() sets this process's ROS time directly instead. Returns whether it
+    did (so the caller knows to set the time)."""
+    import rospy.impl.simtime as st
+    sub = getattr(st, "_clock_sub", None)
+    if sub is None:
+        return False
+    sub.unregister()
+    st._clock_sub = None
+    return True
+
+
+def _cork(publishers):
+    """Hold back the publishers' TCP segments (Linux TCP_CORK) so that the six ticks of a lockstep period go out
+    as one burst per connection: one wake-up of each subscriber instead of six."""
+    socks = []
+    if not hasattr(socket, "TCP_CORK"):
+        return socks
+    for pub in publishers:
+        for c in list(getattr(pub.impl, "connections", ())):
+            s = getattr(c, "socket", None)
+            if s is not None:
+                try:
+                    s.setsockopt(socket.IPPROTO_TCP, socket.TCP_CORK, 1)
+                    socks.append(s)
+                except OSError:
+                    pass
+    return socks
+
+
+def _uncork(socks):
+    for s in socks:
+        try:
+            s.setsockopt(socket.IPPROTO_TCP, socket.TCP_CORK, 0)
+        except OSError:
+            pass
+
+
+def _fast_odometry():
+    """An Odometry whose frame ids and covariances are packed once (freeze()); same type, md5 and bytes."""
+    import struct
+    from nav_msgs.msg import Odometry
+    head, seven, six = struct.Struct("<3I"), struct.Struct("<7d"), struct.Struct("<6d")
+
+    class FastOdometry(Odometry):
+        __slots__ = ("_frames", "_pcov", "_tcov")
+
+        def freeze(self):
+            f, c = self.header.frame_id.encode(), self.child_frame_id.encode()
+            self._frames = struct.pack(f"<I{len(f)}sI{len(c)}s", len(f), f, len(c), c)
+            self._pcov = struct.pack("<36d", *self.pose.covariance)
+            self._tcov = struct.pack("<36d", *self.twist.covariance)
+
+        def serialize(self, buff):
+            h = self.header
+            buff.write(head.pack(h.seq, h.stamp.secs, h.stamp.nsecs))
+            buff.write(self._frames)
+            p, o = self.pose.pose.position, self.pose.pose.orientation
+            buff.write(seven.pack(p.x, p.y, p.z, o.x, o.y, o.z, o.w))
+            buff.write(self._pcov)
+            lin, ang = self.twist.twist.linear, self.twist.twist.angular
+            buff.write(six.pack(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z))
+            buff.write(self._tcov)
+    return FastOdometry
+
+
+class _FairLock:
+    """A lock whose holder can see that others are waiting (the free-running loop then yields to them)."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._count_lock = threading.Lock()
+        self.waiting = 0
+
+    def __enter__(self):
+        with self._count_lock:
+            self.waiting += 1
+        self._lock.acquire()
+        with self._count_lock:
+            self.waiting -= 1
+        return self
+
+    def __exit__(self, *exc):
+        self._lock.release()
+
+
+class GazeboNode:
+    def __init__(self, sim, lockstep=False, real_time_factor=1.0):
+        import rospy
+        from geometry_msgs.msg import Twist, Pose, TransformStamped
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import LaserScan
+        from tf2_msgs.msg import TFMessage
+        from std_srvs.srv import Empty
+        from gazebo_msgs.msg import ModelState, ModelStates
+        from gazebo_msgs.srv import SpawnModel, DeleteModel, SetModelState, GetModelState
+        self._rospy = rospy
+        self._Pose, self._Twist = Pose, Twist
+        self.sim = sim
+        self.lockstep = bool(lockstep)
+        self.rtf = float(real_time_factor)
+        if not (self.rtf >= 0.0 and math.isfinite(self.rtf)):
+            raise ValueError(f"~real_time_factor must be a finite number >= 0, got {real_time_factor}")
+        self._scan_every = SCAN_PERIOD_TICKS
+        self.paused = False
+        self._lock = _FairLock()
+        self._reanchor = True      # the real-time pacing restarts from now (after reset / unpause)
+        self._set_time = _own_clock()
+        _low_latency_sockets()
+
+        # messages are built once and refilled (publish serialises synchronously, so reuse is safe)
+        self._stamp = rospy.Time(0, 0)
+        self._clock = Clock(clock=self._stamp)
+        odom = _fast_odometry()()
+        odom.header.frame_id, odom.child_frame_id = "odom", "base_footprint"
+        odom.header.stamp = self._stamp
+        cov = [0.0] * 36
+        for i, c in enumerate((1e-5, 1e-5, 1e12, 1e12, 1e12, 1e-3)):
+            cov[7 * i] = c
+        odom.pose.covariance = tuple(cov)
+        odom.twist.covariance = tuple(cov)   # gazebo_ros_diff_drive uses the same diagonal for both
+        odom.freeze()
+        self._odom = odom
+        base = TransformStamped()
+        base.header.frame_id, base.child_frame_id, base.header.stamp = "odom", "base_footprint", self._stamp
+        scan_tf = TransformStamped()
+        scan_tf.header.frame_id, scan_tf.child_frame_id, scan_tf.header.stamp = "base_footprint", "base_scan", self._stamp
+        mx, my, mz = sim.robot_model.scan_offset
+        scan_tf.transform.translation.x, scan_tf.transform.translation.y, scan_tf.transform.translation.z = mx, my, mz
+        scan_tf.transform.rotation.w = 1.0
+        self._tf_base = base
+        self._tf = TFMessage(transforms=[base, scan_tf])
+        cfg = sim.lidar
+        scan = LaserScan()
+        scan.header.frame_id, scan.header.stamp = "base_scan", self._stamp
+        scan.angle_min, scan.angle_max, scan.angle_increment = cfg.angle_min, cfg.angle_max, cfg.angle_increment
+        scan.time_increment, scan.scan_time = 0.0, 0.0
+        scan.range_min, scan.range_max = cfg.range_min, cfg.range_max
+        scan.intensities = [0.0] * cfg.beams
+        self._scan = scan
+        self._ms = ModelStates()
+        self._ms_names = None
+
+        with warnings.catch_warnings():
+            # queue_size=None: synchronous writes from the simulating thread, the lowest latency for lockstep
+            warnings.simplefilter("ignore")
+            self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=None)
+            self.pub_odom = rospy.Publisher("odom", Odometry, queue_size=None)
+            self.pub_scan = rospy.Publisher("scan", LaserScan, queue_size=None)
+            self.pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=None)
+            self.pub_states = rospy.Publisher("~model_states", ModelStates, queue_size=None)
+        self._subs = [
+            rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=10, tcp_nodelay=True),
+            rospy.Subscriber("~set_model_state", ModelState, self._on_set_model_state_topic, queue_size=10,
+                             tcp_nodelay=True),
+        ]
+        self._srvs = [
+            rospy.Service("~reset_simulation", Empty, lambda req: self._reset(True)),
+            rospy.Service("~reset_world", Empty, lambda req: self._reset(False)),
+            rospy.Service("~pause_physics", Empty, lambda req: self._pause(True)),
+            rospy.Service("~unpause_physics", Empty, lambda req: self._pause(False)),
+            rospy.Service("~spawn_sdf_model", SpawnModel, self._spawn),
+            rospy.Service("~delete_model", DeleteModel, self._delete),
+            rospy.Service("~set_model_state", SetModelState, self._set_state),
+            rospy.Service("~get_model_state", GetModelState, self._get_state),
+        ]
+        from std_srvs.srv import EmptyResponse
+        from gazebo_msgs.srv import (SpawnModelResponse, DeleteModelResponse, SetModelStateResponse,
+                                     GetModelStateResponse)
+        self._EmptyResponse = EmptyResponse
+        self._SpawnResp, self._DeleteResp = SpawnModelResponse, DeleteModelResponse
+        self._SetResp, self._GetResp = SetModelStateResponse, GetModelStateResponse
+
+    @classmethod
+    def from_params(cls):
+        import rospy
+        from .simulator import Simulator
+        from .world import load_world
+        world = load_world(rospy.get_param("~world", "stage_1"))
+        x, y, yaw = rospy.get_param("~x_pos", None), rospy.get_param("~y_pos", None), rospy.get_param("~yaw", None)
+        world = world.with_robot_pose(x, y, yaw)
+        model = rospy.get_param("~model", "burger")
+        if model != world.robot.model:
+            rospy.logwarn(f"gazebo_sim: robot model {model!r} is not simulated; using {world.robot.model!r}")
+        sim = Simulator(world, seed=int(rospy.get_param("~seed", 0)),
+                        lidar_beams=int(rospy.get_param("~lidar_beams", 24)), gui=bool(rospy.get_param("~gui", False)),
+                        scripted_motion=bool(rospy.get_param("~scripted_motion", True)))
+        try:
+            node = cls(sim, lockstep=bool(rospy.get_param("~lockstep", False)),
+                       real_time_factor=float(rospy.get_param("~real_time_factor", 1.0)))
+        except Exception:
+            sim.close()
+            raise
+        mode = "lockstep" if node.lockstep else f"real time x{node.rtf:g}" if node.rtf else "as fast as possible"
+        rospy.loginfo(f"gazebo_sim: world {world.name} ({world.path}), {mode}, seed {sim.seed}, "
+                      f"{sim.lidar.beams} beams, scripted motion {'on' if sim.scripted_motion else 'off'}")
+        return node
+
+    # -- publishing (called with the lock held) --------------------------------------------------------------------
+    def _listeners(self):
+        """Which tick topics have subscribers (asked once per lockstep period, once per tick otherwise)."""
+        return (self.pub_clock.get_num_connections() > 0, self.pub_odom.get_num_connections() > 0,
+                self.pub_tf.get_num_connections() > 0, self.pub_states.get_num_connections() > 0)
+
+    def _set_ros_time(self):
+        if self._set_time:
+            self._rospy.rostime._set_rostime(self._rospy.Time(self._stamp.secs, self._stamp.nsecs))
+
+    def _publish_tick(self, listeners=None):
+        st = self._stamp
+        st.secs, st.nsecs = ticks_to_stamp(self.sim.ticks)
+        if listeners is None:
+            listeners = self._listeners()
+            self._set_ros_time()
+        clock, odom, tf, states = listeners
+        if clock:
+            self.pub_clock.publish(self._clock)
+        if odom or tf:
+            x, y, yaw = self.sim.robot_pose()
+            qz, qw = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+            if odom:
+                o = self._odom
+                pp, q = o.pose.pose.position, o.pose.pose.orientation
+                pp.x, pp.y, q.z, q.w = x, y, qz, qw
+                vx, vy, w = self.sim.robot_twist()
+                t = o.twist.twist
+                t.linear.x, t.linear.y, t.angular.z = vx, vy, w
+                self.pub_odom.publish(o)
+            if tf:
+                tr = self._tf_base.transform
+                tr.translation.x, tr.translation.y, tr.rotation.z, tr.rotation.w = x, y, qz, qw
+                self.pub_tf.publish(self._tf)
+        if states:
+            self._publish_model_states()
+
+    def _publish_model_states(self):
+        states = self.sim.model_states()
+        names = [s[0] for s in states]
+        ms = self._ms
+        if names != self._ms_names:
+            self._ms_names = names
+            ms.name = names
+            ms.pose = [self._Pose() for _ in names]
+            ms.twist = [self._Twist() for _ in names]
+        for (_, p, v), pose, tw in zip(states, ms.pose, ms.twist):
+            pose.position.x, pose.position.y, pose.position.z = p[0], p[1], p[2]
+            o = pose.orientation
+            o.x, o.y, o.z, o.w = p[3], p[4], p[5], p[6]
+            tw.linear.x, tw.linear.y, tw.linear.z = v[0], v[1], v[2]
+            tw.angular.x, tw.angular.y, tw.angular.z = v[3], v[4], v[5]
+        self.pub_states.publish(ms)
+
+    def _publish_scan(self):
+        ranges = self.sim.scan()  # always: the noise sequence must not depend on who listens
+        if self.pub_scan.get_num_connections():
+            self._scan.ranges = ranges.tolist()
+            self.pub_scan.publish(self._scan)
+
+    def _advance_period(self):
+        listeners = self._listeners()
+        corked = _cork([self.pub_clock, self.pub_odom, self.pub_tf, self.pub_states])
+        try:
+            for _ in range(self._scan_every):
+                self.sim.tick()
+                self._publish_tick(listeners)
+        finally:
+            _uncork(corked)  # the period's messages leave as one burst per connection, before the scan
+        self._set_ros_time()
+        self._publish_scan()
+
+    # -- inputs -----------------------------------------------------------------------------------------------
+    def _on_cmd_vel(self, msg):
+        v, w = msg.linear.x, msg.angular.z
+        finite = math.isfinite(v) and math.isfinite(w)
+        if not finite:
+            self._rospy.logwarn_throttle(5.0, f"gazebo_sim: ignoring non-finite cmd_vel (v={v}, w={w}); the last "
+                                              "command is kept")
+        with self._lock:
+            if finite:
+                self.sim.set_cmd(v, w)
+            if self.lockstep and not self.paused:
+                self._advance_period()  # one period per message, so a lockstep client always gets its scan
+
+    def _on_set_model_state_topic(self, msg):
+        ok, why = self._apply_model_state(msg)
+        if not ok:
+            self._rospy.logwarn_throttle(5.0, f"gazebo_sim: /gazebo/set_model_state: {why}")
+
+    def _apply_model_state(self, ms):
+        p, o, t = ms.pose.position, ms.pose.orientation, ms.twist
+        try:
+            with self._lock:
+                self.sim.set_model_state(ms.model_name, (p.x, p.y, p.z, o.x, o.y, o.z, o.w),
+                                         (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z),
+                                         reference_frame=ms.reference_frame)
+            return True, "SetModelState: set model state done"
+        except SimError as e:
+            return False, f"SetModelState: {e}"
+        except Exception as e:  # never let a request kill the simulator
+            return False, f"SetModelState: {type(e).__name__}: {e}"
+
+    def _model_list_changed(self):
+        """In lockstep time only moves on /cmd_vel; a client waiting on model_states to see a spawn or a delete
+        (the reference's Respawn does) is told at once."""
+        if self.lockstep and self.pub_states.get_num_connections():
+            self._publish_model_states()
+
+    # -- services ---------------------------------------------------------------------------------------------
+    def _reset(self, reset_time):
+        try:
+            with self._lock:
+                self.sim.reset(reset_time=reset_time)
+                self._reanchor = True
+                self._publish_tick()
+                if self.lockstep:
+                    self._publish_scan()
+        except Exception as e:
+            self._rospy.logerr(f"gazebo_sim: reset failed: {type(e).__name__}: {e}")
+        return self._EmptyResponse()
+
+    def _pause(self, paused):
+        with self._lock:
+            self.paused = paused
+            self._reanchor = True
+        return self._EmptyResponse()
+
+    def _spawn(self, req):
+        p, o = req.initial_pose.position, req.initial_pose.orientation
+        try:
+            with self._lock:
+                self.sim.spawn_sdf(req.model_name, req.model_xml, (p.x, p.y, p.z, o.x, o.y, o.z, o.w),
+                                   reference_frame=req.reference_frame)
+                self._model_list_changed()
+            return self._SpawnResp(True, f"SpawnModel: Successfully spawned entity {req.model_name}")
+        except SimError as e:
+            return self._SpawnResp(False, f"SpawnModel: Failure - {e}")
+        except Exception as e:
+            return self._SpawnResp(False, f"SpawnModel: Failure - {type(e).__name__}: {e}")
+
+    def _delete(self, req):
+        try:
+            with self._lock:
+                self.sim.delete_model(req.model_name)
+                self._model_list_changed()
+            return self._DeleteResp(True, f"DeleteModel: successfully deleted model {req.model_name}")
+        except SimError as e:
+            return self._DeleteResp(False, f"DeleteModel: {e}")
+        except Exception as e:
+            return self._DeleteResp(False, f"DeleteModel: {type(e).__name__}: {e}")
+
+    def _set_state(self, req):
+        ok, why = self._apply_model_state(req.model_state)
+        return self._SetResp(ok, why)
+
+    def _get_state(self, req):
+        resp = self._GetResp()
+        try:
+            with self._lock:
+                pose, tw = self.sim.get_model_state(req.model_name, req.relative_entity_name)
+                secs, nsecs = ticks_to_stamp(self.sim.ticks)
+        except SimError as e:
+            resp.success, resp.status_message = False, f"GetModelState: {e}"
+            return resp
+        except Exception as e:
+            resp.success, resp.status_message = False, f"GetModelState: {type(e).__name__}: {e}"
+            return resp
+        resp.header.stamp = self._rospy.Time(secs, nsecs)
+        resp.header.frame_id = req.relative_entity_name
+        pp, o = resp.pose.position, resp.pose.orientation
+        pp.x, pp.y, pp.z, o.x, o.y, o.z, o.w = pose
+        t = resp.twist
+        t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z = tw
+        resp.success, resp.status_message = True, "GetModelState: got properties"
+        return resp
+
+    # -- main loop --------------------------------------------------------------------------------------------
+    def run(self):
+        rospy = self._rospy
+        with self._lock:
+            self._publish_tick()
+            if self.lockstep:
+                self._publish_scan()
+        if self.lockstep:
+            while not rospy.is_shutdown():
+                time.sleep(0.1)  # the work happens in the /cmd_vel callback
+            return
+        period = self.sim_tick_wall()
+        anchor_wall, anchor_tick = 0.0, 0
+        while not rospy.is_shutdown():
+            if self.paused:
+                time.sleep(0.01)
+                continue
+            with self._lock:
+                if self.paused:
+                    continue
+                self.sim.tick()
+                self._publish_tick()
+                if self.sim.ticks % self._scan_every == 0:
+                    self._publish_scan()
+                ticks = self.sim.ticks
+                if self._reanchor:
+                    anchor_wall, anchor_tick, self._reanchor = time.monotonic(), ticks, False
+            if period:
+                delay = anchor_wall + (ticks - anchor_tick) * period - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+                elif delay < -0.25:
+                    self._reanchor = True  # fell behind (e.g. the machine is busy): do not rush to catch up
+            elif self._lock.waiting:
+                time.sleep(0.0002)  # let a waiting service / subscriber thread take the lock
+
+    def sim_tick_wall(self):
+        """Wall seconds per tick at the set real-time factor (0 = as fast as possible)."""
+        return TICK / self.rtf if self.rtf > 0 else 0.0
+
+    def close(self):
+        for s in self._srvs:
+            s.shutdown("closing")
+        for s in self._subs:
+            s.unregister()
+        self.sim.close()

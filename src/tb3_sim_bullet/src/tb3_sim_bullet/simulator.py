@@ -1,0 +1,336 @@
+"""The simulator core: a world of kinematic PyBullet bodies, a diff-drive robot with contact, and the lidar.
+
+No ROS here. Time advances in integer ticks of 1/30 s; the node publishes what this class computes. Physics model
+(see ../../README.md): PyBullet in DIRECT mode is used only for geometry (collision queries and ray casts); every
+body is kinematic. Obstacles move by their scripted motion and their set twist and never push the robot; the robot
+follows the commanded (v, w) exactly unless a move would penetrate something, in which case it stops at the contact.
+"""
+import math
+import os
+
+import numpy as np
+import pybullet as p
+
+from .bodies import create_body
+from .entity import Entity, ZERO_TWIST as _ZERO_TWIST
+from .clock import TICK, TICK_RATE, SCAN_PERIOD_TICKS
+from .contact import ContactMover
+from .errors import SimError
+from .lidar import Lidar, LidarConfig
+from .robot import ROBOT_MODELS
+from .sdf import parse_sdf
+from .shapes import ModelSpec
+from .transforms import (quat_from_yaw, yaw_from_quat, quat_mul, normalize_quat, pose_compose, pose_inverse,
+                         twist_to_frame, twist_from_frame, all_finite)
+from .world import load_world
+
+__all__ = ["Simulator", "SimError", "TICK", "SCAN_PERIOD_TICKS"]
+
+_WORLD_FRAMES = ("", "world", "map", "/map")
+
+
+class Simulator:
+    """See docs/design.md. Errors of requests raise SimError; a non-finite command raises ValueError."""
+
+    def __init__(self, world, seed=0, lidar_beams=24, gui=False, scripted_motion=True):
+        self.world = load_world(world)
+        self.seed = int(seed)
+        self.scripted_motion = bool(scripted_motion)
+        self.gui = bool(gui)
+        if self.gui and not os.environ.get("DISPLAY"):
+            raise SimError("gui=True needs a display, but DISPLAY is not set")
+        self._client = p.connect(p.GUI if self.gui else p.DIRECT)  # contact world (and the viewer)
+        if self._client < 0:
+            raise SimError("could not start PyBullet" + (" with a GUI" if self.gui else ""))
+        self._ray_client = p.connect(p.DIRECT)  # ray world: what the lidar sees (see bodies.py)
+        if self.gui:
+            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self._client)
+            p.resetDebugVisualizerCamera(6.0, 0.0, -89.9, [0, 0, 0], physicsClientId=self._client)
+        try:
+            self._build(int(lidar_beams))
+        except Exception:
+            self.close()
+            raise
+
+    def _build(self, beams):
+        w = self.world
+        self.robot_name = w.robot.name
+        self._robot_model = ROBOT_MODELS[w.robot.model]
+        self._robot_body, _ = create_body(self._client, self._robot_model.shapes, (0, 0, 0, 0, 0, 0, 1),
+                                          visuals=self.gui)
+        self._mover = ContactMover(self._client, self._robot_body, self._robot_model.reach())
+        self.lidar = LidarConfig(beams=beams)
+        self._lidar = Lidar(self._ray_client, self.lidar, self._robot_model.scan_offset)
+        self._models = []   # load order, then spawn order; None marks the robot's place
+        self._by_name = {}
+        for spec in w.models:
+            self._add(spec)
+        self._models.append(None)
+        self._spawn = (w.robot.x, w.robot.y, w.robot.yaw)
+        self.reset()
+
+    def _add(self, spec):
+        runner = spec.motion.runner() if (spec.motion is not None and self.scripted_motion) else None
+        m = Entity(spec, self._client, self._ray_client, self._robot_model.scan_offset[2], runner, visuals=self.gui)
+        self._models.append(m)
+        self._by_name[m.name] = m
+        self._refresh_lists()
+        return m
+
+    def _refresh_lists(self):
+        self._colliders = [m for m in self._models if m is not None and m.collides]
+        self._active = [m for m in self._models if m is not None and (m.runner is not None or m.moving_twist())]
+
+    @property
+    def robot_model(self):
+        """The robot's RobotModel (collision shapes, base_scan mount)."""
+        return self._robot_model
+
+    # -- time ----------------------------------------------------------------------------------------------------
+    @property
+    def ticks(self):
+        return self._ticks
+
+    @property
+    def time(self):
+        return self._ticks / TICK_RATE
+
+    def set_cmd(self, v, w):
+        v, w = float(v), float(w)
+        if not (math.isfinite(v) and math.isfinite(w)):
+            raise ValueError(f"cmd_vel must be finite, got v={v}, w={w}")
+        self._v, self._w = v, w
+
+    @property
+    def cmd(self):
+        return self._v, self._w
+
+    def advance(self, n_ticks):
+        for _ in range(int(n_ticks)):
+            self.tick()
+
+    def tick(self):
+        """One 1/30 s step: scripted motions and kinematic twists first, then the robot (with contact)."""
+        self._ticks += 1
+        t = self._ticks
+        for m in self._active:
+            disp = 0.0
+            if m.runner is not None:
+                pose, d = m.runner.step(t, m.pose, m.reach)
+                if pose is not None:
+                    m.pose = pose
+                    disp = d
+            if m.moving_twist():
+                disp += self._apply_twist(m)
+            if disp:
+                m.clear -= disp
+                m.dirty = True
+        v, w = self._v, self._w
+        if v != 0.0 or w != 0.0:
+            x, y, yaw, outcome = self._mover.move(self._x, self._y, self._yaw, v, w, TICK, self._colliders)
+            if yaw > math.pi or yaw < -math.pi:
+                yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+            self._x, self._y, self._yaw = x, y, yaw
+            self._twist = (v, 0.0, w) if outcome == "free" else (0.0, 0.0, w) if outcome == "turned" else (0.0, 0.0, 0.0)
+        else:
+            self._twist = (0.0, 0.0, 0.0)
+        if self.gui:
+            self._flush(robot=True)
+
+    def _apply_twist(self, m):
+        """Integrate a set twist over one tick (linear in the world frame, yaw rate about the model origin)."""
+        vx, vy, vz, _, _, wz = m.twist
+        pose = m.pose
+        q = pose[3:7]
+        if wz != 0.0:
+            q = normalize_quat(quat_mul(quat_from_yaw(wz * TICK), q))
+        m.pose = (pose[0] + vx * TICK, pose[1] + vy * TICK, pose[2] + vz * TICK) + q
+        return (math.sqrt(vx * vx + vy * vy + vz * vz) + m.reach * abs(wz)) * TICK
+
+    def _flush(self, robot=False):
+        for m in self._colliders:
+            m.flush()
+        if robot:
+            h = 0.5 * self._yaw
+            p.resetBasePositionAndOrientation(self._robot_body, (self._x, self._y, 0.0),
+                                              (0.0, 0.0, math.sin(h), math.cos(h)), physicsClientId=self._client)
+            for m in self._models:  # visual-only models too (viewer)
+                if m is not None:
+                    m.flush()
+
+    # -- sensing -------------------------------------------------------------------------------------------------
+    def scan(self):
+        """One lidar scan at the current state (float32, `lidar.beams` values)."""
+        self._flush()
+        return self._lidar.scan(self._x, self._y, self._yaw, self._rng)
+
+    def true_ranges(self, pose=None):
+        """Noise-free ranges (no +-inf masking) from the current or a given (x, y, yaw) robot pose; for tests."""
+        self._flush()
+        x, y, yaw = self.robot_pose() if pose is None else pose
+        return self._lidar.true_ranges(x, y, yaw)
+
+    def clearance(self):
+        """Smallest distance between the robot and any collision shape (negative: penetration depth), up to
+        QUERY_RANGE; for tests and diagnostics."""
+        self._flush()
+        return self._mover.distance(self._x, self._y, self._yaw, self._colliders)
+
+    def robot_pose(self):
+        return self._x, self._y, self._yaw
+
+    def robot_twist(self):
+        """(v_body_x, v_body_y, w) actually achieved in the last tick (zero where contact stopped the motion)."""
+        return self._twist
+
+    def _robot_state(self):
+        v, _, w = self._twist
+        c, s = math.cos(self._yaw), math.sin(self._yaw)
+        return (self._x, self._y, 0.0) + quat_from_yaw(self._yaw), (v * c, v * s, 0.0, 0.0, 0.0, w)
+
+    def _model_state(self, m):
+        twist = m.twist
+        if m.runner is not None:
+            twist = tuple(a + b for a, b in zip(twist, m.runner.twist(m.pose)))
+        return m.pose, twist
+
+    def model_names(self):
+        return [self.robot_name if m is None else m.name for m in self._models]
+
+    def model_states(self):
+        """[(name, (x, y, z, qx, qy, qz, qw), (vx, vy, vz, wx, wy, wz))], world frame, load then spawn order."""
+        out = []
+        for m in self._models:
+            if m is None:
+                out.append((self.robot_name,) + self._robot_state())
+            else:
+                out.append((m.name,) + self._model_state(m))
+        return out
+
+    def has_model(self, name):
+        return name == self.robot_name or name in self._by_name
+
+    def _state_of(self, name, what):
+        if name == self.robot_name:
+            return self._robot_state()
+        m = self._by_name.get(name)
+        if m is None:
+            raise SimError(f"{what}: no model named {name!r}")
+        return self._model_state(m)
+
+    def _frame(self, frame, what):
+        """World pose and twist of a reference frame ('' / 'world' / 'map', a model or 'model::link')."""
+        if frame in _WORLD_FRAMES:
+            return None
+        return self._state_of(frame.split("::", 1)[0], f"{what}: reference frame {frame!r}")
+
+    def get_model_state(self, name, relative_to=""):
+        """(pose, twist) of a model, in the world frame or relative to another model (as Gazebo's service)."""
+        pose, twist = self._state_of(name, "get_model_state")
+        ref = self._frame(relative_to or "", "get_model_state")
+        if ref is None:
+            return pose, twist
+        rpose, rtwist = ref
+        return pose_compose(pose_inverse(rpose), pose), twist_to_frame(rpose, rtwist, twist)
+
+    def set_model_state(self, name, pose, twist=_ZERO_TWIST, reference_frame=""):
+        """Teleport a model and give it a twist; a twist keeps a non-static model moving (kinematically) until it
+        is changed or the world is reset. For the robot only the planar pose is used (the diff drive owns its speed)."""
+        pose, twist = tuple(float(v) for v in pose), tuple(float(v) for v in twist)
+        if len(pose) != 7 or len(twist) != 6:
+            raise SimError("set_model_state: pose needs 7 numbers (x y z qx qy qz qw), twist 6")
+        if not all_finite(pose + twist):
+            raise SimError(f"set_model_state: non-finite pose or twist for {name!r}")
+        if not self.has_model(name):
+            raise SimError(f"set_model_state: no model named {name!r}")
+        ref = self._frame(reference_frame or "", "set_model_state")
+        pose = pose[0:3] + normalize_quat(pose[3:7])
+        if ref is not None:
+            pose = pose_compose(ref[0], pose)
+            twist = twist_from_frame(ref[0], twist)
+        if name == self.robot_name:
+            self._x, self._y, self._yaw = pose[0], pose[1], yaw_from_quat(pose[3:7])
+            self._twist = (0.0, 0.0, 0.0)
+            for m in self._colliders:
+                m.clear = -1.0
+            return
+        m = self._by_name[name]
+        m.pose = pose
+        m.twist = _ZERO_TWIST if m.spec.static else twist
+        m.dirty = True
+        m.clear = -1.0
+        self._refresh_lists()
+
+    # -- spawning ------------------------------------------------------------------------------------------------
+    def spawn_sdf(self, name, xml, pose=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0), reference_frame=""):
+        """Add a model from an SDF string at `pose` (x, y, z[, qx, qy, qz, qw]) composed with the SDF's own pose."""
+        if not isinstance(name, str) or not name.strip():
+            raise SimError("spawn: model name is empty")
+        if self.has_model(name):
+            raise SimError(f"spawn: a model named {name!r} already exists")
+        pose = tuple(float(v) for v in pose)
+        if len(pose) == 3:
+            pose = pose + (0.0, 0.0, 0.0, 1.0)
+        if len(pose) != 7 or not all_finite(pose):
+            raise SimError(f"spawn: pose must be 3 or 7 finite numbers, got {pose}")
+        pose = pose[0:3] + normalize_quat(pose[3:7])
+        ref = self._frame(reference_frame or "", "spawn")
+        if ref is not None:
+            pose = pose_compose(ref[0], pose)
+        sdf = parse_sdf(xml)
+        spec = ModelSpec(name=name, pose=pose_compose(pose, sdf.pose), static=sdf.static, shapes=sdf.shapes)
+        self._add(spec)
+
+    def delete_model(self, name):
+        if name == self.robot_name:
+            raise SimError(f"delete_model: {name!r} is the robot; it cannot be deleted")
+        m = self._by_name.pop(name, None)
+        if m is None:
+            raise SimError(f"delete_model: no model named {name!r}")
+        self._models.remove(m)
+        m.remove()
+        self._refresh_lists()
+
+    # -- reset ---------------------------------------------------------------------------------------------------
+    def reset(self, reset_time=True):
+        """Every model to its initial (load or spawn) pose with zero twist, command zeroed, noise reseeded; time to
+        0 unless reset_time is False (reset_world). Spawned models stay."""
+        if reset_time or not hasattr(self, "_ticks"):
+            self._ticks = 0
+        for m in self._models:
+            if m is None:
+                continue
+            m.pose = m.init_pose
+            m.twist = _ZERO_TWIST
+            if m.runner is not None:
+                m.runner.reset()
+            m.dirty = True
+            m.clear = -1.0
+        self._x, self._y, self._yaw = self._spawn
+        self._v = self._w = 0.0
+        self._twist = (0.0, 0.0, 0.0)
+        self._rng = np.random.default_rng(self.seed)
+        self._refresh_lists()
+        self._flush(robot=True)
+
+    def close(self):
+        for attr in ("_client", "_ray_client"):
+            cid = getattr(self, attr, None)
+            if cid is not None and cid >= 0:
+                try:
+                    p.disconnect(cid)
+                except Exception:
+                    pass
+            setattr(self, attr, None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass

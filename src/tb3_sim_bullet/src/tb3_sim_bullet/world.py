@@ -1,0 +1,315 @@
+"""World files (YAML): models made of boxes / cylinders / spheres, scripted motions, robot spawn, tracked obstacles.
+
+The format is described in ../../worlds/README.md. Every error is a WorldError naming the file and the field, e.g.
+``stage_9.yaml: models[1].shapes[0].radius: must be a number > 0, got -1``.
+"""
+import math
+import os
+import re
+from dataclasses import dataclass, replace
+
+import yaml
+
+from . import paths
+from .errors import WorldError
+from .motions import Rotate, Waypoints
+from .robot import ROBOT_MODELS
+from .clock import seconds_to_ticks
+from .shapes import Shape, ModelSpec, DEFAULT_COLOR
+from .transforms import quat_from_yaw, yaw_from_quat, pose_compose
+
+__all__ = ["World", "RobotSpec", "Tracked", "WorldError", "load_world"]
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    name: str
+    model: str
+    x: float
+    y: float
+    yaw: float
+
+
+@dataclass(frozen=True)
+class Tracked:
+    label: str
+    model: str
+    offset: tuple  # (dx, dy) in the model frame
+    radius: float
+
+
+@dataclass(frozen=True)
+class World:
+    name: str
+    path: str
+    models: tuple  # ModelSpec, in file order
+    robot: RobotSpec
+    tracked: tuple = ()
+
+    def model(self, name):
+        for m in self.models:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    def tracked_obstacles(self):
+        """[(label, model_name, (dx, dy))]: the obstacle points written to step files, in their fixed order."""
+        return [(t.label, t.model, t.offset) for t in self.tracked]
+
+    def geometry(self):
+        """JSON-able shapes at their initial pose, for drawing (boxes, cylinders with their model, tracked radii)."""
+        boxes, cylinders = [], []
+        for m in self.models:
+            for s in m.collision_shapes():
+                p = pose_compose(m.pose, s.pos + s.quat)
+                if s.kind == "box":
+                    boxes.append({"center": [p[0], p[1]], "size": [s.size[0], s.size[1]], "yaw": yaw_from_quat(p[3:7])})
+                elif s.kind in ("cylinder", "sphere"):
+                    cylinders.append({"center": [p[0], p[1]], "radius": s.radius, "model": m.name})
+        return {"boxes": boxes, "cylinders": cylinders,
+                "tracked": [{"label": t.label, "radius": t.radius} for t in self.tracked]}
+
+    def with_robot_pose(self, x=None, y=None, yaw=None):
+        """A copy with another robot spawn pose (the launch files' x_pos / y_pos)."""
+        r = self.robot
+        return replace(self, robot=replace(r, x=r.x if x is None else float(x), y=r.y if y is None else float(y),
+                                           yaw=r.yaw if yaw is None else float(yaw)))
+
+
+def load_world(name_or_path):
+    """Load `stage_1`..`stage_4` (or any name in worlds/) or a path to a YAML world file."""
+    if isinstance(name_or_path, World):
+        return name_or_path
+    s = str(name_or_path)
+    if re.fullmatch(r"[A-Za-z0-9_\-]+", s):
+        path = paths.world_file(s)
+        if not os.path.isfile(path):
+            raise WorldError(f"{s}: no such world (known: {', '.join(paths.world_names())}; or give a path to a .yaml file)")
+    else:
+        path = s
+    fname = os.path.basename(path)
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except OSError as e:
+        raise WorldError(f"{path}: cannot read world file: {e.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise WorldError(f"{fname}: not valid YAML: {e}") from None
+    return _Parser(fname, path).world(data)
+
+
+class _Parser:
+    def __init__(self, fname, path):
+        self.fname = fname
+        self.path = path
+
+    def fail(self, field, msg):
+        raise WorldError(f"{self.fname}: {field}: {msg}")
+
+    # -- generic readers ------------------------------------------------------------------------------------------
+    def mapping(self, node, field, required=(), optional=()):
+        if not isinstance(node, dict):
+            self.fail(field, f"must be a mapping, got {type(node).__name__}")
+        for k in required:
+            if k not in node:
+                self.fail(f"{field}.{k}" if field else k, "missing")
+        unknown = sorted(set(node) - set(required) - set(optional), key=str)
+        if unknown:
+            self.fail(f"{field}.{unknown[0]}" if field else str(unknown[0]),
+                      f"unknown field (allowed: {', '.join(sorted(set(required) | set(optional)))})")
+        return node
+
+    def number(self, node, key, field, default=None, positive=False, nonneg=False):
+        f = f"{field}.{key}" if field else key
+        if key not in node:
+            if default is None:
+                self.fail(f, "missing")
+            return float(default)
+        v = node[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            self.fail(f, f"must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            self.fail(f, f"must be a number > 0, got {v!r}")
+        if nonneg and v < 0:
+            self.fail(f, f"must be a number >= 0, got {v!r}")
+        return float(v)
+
+    def vector(self, node, key, field, n, default=None, positive=False):
+        f = f"{field}.{key}"
+        if key not in node:
+            if default is None:
+                self.fail(f, "missing")
+            return tuple(default)
+        v = node[key]
+        if not isinstance(v, (list, tuple)) or len(v) != n:
+            self.fail(f, f"must be a list of {n} numbers, got {v!r}")
+        out = []
+        for i, x in enumerate(v):
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                self.fail(f"{f}[{i}]", f"must be a finite number, got {x!r}")
+            if positive and x <= 0:
+                self.fail(f"{f}[{i}]", f"must be a number > 0, got {x!r}")
+            out.append(float(x))
+        return tuple(out)
+
+    def name(self, node, key, field, default=None):
+        f = f"{field}.{key}" if field else key
+        v = node.get(key, default)
+        if v is None:
+            self.fail(f, "missing")
+        if not isinstance(v, str) or not v.strip():
+            self.fail(f, f"must be a non-empty string, got {v!r}")
+        return v
+
+    def boolean(self, node, key, field, default):
+        v = node.get(key, default)
+        if not isinstance(v, bool):
+            self.fail(f"{field}.{key}", f"must be true or false, got {v!r}")
+        return v
+
+    def yaw(self, node, field):
+        if "yaw" in node and "yaw_deg" in node:
+            self.fail(f"{field}.yaw", "give yaw (rad) or yaw_deg, not both")
+        if "yaw_deg" in node:
+            return math.radians(self.number(node, "yaw_deg", field))
+        return self.number(node, "yaw", field, default=0.0)
+
+    # -- the schema -----------------------------------------------------------------------------------------------
+    def world(self, data):
+        if data is None:
+            self.fail("(top level)", "the file is empty")
+        self.mapping(data, "", required=("robot", "models"), optional=("name", "description", "tracked"))
+        name = self.name(data, "name", "", default=os.path.splitext(self.fname)[0])
+        robot = self.robot(data["robot"])
+        if not isinstance(data["models"], list):
+            self.fail("models", f"must be a list, got {type(data['models']).__name__}")
+        models = []
+        seen = {robot.name: "robot.name"}
+        for i, m in enumerate(data["models"]):
+            spec = self.model(m, f"models[{i}]")
+            if spec.name in seen:
+                self.fail(f"models[{i}].name", f"duplicate name {spec.name!r} (also {seen[spec.name]})")
+            seen[spec.name] = f"models[{i}].name"
+            models.append(spec)
+        tracked = self.tracked(data.get("tracked", []), models)
+        return World(name=name, path=os.path.abspath(self.path), models=tuple(models), robot=robot, tracked=tracked)
+
+    def robot(self, node):
+        self.mapping(node, "robot", required=("pose",), optional=("name", "model"))
+        model = self.name(node, "model", "robot", default="burger")
+        if model not in ROBOT_MODELS:
+            self.fail("robot.model", f"unknown robot model {model!r} (known: {', '.join(sorted(ROBOT_MODELS))})")
+        pose = self.mapping(node["pose"], "robot.pose", optional=("x", "y", "yaw", "yaw_deg"))
+        return RobotSpec(name=self.name(node, "name", "robot", default="turtlebot3_burger"), model=model,
+                         x=self.number(pose, "x", "robot.pose", default=0.0),
+                         y=self.number(pose, "y", "robot.pose", default=0.0), yaw=self.yaw(pose, "robot.pose"))
+
+    def model(self, node, field):
+        self.mapping(node, field, required=("name",), optional=("static", "pose", "shapes", "motion"))
+        name = self.name(node, "name", field)
+        static = self.boolean(node, "static", field, False)
+        pose = self.mapping(node.get("pose", {}), f"{field}.pose", optional=("x", "y", "z", "yaw", "yaw_deg"))
+        f = f"{field}.pose"
+        world_pose = (self.number(pose, "x", f, 0.0), self.number(pose, "y", f, 0.0), self.number(pose, "z", f, 0.0)) \
+            + quat_from_yaw(self.yaw(pose, f))
+        shapes_node = node.get("shapes", [])
+        if not isinstance(shapes_node, list):
+            self.fail(f"{field}.shapes", "must be a list")
+        shapes = tuple(self.shape(s, f"{field}.shapes[{j}]", j) for j, s in enumerate(shapes_node))
+        names = [s.name for s in shapes]
+        for j, n in enumerate(names):
+            if names.index(n) != j:
+                self.fail(f"{field}.shapes[{j}].name", f"duplicate shape name {n!r}")
+        motion = None
+        if "motion" in node:
+            if static:
+                self.fail(f"{field}.motion", "a static model cannot have a motion (set static: false)")
+            motion = self.motion(node["motion"], f"{field}.motion")
+        return ModelSpec(name=name, pose=world_pose, static=static, shapes=shapes, motion=motion)
+
+    def shape(self, node, field, index):
+        self.mapping(node, field, required=("type", "pos"),
+                     optional=("name", "size", "radius", "length", "yaw", "yaw_deg", "collision", "visual", "color"))
+        kind = node["type"]
+        if kind not in ("box", "cylinder", "sphere"):
+            self.fail(f"{field}.type", f"unknown shape type {kind!r} (known: box, cylinder, sphere)")
+        name = self.name(node, "name", field, default=f"{kind}_{index}")
+        pos = self.vector(node, "pos", field, 3)
+        quat = quat_from_yaw(self.yaw(node, field))
+        kw = {}
+        if kind == "box":
+            kw["size"] = self.vector(node, "size", field, 3, positive=True)
+            for k in ("radius", "length"):
+                if k in node:
+                    self.fail(f"{field}.{k}", "not a box field (a box has size: [lx, ly, lz])")
+        else:
+            if "size" in node:
+                self.fail(f"{field}.size", f"not a {kind} field (use radius{' and length' if kind == 'cylinder' else ''})")
+            kw["radius"] = self.number(node, "radius", field, positive=True)
+            if kind == "cylinder":
+                kw["length"] = self.number(node, "length", field, positive=True)
+            elif "length" in node:
+                self.fail(f"{field}.length", "not a sphere field")
+        color = self.vector(node, "color", field, 4, default=DEFAULT_COLOR)
+        return Shape(kind, name, pos=pos, quat=quat, collision=self.boolean(node, "collision", field, True),
+                     visual=self.boolean(node, "visual", field, True), color=color, **kw)
+
+    def motion(self, node, field):
+        if not isinstance(node, dict) or "type" not in node:
+            self.fail(f"{field}.type", "missing (rotate or waypoints)")
+        kind = node["type"]
+        if kind == "rotate":
+            self.mapping(node, field, required=("type", "rate"), optional=("center",))
+            return Rotate(center=self.vector(node, "center", field, 2, default=(0.0, 0.0)),
+                          rate=self.number(node, "rate", field))
+        if kind == "waypoints":
+            self.mapping(node, field, required=("type", "period", "tolerance", "start", "steps"))
+            period = self.number(node, "period", field, positive=True)
+            try:
+                seconds_to_ticks(period, "period")
+            except ValueError as e:
+                self.fail(f"{field}.period", str(e))
+            steps = node["steps"]
+            if not isinstance(steps, list) or not steps:
+                self.fail(f"{field}.steps", "must be a non-empty list of [dx, dy, target_x, target_y]")
+            rows = []
+            for i, row in enumerate(steps):
+                if not isinstance(row, list) or len(row) != 4:
+                    self.fail(f"{field}.steps[{i}]", f"must be [dx, dy, target_x, target_y], got {row!r}")
+                for j, x in enumerate(row):
+                    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                        self.fail(f"{field}.steps[{i}][{j}]", f"must be a finite number, got {x!r}")
+                rows.append(tuple(float(x) for x in row))
+            return Waypoints(period=period, tolerance=self.number(node, "tolerance", field, positive=True),
+                             start=self.vector(node, "start", field, 2), steps=tuple(rows))
+        self.fail(f"{field}.type", f"unknown motion type {kind!r} (known: rotate, waypoints)")
+
+    def tracked(self, node, models):
+        if not isinstance(node, list):
+            self.fail("tracked", "must be a list")
+        by_name = {m.name: m for m in models}
+        out, labels = [], set()
+        for i, t in enumerate(node):
+            f = f"tracked[{i}]"
+            self.mapping(t, f, required=("label", "model"), optional=("shape",))
+            label = self.name(t, "label", f)
+            if label in labels:
+                self.fail(f"{f}.label", f"duplicate label {label!r}")
+            labels.add(label)
+            mname = self.name(t, "model", f)
+            if mname not in by_name:
+                self.fail(f"{f}.model", f"no model named {mname!r} in models")
+            m = by_name[mname]
+            shapes = [s for s in m.collision_shapes() if s.kind in ("cylinder", "sphere")]
+            if "shape" in t:
+                sname = self.name(t, "shape", f)
+                shapes = [s for s in shapes if s.name == sname]
+                if not shapes:
+                    self.fail(f"{f}.shape", f"model {mname!r} has no cylinder or sphere named {sname!r}")
+            elif len(shapes) != 1:
+                self.fail(f"{f}.shape", f"model {mname!r} has {len(shapes)} round shapes: name one")
+            s = shapes[0]
+            out.append(Tracked(label=label, model=mname, offset=(s.pos[0], s.pos[1]), radius=s.radius))
+        return tuple(out)

@@ -1,0 +1,81 @@
+"""The README's promises: every command it shows exists, and the demo's code path runs end to end."""
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+
+from rosharness import WORKSPACE
+
+README = (WORKSPACE / "README.md").read_text()
+
+
+def shown_commands():
+    blocks = re.findall(r"```sh\n(.*?)```", README, re.S)
+    lines = [l.split("#")[0].strip().rstrip("&").strip() for b in blocks for l in b.splitlines()]
+    inline = re.findall(r"`((?:make|rosrun|roslaunch|python -m) [^`]+)`", README)
+    return [l for l in lines + inline if l]
+
+
+def make_targets():
+    text = (WORKSPACE / "Makefile").read_text()
+    return set(re.findall(r"^([a-z][a-z_-]*):", text, re.M))
+
+
+def check(cmd):
+    words = cmd.replace("xvfb-run -s '-screen 0 1280x1024x24' ", "").split()
+    if words[0] == "make":
+        assert words[1] in make_targets(), f"README shows `{cmd}` but the Makefile has no target {words[1]}"
+    elif words[0] == "rosrun":
+        node = WORKSPACE / "src" / words[1] / "nodes" / words[2]
+        assert node.is_file() and node.stat().st_mode & 0o111, f"`{cmd}`: {node} is not an executable"
+    elif words[0] == "roslaunch":
+        arg = words[1]
+        path = WORKSPACE / arg if arg.endswith(".launch") else WORKSPACE / "src" / arg / "launch" / words[2]
+        assert path.is_file(), f"`{cmd}`: no launch file {path}"
+    elif words[:2] == ["python", "-m"]:
+        mod = words[2].split(".")
+        pkg = WORKSPACE / "src" / mod[0] / "src" / mod[0]
+        target = pkg.joinpath(*mod[1:]).with_suffix(".py") if len(mod) > 1 else pkg / "__main__.py"
+        assert target.is_file(), f"`{cmd}`: no module {target}"
+    elif words[0].startswith("src/"):
+        assert (WORKSPACE / words[0]).is_file(), f"`{cmd}`: no file {words[0]}"
+
+
+def test_readme_shows_commands():
+    cmds = shown_commands()
+    kinds = {c.split()[0] for c in cmds}
+    assert {"make", "rosrun", "roslaunch"} <= kinds, cmds
+
+
+@pytest.mark.parametrize("cmd", shown_commands())
+def test_every_readme_command_exists(cmd):
+    check(cmd)
+
+
+def test_readme_has_no_unfilled_placeholders():
+    assert not re.search(r"\b[A-Z]+_TABLE\b", README)
+
+
+def test_demo_fast_variant_end_to_end(tmp_path):
+    """`make demo`'s own script on the first 3 goals: runs of both shipped stage-3 models and the report."""
+    out = tmp_path / "demo"
+    res = subprocess.run([sys.executable, str(WORKSPACE / "tools" / "demo.py"), "--goals", "3", "--no-window",
+                          "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    for label in ("d2qn", "d3qn"):
+        run = out / "runs" / label
+        lines = (run / "episodes.txt").read_text().splitlines()
+        assert len(lines) == 4 and all(len(l.split()) == 6 for l in lines[1:])
+        meta = json.loads((run / "run.json").read_text())
+        assert meta["stage"] == 3 and meta["label"] == label and meta["finished"]
+        assert meta["obstacles"] == [f"obstacle_{i}" for i in range(1, 5)]
+        assert (run / "0.txt").exists()
+    report = out / "report"
+    md = (report / "summary.md").read_text()
+    assert "d2qn" in md and "d3qn" in md
+    for name in ("summary.csv", "paths.png", "distributions.png"):
+        assert (report / name).stat().st_size > 0
+    assert "summary: 3 episodes" in res.stdout and "no display" in res.stdout
+    assert not list((out / "ros_home").glob("**/*.pid"))

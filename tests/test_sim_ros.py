@@ -1,0 +1,399 @@
+"""The simulator node through ROS: a real master, the real node, real service calls and the real CLI tools."""
+import math
+import subprocess
+import threading
+import time
+import xmlrpc.client
+
+import pytest
+import yaml
+
+from rosharness import WORKSPACE, free_port, node_output, start_node, stop_process, wait_for_service
+
+GOAL_SDF = (WORKSPACE / "src" / "tb3_sim_bullet" / "models" / "goal_box" / "model.sdf").read_text()
+SIM = ["rosrun", "tb3_sim_bullet", "gazebo_sim"]
+
+
+class Collector:
+    """Keeps every message of one topic; wait_for() has a deadline and names what it waited for."""
+
+    def __init__(self, rospy, topic, msg_class):
+        self.msgs = []
+        self._cond = threading.Condition()
+        self.topic = topic
+        self.sub = rospy.Subscriber(topic, msg_class, self._on_msg, queue_size=1000, tcp_nodelay=True)
+
+    def _on_msg(self, msg):
+        with self._cond:
+            self.msgs.append(msg)
+            self._cond.notify_all()
+
+    def wait_connected(self, timeout=10.0):
+        deadline = time.monotonic() + timeout
+        while self.sub.get_num_connections() == 0:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"waited {timeout} s for a publisher of {self.topic} to connect")
+            time.sleep(0.02)
+
+    def wait_for(self, pred, what, timeout=5.0):
+        with self._cond:
+            if not self._cond.wait_for(lambda: pred(self.msgs), timeout):
+                raise TimeoutError(f"waited {timeout} s on {self.topic} for {what} (have {len(self.msgs)} messages)")
+            return list(self.msgs)
+
+    def clear(self):
+        with self._cond:
+            self.msgs.clear()
+
+    def close(self):
+        self.sub.unregister()
+
+
+def stamp(msg):
+    return msg.header.stamp.to_sec() if hasattr(msg, "header") else msg.clock.to_sec()
+
+
+def wait_publisher_sees(pub, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while pub.get_num_connections() == 0:
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"waited {timeout} s for a subscriber of {pub.name}")
+        time.sleep(0.02)
+
+
+def clear_sim_params(master):
+    """Private parameters outlive their node on the parameter server: drop /gazebo/* so that the next simulator
+    (ours or another test file's) does not inherit lockstep, world or seed."""
+    try:
+        xmlrpc.client.ServerProxy(master.uri).deleteParam("/pytest", "/gazebo")
+    except Exception:
+        pass
+
+
+def start_sim(master, *params, log_name):
+    clear_sim_params(master)
+    proc = start_node(SIM + list(params), master, log_name=log_name)
+    wait_for_service(master, "/gazebo/get_model_state", timeout=30, proc=proc)
+    return proc
+
+
+def stop_sim(master, proc):
+    alive = proc.poll() is None
+    stop_process(proc)
+    clear_sim_params(master)
+    assert alive, f"the simulator died:\n{node_output(proc)[-3000:]}"
+
+
+def run_cli(argv, env, timeout=30):
+    return subprocess.run(argv, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="class")
+def lockstep_sim(ros_master, rospy_node):
+    proc = start_sim(ros_master, "_world:=stage_4", "_lockstep:=true", "_seed:=3", log_name="sim_lockstep")
+    yield proc
+    stop_sim(ros_master, proc)
+
+
+@pytest.fixture(scope="class")
+def realtime_sim(ros_master, rospy_node):
+    proc = start_sim(ros_master, "_world:=stage_3", "_real_time_factor:=4.0", log_name="sim_realtime")
+    yield proc
+    stop_sim(ros_master, proc)
+
+
+def services(rospy):
+    from gazebo_msgs.srv import SpawnModel, DeleteModel, SetModelState, GetModelState
+    from std_srvs.srv import Empty
+    S = rospy.ServiceProxy
+    return {"reset": S("/gazebo/reset_simulation", Empty), "reset_world": S("/gazebo/reset_world", Empty),
+            "pause": S("/gazebo/pause_physics", Empty), "unpause": S("/gazebo/unpause_physics", Empty),
+            "spawn": S("/gazebo/spawn_sdf_model", SpawnModel), "delete": S("/gazebo/delete_model", DeleteModel),
+            "set": S("/gazebo/set_model_state", SetModelState), "get": S("/gazebo/get_model_state", GetModelState)}
+
+
+def pose_msg(x, y, yaw=0.0):
+    from geometry_msgs.msg import Pose
+    p = Pose()
+    p.position.x, p.position.y = x, y
+    p.orientation.z, p.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return p
+
+
+@pytest.mark.usefixtures("lockstep_sim")
+class TestLockstep:
+    def setup_method(self):
+        import rospy
+        from geometry_msgs.msg import Twist
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import LaserScan
+        self.rospy = rospy
+        self.srv = services(rospy)
+        self.scan = Collector(rospy, "/scan", LaserScan)
+        self.odom = Collector(rospy, "/odom", Odometry)
+        self.clock = Collector(rospy, "/clock", Clock)
+        self.cmd = rospy.Publisher("/cmd_vel", Twist, queue_size=10, tcp_nodelay=True)
+        for c in (self.scan, self.odom, self.clock):
+            c.wait_connected()
+        wait_publisher_sees(self.cmd)
+
+    def teardown_method(self):
+        for c in (self.scan, self.odom, self.clock):
+            c.close()
+        self.cmd.unregister()
+
+    def send(self, v, w=0.0):
+        from geometry_msgs.msg import Twist
+        t = Twist()
+        t.linear.x, t.angular.z = v, w
+        self.cmd.publish(t)
+
+    def reset_and_first_scan(self):
+        self.scan.clear()
+        self.odom.clear()
+        self.srv["reset"]()
+        return self.scan.wait_for(lambda m: len(m) >= 1, "the scan published at once after reset_simulation")[0]
+
+    def test_one_scan_period_per_cmd_vel(self):
+        first = self.reset_and_first_scan()
+        assert stamp(first) == 0.0 and first.header.frame_id == "base_scan" and len(first.ranges) == 24
+        assert first.angle_max == pytest.approx(6.28319) and first.angle_increment == pytest.approx(6.28319 / 23)
+        for k in (1, 2, 3):
+            self.scan.clear()
+            self.odom.clear()
+            self.send(0.1)
+            scans = self.scan.wait_for(lambda m: len(m) >= 1, f"the scan of period {k}")
+            odoms = self.odom.wait_for(lambda m: len(m) >= 6, f"six odometry messages of period {k}")
+            assert stamp(scans[0]) == pytest.approx(0.2 * k, abs=1e-9)
+            assert [round(stamp(o) * 30) for o in odoms] == list(range(6 * k - 5, 6 * k + 1))
+            assert stamp(odoms[-1]) == stamp(scans[0])  # clients match scan and odom by stamp
+        time.sleep(0.5)
+        assert len(self.scan.msgs) == 1  # lockstep: nothing more until the next command
+        o = self.odom.msgs[-1]
+        assert o.header.frame_id == "odom" and o.child_frame_id == "base_footprint"
+        assert o.pose.pose.position.x == pytest.approx(-0.7 + 0.1 * 0.6) and o.twist.twist.linear.x == 0.1
+        assert o.pose.covariance[0] == 1e-5 and o.pose.covariance[35] == 1e-3 and o.pose.covariance[14] == 1e12
+        assert stamp(self.clock.msgs[-1]) == pytest.approx(0.6)
+
+    def test_reset_semantics_and_reproducible_scans(self):
+        first = self.reset_and_first_scan()
+        r = self.srv["spawn"]("goal", GOAL_SDF, "robotos_name_space", pose_msg(0.6, 0.0), "world")
+        assert r.success, r.status_message
+        runs = []
+        for _ in range(2):
+            self.scan.clear()
+            for k in range(5):
+                self.send(0.15, 0.75)
+                self.scan.wait_for(lambda m, n=k + 1: len(m) >= n, f"scan {k + 1}")
+            runs.append([tuple(s.ranges) for s in self.scan.msgs])
+            robot = self.srv["get"]("turtlebot3_burger", "")
+            assert robot.success and robot.pose.position.x != pytest.approx(-0.7)
+            again = self.reset_and_first_scan()
+            assert stamp(again) == 0.0 and tuple(again.ranges) == tuple(first.ranges)
+            robot = self.srv["get"]("turtlebot3_burger", "")
+            assert (robot.pose.position.x, robot.pose.position.y, robot.twist.angular.z) == (-0.7, 0.0, 0.0)
+            ob = self.srv["get"]("obstacle_1", "")
+            assert (ob.pose.position.x, ob.pose.position.y) == (2.0, 2.0)
+            goal = self.srv["get"]("goal", "")
+            assert goal.success and goal.pose.position.x == pytest.approx(0.6)  # spawned models stay
+        assert runs[0] == runs[1]  # same seed, same commands -> same scans
+        self.send(0.15, 0.75)
+        self.scan.wait_for(lambda m: len(m) >= 1, "a scan")
+        self.reset_and_first_scan()
+        self.scan.clear()
+        self.send(float("nan"))  # ignored, so the robot runs on the command left by the reset: zero
+        self.scan.wait_for(lambda m: len(m) >= 1, "a scan")
+        assert self.srv["get"]("turtlebot3_burger", "").pose.position.x == -0.7
+        assert self.srv["delete"]("goal").success
+
+    def test_spawn_delete_set_get_and_bad_requests(self, lockstep_sim):
+        self.reset_and_first_scan()
+        box = ("<sdf version='1.6'><model name='b'><static>1</static><link name='l'><collision name='c'><geometry>"
+               "<box><size>0.2 0.2 0.5</size></box></geometry></collision></link></model></sdf>")
+        assert self.srv["spawn"]("box", box, "", pose_msg(0.0, 0.0), "").success
+        self.scan.clear()
+        self.send(0.0)
+        scan = self.scan.wait_for(lambda m: len(m) >= 1, "a scan with the box")[0]
+        assert scan.ranges[0] == pytest.approx(-0.1 - (-0.732), abs=0.05)  # its face at x = -0.1, base_scan at -0.732
+        for resp in (self.srv["spawn"]("box", box, "", pose_msg(1, 1), ""),
+                     self.srv["spawn"]("bad", "<sdf><model", "", pose_msg(1, 1), ""),
+                     self.srv["spawn"]("mesh", "<sdf><model name='m'><link name='l'><collision name='c'><geometry>"
+                                       "<mesh><uri>x.dae</uri></mesh></geometry></collision></link></model></sdf>",
+                                       "", pose_msg(1, 1), ""),
+                     self.srv["delete"]("nothing"), self.srv["get"]("nothing", "")):
+            assert resp.success is False and resp.status_message
+        from gazebo_msgs.msg import ModelState
+        ms = ModelState(model_name="nothing")
+        assert self.srv["set"](ms).success is False
+        ms = ModelState(model_name="obstacle_2", pose=pose_msg(-1.0, -1.5))
+        ms.twist.linear.y = 0.5
+        r = self.srv["set"](ms)
+        assert r.success, r.status_message
+        self.scan.clear()
+        self.send(0.0)
+        self.scan.wait_for(lambda m: len(m) >= 1, "a scan")
+        ob = self.srv["get"]("obstacle_2", "")
+        # 0.2 s at 0.5 m/s, plus two steps of the scripted loop, still in state 0: (0.007, -0.001) each
+        assert ob.pose.position.y == pytest.approx(-1.5 + 0.1 - 2 * 0.001) and ob.twist.linear.y == 0.5
+        rel = self.srv["get"]("obstacle_2", "box")
+        assert rel.success and rel.pose.position.x == pytest.approx(ob.pose.position.x)
+        # the topic form (as the reference mover nodes use it)
+        pub = self.rospy.Publisher("/gazebo/set_model_state", ModelState, queue_size=1)
+        wait_publisher_sees(pub)
+        pub.publish(ModelState(model_name="box", pose=pose_msg(1.5, -2.0)))
+        deadline = time.monotonic() + 5
+        while self.srv["get"]("box", "").pose.position.x != 1.5:
+            assert time.monotonic() < deadline, "waited 5 s for the set_model_state topic to move the box"
+            time.sleep(0.02)
+        pub.unregister()
+        assert self.srv["delete"]("box").success
+        assert lockstep_sim.poll() is None
+
+    def test_nan_cmd_vel_is_ignored(self, lockstep_sim):
+        self.reset_and_first_scan()
+        self.scan.clear()
+        self.send(float("nan"), 1.0)
+        scan = self.scan.wait_for(lambda m: len(m) >= 1, "the scan after a NaN command (lockstep still steps)")[0]
+        assert stamp(scan) == pytest.approx(0.2)
+        robot = self.srv["get"]("turtlebot3_burger", "")
+        assert (robot.pose.position.x, robot.pose.orientation.z) == (-0.7, 0.0)
+        deadline = time.monotonic() + 5
+        while "non-finite cmd_vel" not in node_output(lockstep_sim):
+            assert time.monotonic() < deadline, "waited 5 s for the warning about the NaN command"
+            time.sleep(0.05)
+
+    def test_model_states_every_tick(self):
+        from gazebo_msgs.msg import ModelStates
+        states = Collector(self.rospy, "/gazebo/model_states", ModelStates)
+        states.wait_connected()
+        self.reset_and_first_scan()
+        states.clear()
+        self.send(0.0)
+        msgs = states.wait_for(lambda m: len(m) >= 6, "six model_states messages in one period")
+        assert msgs[-1].name == ["ground_plane", "turtlebot3_plaza", "obstacle_1", "obstacle_2", "turtlebot3_burger"]
+        assert msgs[-1].pose[2].position.x == pytest.approx(2.0 - 2 * 0.005)  # two loop steps in 0.2 s
+        time.sleep(0.3)
+        assert len(states.msgs) == 6
+        states.clear()  # lockstep: a spawn is announced at once, without a command
+        assert self.srv["spawn"]("goal", GOAL_SDF, "", pose_msg(0.5, 0.5), "").success
+        msgs = states.wait_for(lambda m: len(m) >= 1, "model_states announcing the spawned goal")
+        assert msgs[-1].name[-1] == "goal"
+        assert self.srv["delete"]("goal").success
+        states.wait_for(lambda m: len(m) >= 2 and "goal" not in m[-1].name, "model_states without the goal")
+        states.close()
+
+
+@pytest.mark.usefixtures("realtime_sim")
+class TestRealTime:
+    def test_topic_rates_in_sim_time(self, rospy_node):
+        from gazebo_msgs.msg import ModelStates
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import LaserScan
+        from tf2_msgs.msg import TFMessage
+        cs = {n: Collector(rospy_node, t, c) for n, t, c in (("clock", "/clock", Clock), ("odom", "/odom", Odometry),
+                                                             ("scan", "/scan", LaserScan), ("tf", "/tf", TFMessage),
+                                                             ("states", "/gazebo/model_states", ModelStates))}
+        for c in cs.values():
+            c.wait_connected()
+        for c in cs.values():
+            c.clear()
+        t0 = time.monotonic()
+        time.sleep(2.0)
+        wall = time.monotonic() - t0
+        got = {n: list(c.msgs) for n, c in cs.items()}
+        for c in cs.values():
+            c.close()
+        odom = [round(stamp(m) * 30) for m in got["odom"]]
+        assert len(odom) > 60 and odom == list(range(odom[0], odom[0] + len(odom)))  # 30 Hz, none skipped
+        scans = [stamp(m) for m in got["scan"]]
+        assert len(scans) >= 10 and all(abs(b - a - 0.2) < 1e-6 for a, b in zip(scans, scans[1:]))  # 5 Hz
+        sim_span = stamp(got["clock"][-1]) - stamp(got["clock"][0])
+        assert 0.6 * 4.0 < sim_span / wall < 1.3 * 4.0  # real_time_factor 4
+        assert abs(len(got["states"]) - len(got["odom"])) <= 3 and abs(len(got["clock"]) - len(odom)) <= 3
+        tf = got["tf"][-1].transforms
+        assert [(t.header.frame_id, t.child_frame_id) for t in tf] == [("odom", "base_footprint"),
+                                                                       ("base_footprint", "base_scan")]
+        assert tf[1].transform.translation.x == -0.032 and tf[1].transform.translation.z == pytest.approx(0.182)
+
+    def test_pause_stops_clock(self, rospy_node):
+        from rosgraph_msgs.msg import Clock
+        srv = services(rospy_node)
+        clock = Collector(rospy_node, "/clock", Clock)
+        clock.wait_connected()
+        try:
+            srv["pause"]()
+            time.sleep(0.2)
+            n = len(clock.msgs)
+            time.sleep(0.5)
+            assert len(clock.msgs) == n
+            srv["unpause"]()
+            clock.wait_for(lambda m: len(m) > n + 5, "/clock to run again after unpause_physics")
+        finally:
+            srv["unpause"]()
+            clock.close()
+
+    def test_cli_tools(self, ros_master):
+        env = ros_master.env
+        r = run_cli(["rosservice", "call", "/gazebo/reset_simulation"], env)
+        assert r.returncode == 0, r.stderr
+        r = run_cli(["rostopic", "echo", "-n1", "/scan"], env)
+        assert r.returncode == 0 and 'frame_id: "base_scan"' in r.stdout and "ranges: [" in r.stdout, r.stderr
+        r = run_cli(["rosservice", "call", "/gazebo/spawn_sdf_model",
+                     "{model_name: goal, model_xml: '" + GOAL_SDF.replace("'", '"') + "', "
+                     "initial_pose: {position: {x: 0.5, y: -1.0}}, reference_frame: world}"], env)
+        assert r.returncode == 0 and "success: True" in r.stdout, r.stdout + r.stderr
+        r = run_cli(["rosservice", "call", "/gazebo/get_model_state", "{model_name: goal}"], env)
+        assert "success: True" in r.stdout and "x: 0.5" in r.stdout, r.stdout + r.stderr
+        r = run_cli(["rosservice", "call", "/gazebo/delete_model", "{model_name: goal}"], env)
+        assert "success: True" in r.stdout, r.stdout + r.stderr
+        r = run_cli(["rosservice", "call", "/gazebo/delete_model", "{model_name: goal}"], env)
+        assert "success: False" in r.stdout and "no model named 'goal'" in r.stdout, r.stdout + r.stderr
+
+
+def test_without_master_one_clear_line(ros_master):
+    env = dict(ros_master.env, ROS_MASTER_URI=f"http://127.0.0.1:{free_port()}")
+    t0 = time.monotonic()
+    r = subprocess.run(SIM, env=env, capture_output=True, text=True, timeout=30)
+    assert r.returncode != 0 and time.monotonic() - t0 < 20
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "no ROS master" in lines[0] and "roscore" in lines[0], r.stderr
+
+
+def test_bad_world_parameter_fails_clearly(ros_master):
+    proc = start_node(SIM + ["_world:=stage_9", "__name:=gazebo_bad_world"], ros_master, log_name="sim_bad_world")
+    try:
+        assert proc.wait(30) != 0
+        assert "stage_9: no such world" in node_output(proc)
+    finally:
+        stop_process(proc)
+        try:
+            xmlrpc.client.ServerProxy(ros_master.uri).deleteParam("/pytest", "/gazebo_bad_world")
+        except Exception:
+            pass
+
+
+def test_stage_launch_file(fresh_master):
+    proc = start_node(["roslaunch", "tb3_sim_bullet", "turtlebot3_stage_4.launch", "lockstep:=true", "seed:=2"],
+                      fresh_master, log_name="launch_stage_4")
+    try:
+        wait_for_service(fresh_master, "/gazebo/get_model_state", timeout=40, proc=proc)
+        assert fresh_master.get_param("/use_sim_time") is True
+        assert fresh_master.get_param("/gazebo/lockstep") is True and fresh_master.get_param("/gazebo/seed") == 2
+        r = run_cli(["rosservice", "call", "/gazebo/get_model_state", "{model_name: turtlebot3_burger}"],
+                    fresh_master.env)
+        assert "success: True" in r.stdout and "x: -0.7" in r.stdout, r.stdout + r.stderr
+    finally:
+        stop_process(proc)
+
+
+@pytest.mark.parametrize("stage,x", [(1, 0.0), (2, 0.0), (3, 0.0), (4, -0.7)])
+def test_launch_file_parameters(ros_master, stage, x):
+    r = run_cli(["roslaunch", "--dump-params", "tb3_sim_bullet", f"turtlebot3_stage_{stage}.launch",
+                 "real_time_factor:=10", "gui:=false"], ros_master.env)
+    assert r.returncode == 0, r.stderr
+    params = yaml.safe_load(r.stdout)
+    assert params["/use_sim_time"] is True and params["/gazebo/world"] == f"stage_{stage}"
+    assert params["/gazebo/x_pos"] == x and params["/gazebo/y_pos"] == 0.0 and params["/gazebo/lockstep"] is False
+    assert params["/gazebo/real_time_factor"] == 10.0 and params["/gazebo/scripted_motion"] is True
