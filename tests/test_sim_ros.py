@@ -164,7 +164,9 @@ class TestLockstep:
             self.odom.clear()
             self.send(0.1)
             scans = self.scan.wait_for(lambda m: len(m) >= 1, f"the scan of period {k}")
-            odoms = self.odom.wait_for(lambda m: len(m) >= 6, f"six odometry messages of period {k}")
+            # odometry of an earlier period may still be in flight on its own connection: keep this period's
+            in_period = lambda m: [o for o in m if stamp(o) > 0.2 * (k - 1) + 1e-9]  # noqa: E731
+            odoms = in_period(self.odom.wait_for(lambda m: len(in_period(m)) >= 6, f"six odometry messages of period {k}"))
             assert stamp(scans[0]) == pytest.approx(0.2 * k, abs=1e-9)
             assert [round(stamp(o) * 30) for o in odoms] == list(range(6 * k - 5, 6 * k + 1))
             assert stamp(odoms[-1]) == stamp(scans[0])  # clients match scan and odom by stamp
