@@ -7,11 +7,12 @@ STAGE ?= 1
 ALGO  ?= d3qn
 SEED  ?= 0
 EPISODES ?= 3000
+SAVE_DIR ?= training/stage_$(STAGE)_$(ALGO)_s$(SEED)
 
 .PHONY: setup build test demo bench train clean help
 
 help:
-	@echo "make setup | build | test | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 | clean"
+	@echo "make setup | build | test | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | clean"
 
 setup:
 	@bash tools/setup.sh
@@ -34,7 +35,7 @@ bench: build
 	@$(RUN) $(PY) bench/run_all.py
 
 train: build
-	@$(RUN) $(PY) -m turtlebot3_dqn.train --stage $(STAGE) --algo $(ALGO) --seed $(SEED) --episodes $(EPISODES) $(TRAIN_ARGS)
+	@$(RUN) $(PY) -m turtlebot3_dqn.train --stage $(STAGE) --algo $(ALGO) --seed $(SEED) --episodes $(EPISODES) --save-dir $(SAVE_DIR) $(TRAIN_ARGS)
 
 clean:
 	rm -rf build devel

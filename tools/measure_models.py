@@ -53,11 +53,14 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--extra", nargs="*", default=[], help="STAGE:ALGO:TAG:PATH of more checkpoints to measure")
     ap.add_argument("--only-extra", action="store_true")
+    ap.add_argument("--stages", default="", help="measure only the shipped models of these stages, e.g. 2,4")
     a = ap.parse_args()
     by_stage = {}
     if not a.only_extra:
         for pt in sorted(SAVE.glob("stage_*_*.pt")):
             stage = int(pt.stem.split("_")[1])
+            if a.stages and str(stage) not in a.stages.split(","):
+                continue
             by_stage.setdefault(stage, []).append((pt.stem, pt))
     for spec in a.extra:
         stage, algo, tag, path = spec.split(":", 3)
