@@ -189,3 +189,32 @@ def test_stop_at_success(tmp_path):
     assert rc == 0
     assert [int(r["episode"]) for r in read_csv(tmp_path / "training.csv")] == [1, 2]
     assert (tmp_path / "stage_1_2.pt").is_file()
+
+
+def _plateau_run(tmp_path, epsilon, decay, plateau=3, episodes=40):
+    from turtlebot3_dqn.agent import AgentConfig
+    from turtlebot3_dqn.inprocess import make_env
+    from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
+    # no learning (train_start out of reach): the goal rate stays flat, which is what a plateau is
+    cfg = TrainConfig(stage=1, algorithm="d3qn", episodes=episodes, seed=0, save_dir=str(tmp_path), save_every=0,
+                      success_window=2, plateau=plateau,
+                      agent=AgentConfig(epsilon=epsilon, epsilon_decay=decay, train_start=10**9))
+    agent, first = make_agent(cfg)
+    env = make_env(1, seed=0)
+    try:
+        return train(env, agent, cfg, first, log=lambda m: None)
+    finally:
+        env.backend.close()
+
+
+def test_plateau_stops_a_flat_run(tmp_path):
+    result = _plateau_run(tmp_path, epsilon=0.05, decay=0.99)
+    assert result.stopped == "plateau"
+    assert result.last_episode == 2 + 3  # first full window at episode 2, then 3 episodes without a gain
+
+
+def test_plateau_clock_waits_for_epsilon_to_decay(tmp_path):
+    # epsilon 1.0 halves at each episode's end: 0.0625 after episode 4 (above the 0.05 floor), 0.031 after 5
+    result = _plateau_run(tmp_path, epsilon=1.0, decay=0.5)
+    assert result.stopped == "plateau"
+    assert result.last_episode == 4 + 3

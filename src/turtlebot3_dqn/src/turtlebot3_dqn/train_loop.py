@@ -45,7 +45,7 @@ class TrainConfig:
     resume: str | None = None
     stop_at_success: float | None = None  # stop when the goal rate over the last `success_window` episodes >= this
     success_window: int = 100
-    plateau: int | None = None  # stop when the windowed goal rate has not beaten its best by 0.01 for this many episodes
+    plateau: int | None = None  # stop when, after epsilon decayed, the windowed goal rate has not beaten its best by 0.01 for this many episodes
     command: str = ""  # recorded in every checkpoint
     agent: AgentConfig = field(default_factory=AgentConfig)
 
@@ -191,8 +191,8 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
                 log(f"goal rate {rate:.3f} over the last {len(window)} episodes >= {cfg.stop_at_success}; stopping")
                 stopped = "success"
                 break
-            if len(window) == window.maxlen and rate >= best_rate + 0.01:
-                best_rate, best_at = rate, e
+            if (len(window) == window.maxlen and rate >= best_rate + 0.01) or agent.epsilon > agent.config.epsilon_min:
+                best_rate, best_at = max(best_rate, rate), e  # the plateau clock starts once exploration has decayed
             if cfg.plateau and len(window) == window.maxlen and e - best_at >= cfg.plateau:
                 log(f"goal rate plateaued: best {best_rate:.3f} at episode {best_at}, no gain of 0.01 in "
                     f"{cfg.plateau} episodes; stopping")
