@@ -39,8 +39,12 @@ def check(cmd):
         pkg = WORKSPACE / "src" / mod[0] / "src" / mod[0]
         target = pkg.joinpath(*mod[1:]).with_suffix(".py") if len(mod) > 1 else pkg / "__main__.py"
         assert target.is_file(), f"`{cmd}`: no module {target}"
-    elif words[0].startswith("src/"):
+    elif words[0].startswith(("src/", "tools/")):
         assert (WORKSPACE / words[0]).is_file(), f"`{cmd}`: no file {words[0]}"
+    elif words[0] == "source":
+        check(cmd.split("&&", 1)[1].strip())
+    elif words[0].endswith("bin/python") and not words[1].startswith("-"):
+        assert (WORKSPACE / words[1]).is_file(), f"`{cmd}`: no script {words[1]}"
 
 
 def test_readme_shows_commands():
