@@ -58,3 +58,18 @@ def test_packages_found_by_rospack():
     out = subprocess.run(["rospack", "list-names"], capture_output=True, text=True, timeout=60)
     names = set(out.stdout.split())
     assert {"gazebo_msgs", "tb3_sim_bullet", "turtlebot3_dqn", "tb3_eval_gui"} <= names
+
+
+NODES = sorted(
+    (p.parent.parent.name, p.name) for p in (WORKSPACE / "src").glob("*/nodes/*")
+    if p.is_file() and p.stat().st_mode & 0o111 and p.parent.parent.name != "tb3_eval_gui")
+
+
+@pytest.mark.parametrize("pkg,node", NODES)
+def test_every_node_without_a_master_says_so_in_one_line(pkg, node, tmp_path):
+    import os
+    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9", ROS_HOME=str(tmp_path))
+    res = subprocess.run(["rosrun", pkg, node], env=env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 1, res.stdout + res.stderr
+    lines = [l for l in res.stderr.splitlines() if l.strip() and "pybullet build time" not in l]
+    assert len(lines) == 1 and "no ROS master" in lines[0] and "Traceback" not in res.stderr, res.stderr

@@ -153,5 +153,7 @@ def combination_obstacle(model_name: str) -> int:
 
 
 def run(fn, *args) -> None:
-    """Entry point for the scripts in nodes/."""
+    """Entry point for the scripts in nodes/: one clear line and exit 1 when no master runs."""
+    from .rosutil import require_master
+    require_master(os.path.basename(sys.argv[0]))
     sys.exit(fn(*args))
