@@ -73,3 +73,18 @@ def test_every_node_without_a_master_says_so_in_one_line(pkg, node, tmp_path):
     assert res.returncode == 1, res.stdout + res.stderr
     lines = [l for l in res.stderr.splitlines() if l.strip() and "pybullet build time" not in l]
     assert len(lines) == 1 and "no ROS master" in lines[0] and "Traceback" not in res.stderr, res.stderr
+
+
+@pytest.mark.parametrize("launch", sorted(p.name for p in (WORKSPACE / "launch").glob("*.launch")))
+def test_workspace_launch_files_resolve(launch):
+    """Each top-level launch file resolves (includes, args, eval) and starts the simulator plus its node."""
+    path = WORKSPACE / "launch" / launch
+    args = ["model:=/tmp/m.pt", "out:=/tmp/out"] if launch.startswith("infer") else []
+    res = subprocess.run(["roslaunch", "--nodes", str(path), *args], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    nodes = set(res.stdout.split())
+    assert "/gazebo" in nodes
+    assert ("/tb3_drl" if launch.startswith("infer") else f"/turtlebot3_dqn_stage_{launch[-8]}") in nodes
+    params = subprocess.run(["roslaunch", "--dump-params", str(path), *args], capture_output=True, text=True,
+                            timeout=60).stdout
+    assert "/gazebo/lockstep: true" in params  # lockstep is the workspace default
