@@ -170,6 +170,10 @@ class TestLockstep:
             assert stamp(scans[0]) == pytest.approx(0.2 * k, abs=1e-9)
             assert [round(stamp(o) * 30) for o in odoms] == list(range(6 * k - 5, 6 * k + 1))
             assert stamp(odoms[-1]) == stamp(scans[0])  # clients match scan and odom by stamp
+            clocks = self.clock.wait_for(lambda m: any(abs(stamp(c) - 0.2 * k) < 1e-9 for c in m),
+                                         f"/clock at the end of period {k}")
+            # lockstep publishes /clock once per period, at its end (not at the five inner ticks)
+            assert not [c for c in clocks if 0.2 * (k - 1) + 1e-9 < stamp(c) < 0.2 * k - 1e-9]
         time.sleep(0.5)
         assert len(self.scan.msgs) == 1  # lockstep: nothing more until the next command
         o = self.odom.msgs[-1]

@@ -2,8 +2,8 @@
 
 Two timing modes. Real time: a loop ticks the simulator at real_time_factor x wall speed (0 = as fast as it can) and
 publishes /clock, /odom, /tf, /gazebo/model_states every tick and /scan every 6th tick. Lockstep: every /cmd_vel
-message advances exactly one scan period (6 ticks, published as above) in the subscriber's thread and ends with the
-scan; a reset publishes a scan at once. Nothing is published when nobody listens, but the scan noise is drawn at every
+message advances exactly one scan period (6 ticks, published as above but /clock only at the period's end) in the
+subscriber's thread and ends with the scan; a reset publishes a scan at once. Nothing is published when nobody listens, but the scan noise is drawn at every
 scan time all the same, so the noise sequence never depends on who is connected.
 """
 import math
@@ -331,10 +331,13 @@ class GazeboNode:
     def _advance_period(self):
         listeners = self._listeners()
         corked = _cork([self.pub_clock, self.pub_odom, self.pub_tf, self.pub_states])
+        # /clock only at the period's end: nothing waits on sim time inside a lockstep period, and a use_sim_time
+        # client (every rospy node under the launch files) would otherwise parse six clock messages per step
+        inner = (False,) + tuple(listeners[1:])
         try:
-            for _ in range(self._scan_every):
+            for i in range(self._scan_every):
                 self.sim.tick()
-                self._publish_tick(listeners)
+                self._publish_tick(listeners if i == self._scan_every - 1 else inner)
         finally:
             _uncork(corked)  # the period's messages leave as one burst per connection, before the scan
         self._set_ros_time()
