@@ -14,16 +14,18 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-from rosproc import WORKSPACE, RosMaster, start_node, stop_process, wait_for_service  # noqa: E402
+from rosproc import WORKSPACE, RosMaster, start_lockstep_simulator, stop_process  # noqa: E402
 
 
 def one_run(stage: int, algo: str, work: Path) -> dict:
     model = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / f"stage_{stage}_{algo}.pt"
     master = RosMaster(home=str(work / f"ros_{stage}")).start()
-    sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", f"turtlebot3_stage_{stage}.launch", "lockstep:=true"],
-                     master, log_name="sim")
     try:
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        sim = start_lockstep_simulator(master, stage)
+    except BaseException:
+        master.stop()
+        raise
+    try:
         out = work / f"run_{stage}"
         t0 = time.monotonic()
         res = subprocess.run(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={model}", f"_out:={out}"],

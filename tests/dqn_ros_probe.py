@@ -24,23 +24,32 @@ def episode(args):
     from turtlebot3_dqn.environment import Env
     rospy.init_node("dqn_ros_probe", disable_signals=True)
     env = Env(stage=args.stage, seed=args.seed, scan_timeout=args.scan_timeout)
-    out = {"states": [], "rewards": [], "dones": [], "events": [], "goals": [], "stamps": []}
+    out = {}
     try:
-        out["states"].append(env.reset().tolist())
-        for a in [int(x) for x in args.actions.split(",") if x]:
-            s, r, d = env.step(a)
-            out["states"].append(s.tolist())
-            out["rewards"].append(r)
-            out["dones"].append(bool(d))
-            out["events"].append(env.last_event)
-            out["goals"].append(list(env.getGoal()))
-            out["stamps"].append(env.stamp)
-            if d:
-                out["states"].append(env.reset().tolist())
+        record_run(env, [int(x) for x in args.actions.split(",") if x], out)
     except Exception as exc:  # report, so the test can assert on the message
         out["error"] = f"{type(exc).__name__}: {exc}"
     print(json.dumps(out), flush=True)
     return 0
+
+
+def record_run(env, actions, out=None):
+    """Drive an Env (ROS or in-process) through `actions`, resetting after each done; what both sides of the
+    equivalence test record. `out` fills in place, so a failure part-way still reports what came before."""
+    out = {} if out is None else out
+    out.update(states=[], rewards=[], dones=[], events=[], goals=[], stamps=[])
+    out["states"].append(env.reset().tolist())
+    for a in actions:
+        s, r, d = env.step(a)
+        out["states"].append(s.tolist())
+        out["rewards"].append(r)
+        out["dones"].append(bool(d))
+        out["events"].append(env.last_event)
+        out["goals"].append(list(env.getGoal()))
+        out["stamps"].append(env.stamp)
+        if d:
+            out["states"].append(env.reset().tolist())
+    return out
 
 
 def poses(args):

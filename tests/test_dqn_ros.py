@@ -51,20 +51,12 @@ def run_probe(master, *args, timeout=180):
 
 def inprocess_run(stage, seed, actions):
     from turtlebot3_dqn.inprocess import make_env
+    from dqn_ros_probe import record_run
     env = make_env(stage, seed=seed)
-    out = {"states": [env.reset().tolist()], "rewards": [], "dones": [], "events": [], "goals": [], "stamps": []}
-    for a in actions:
-        s, r, d = env.step(a)
-        out["states"].append(s.tolist())
-        out["rewards"].append(r)
-        out["dones"].append(bool(d))
-        out["events"].append(env.last_event)
-        out["goals"].append(list(env.getGoal()))
-        out["stamps"].append(env.stamp)
-        if d:
-            out["states"].append(env.reset().tolist())
-    env.backend.close()
-    return out
+    try:
+        return record_run(env, actions)
+    finally:
+        env.backend.close()
 
 
 def action_sequence(stage, n=120, seed=0):

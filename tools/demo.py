@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rosproc import WORKSPACE, RosMaster, node_output, start_node, stop_process, wait_for_service  # noqa: E402
+from rosproc import WORKSPACE, RosMaster, node_output, start_lockstep_simulator, start_node, stop_process  # noqa: E402
 
 MODELS = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
 
@@ -61,11 +61,9 @@ def main(argv=None) -> int:
 
     master = RosMaster(home=str(out / "ros_home")).start()
     print(f"demo: ROS master of its own at {master.uri}")
-    sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", f"turtlebot3_stage_{a.stage}.launch", "lockstep:=true"],
-                     master, log_name="simulator")
-    runs = []
+    runs, sim = [], None
     try:
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        sim = start_lockstep_simulator(master, a.stage)
         for model in models:
             label = model.stem.split("_")[-1]
             run_dir = out / "runs" / label
@@ -76,7 +74,8 @@ def main(argv=None) -> int:
             print(f"demo: {label}: {summary[-1] if summary else '(no summary)'} [{time.monotonic() - t0:.1f} s]")
             runs.append(run_dir)
     finally:
-        stop_process(sim)
+        if sim is not None:
+            stop_process(sim)
         master.stop()
     report = out / "report"
     cmd = [sys.executable, "-m", "tb3_eval_gui", "--report", str(report)] + [str(r) for r in runs]

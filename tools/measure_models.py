@@ -16,18 +16,20 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rosproc import WORKSPACE, RosMaster, start_node, stop_process, wait_for_service  # noqa: E402
+from rosproc import WORKSPACE, RosMaster, start_lockstep_simulator, stop_process  # noqa: E402
 
 SAVE = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
 
 
 def measure_stage(stage, models, work: Path):
     master = RosMaster(home=str(work / f"ros_{stage}")).start()
-    sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", f"turtlebot3_stage_{stage}.launch", "lockstep:=true"],
-                     master, log_name="sim")
+    try:
+        sim = start_lockstep_simulator(master, stage)
+    except BaseException:
+        master.stop()
+        raise
     out = {}
     try:
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
         for name, model in models:
             run = work / name
             res = subprocess.run(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={model}", f"_out:={run}",

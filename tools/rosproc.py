@@ -151,3 +151,16 @@ def use_master_in_this_process(master: RosMaster) -> None:
     """Point this process's rospy at `master` (call before rospy.init_node)."""
     for k in ("ROS_MASTER_URI", "ROS_HOSTNAME", "ROS_IP", "ROS_HOME", "ROS_LOG_DIR"):
         os.environ[k] = master.env[k]
+
+
+def start_lockstep_simulator(master: RosMaster, stage: int, timeout: float = 60.0) -> subprocess.Popen:
+    """`roslaunch tb3_sim_bullet turtlebot3_stage_N.launch lockstep:=true` on `master`, returned once its
+    reset service is up (stopped again if it does not come up)."""
+    proc = start_node(["roslaunch", "--wait", "tb3_sim_bullet", f"turtlebot3_stage_{stage}.launch", "lockstep:=true"],
+                      master, log_name=f"simulator_stage_{stage}")
+    try:
+        wait_for_service(master, "/gazebo/reset_simulation", timeout=timeout, proc=proc)
+    except BaseException:
+        stop_process(proc)
+        raise
+    return proc

@@ -11,7 +11,6 @@ Topics: /tb3_drl/goal (geometry_msgs/PointStamped, frame_id "episode <n>"), /tb3
 one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched: run.json).
 """
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -22,7 +21,7 @@ except ImportError:  # run from the source tree without sourcing: use the packag
     sys.path.insert(0, str(HERE.parents[1] / "src"))
     sys.path.insert(0, str(HERE.parents[2] / "tb3_sim_bullet" / "src"))
 
-from turtlebot3_dqn.drl_run import RunSetupError, prepare_run  # noqa: E402
+from turtlebot3_dqn.drl_run import RunSetupError  # noqa: E402
 from turtlebot3_dqn.rosutil import require_master  # noqa: E402
 
 PARAMS = {  # name: (type, default, help)

@@ -79,14 +79,22 @@ def unique_labels(labels: list[str]) -> list[str]:
     return out
 
 
-def load_models(paths) -> tuple[list[Model], list[str]]:
-    """Open and evaluate run folders; returns the models and the error messages of those that failed."""
+def read_runs(paths) -> tuple[list, list[str]]:
+    """Read run folders; returns the runs and one message per folder that could not be read."""
     runs, errors = [], []
     for p in paths:
         try:
             runs.append(read_run(p))
         except RunFormatError as exc:
             errors.append(str(exc))
+        except OSError as exc:
+            errors.append(f"{p}: {exc}")
+    return runs, errors
+
+
+def load_models(paths) -> tuple[list[Model], list[str]]:
+    """Open and evaluate run folders; returns the models and the error messages of those that failed."""
+    runs, errors = read_runs(paths)
     labels = unique_labels([r.label for r in runs])
     return [evaluate(r, lab) for r, lab in zip(runs, labels)], errors
 

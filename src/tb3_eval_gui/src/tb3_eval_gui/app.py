@@ -10,7 +10,7 @@ from PyQt5 import QtCore, QtGui, QtWidgets
 
 from . import analysis, tables
 from .drawing import EpisodeView, colour
-from .runfolder import RunFormatError, read_run
+from .runfolder import RunFormatError
 
 MAX_COLUMN = 250  # px; longer cells are elided, the full text is the tooltip
 SCALE_MIN, SCALE_MAX = 20, 1000  # slider units: half of the visible span, in cm (0.2 m .. 10 m)
@@ -171,14 +171,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def open_runs(self, paths) -> int:
         """Add run folders; returns how many opened. Bad folders are reported, the rest still open."""
-        runs, errors = [], []
-        for p in paths:
-            try:
-                runs.append(read_run(p))
-            except RunFormatError as exc:
-                errors.append(str(exc))
-            except OSError as exc:
-                errors.append(f"{p}: {exc}")
+        runs, errors = analysis.read_runs(paths)
         for e in errors:
             self.status(e, error=True)
         if runs:

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import rospy
-from gazebo_msgs.msg import ModelState, ModelStates
+from gazebo_msgs.msg import ModelStates
 from gazebo_msgs.srv import GetModelState
 from geometry_msgs.msg import PointStamped
 from std_msgs.msg import String

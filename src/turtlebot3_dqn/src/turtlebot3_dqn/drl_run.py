@@ -39,14 +39,14 @@ def default_goals(stage: int) -> Path:
 
 def software_versions() -> dict:
     out = {"python": platform.python_version(), "project": PROJECT_VERSION}
-    for mod in ("torch", "numpy", "pybullet", "rospy"):
-        m = sys.modules.get(mod)
-        if m is None:
-            try:
-                m = __import__(mod)
-            except Exception:  # noqa: BLE001 - a version we cannot read is just not recorded
-                continue
-        out[mod] = str(getattr(m, "__version__", "") or ("api %s" % m.getAPIVersion() if mod == "pybullet" else ""))
+    from importlib import metadata
+    for dist in ("torch", "numpy", "pybullet", "rospy"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:  # Debian's rospy has no dist-info: ask the module
+            m = sys.modules.get(dist)
+            if m is not None and getattr(m, "__version__", None):
+                out[dist] = str(m.__version__)
     return out
 
 
@@ -62,10 +62,9 @@ def world_half_extent(world) -> float:
     geo = world.geometry()
     faces = []
     for b in geo.get("boxes", []):
-        (cx, cy), (lx, ly), yaw = b["center"], b["size"], b.get("yaw", 0.0)
-        thick = min(lx, ly)
-        if max(lx, ly) >= 3.0:  # an outer wall
-            faces.append(max(abs(cx), abs(cy)) - thick / 2)
+        (cx, cy), (lx, ly) = b["center"], b["size"]
+        if max(lx, ly) >= 3.0:  # an outer wall: its inner face bounds the interior
+            faces.append(max(abs(cx), abs(cy)) - min(lx, ly) / 2)
     return min(faces) if faces else math.inf
 
 
