@@ -12,11 +12,13 @@
   <arg name="real_time" default="false"/>
   <arg name="real_time_factor" default="1.0"/>
   <arg name="gui" default="false"/>
+  <arg name="noise_seeding" default="per_reset" doc="per_reset: each episode sees other lidar noise (reproducible); fixed: the same noise after every reset"/>
   <arg name="graphs" default="false" doc="also open result_graph and action_graph"/>
   <include file="$(find tb3_sim_bullet)/launch/turtlebot3_stage_2.launch">
     <arg name="lockstep" value="$(eval not real_time)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="seed" value="$(arg seed)"/>
+    <arg name="noise_seeding" value="$(arg noise_seeding)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="scripted_motion" value="true"/>
   </include>

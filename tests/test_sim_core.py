@@ -178,8 +178,8 @@ def test_no_tunnelling(sim1, speed, thickness):
     assert sim1.robot_pose()[0] + 0.038 < 1.0 - thickness / 2 + 0.01
 
 
-def test_stage3_group_angle_is_half_t():
-    with Simulator("stage_3") as s:
+def test_stage3_kinematic_variant_group_angle_is_half_t():
+    with Simulator("stage_3:kinematic") as s:
         for n in (1, 90, 377):
             s.advance(n - s.ticks)
             pose, twist = s.get_model_state("obstacle")
@@ -308,13 +308,13 @@ def test_spawn_delete_set_get_and_errors(sim1):
                             "</mesh></geometry></collision></link></model></sdf>", (0, 0, 0))
     with pytest.raises(SimError, match="empty"):
         sim1.spawn_sdf("", box, (0, 0, 0))
-    # a twist keeps a kinematic model moving
+    # a twist is the model's velocity at that instant; ground friction (mu 1) stops it after v^2 / (2 mu g)
     sim1.set_model_state("cyl", (0.0, 1.0, 0.0, 0, 0, 0, 1), (0.3, 0.0, 0.0, 0.0, 0.0, 0.0))
     sim1.advance(30)
     pose, twist = sim1.get_model_state("cyl")
-    assert pose[0] == pytest.approx(0.3) and twist[0] == 0.3
+    assert pose[0] == pytest.approx(0.3 ** 2 / (2 * 9.81), rel=1e-12) and twist[0] == 0.0
     rel, _ = sim1.get_model_state("cyl", relative_to="box")
-    assert rel[0:2] == pytest.approx((0.3 - 1.0, 1.0))
+    assert rel[0:2] == pytest.approx((pose[0] - 1.0, 1.0))
     sim1.delete_model("box")
     assert sim1.true_ranges()[0] == pytest.approx(1.882, abs=1e-4) and not sim1.has_model("box")
     for call, match in ((lambda: sim1.delete_model("box"), "no model named 'box'"),

@@ -1,26 +1,29 @@
 <launch>
-  <!-- Stage 3: the square arena with the four cylinders rotating as one body. Stands in for turtlebot3_gazebo's turtlebot3_stage_3.launch (Gazebo + spawned Burger). -->
+  <!-- Stage 3: the square arena with the four cylinders turning as one dynamic body. Stands in for turtlebot3_gazebo's turtlebot3_stage_3.launch (Gazebo + spawned Burger). -->
   <arg name="model" default="$(optenv TURTLEBOT3_MODEL burger)" doc="robot model; only burger is simulated"/>
   <arg name="x_pos" default="0.0"/>
   <arg name="y_pos" default="0.0"/>
   <arg name="z_pos" default="0.0" doc="accepted for compatibility; the robot stays on the ground"/>
   <arg name="lockstep" default="false" doc="true: each /cmd_vel advances exactly one scan period (0.2 s)"/>
   <arg name="real_time_factor" default="1.0" doc="without lockstep: 1 = real time, N = N times faster, 0 = as fast as possible"/>
-  <arg name="seed" default="0" doc="seed of the lidar noise (reseeded at every reset)"/>
+  <arg name="seed" default="0" doc="seed of the lidar noise"/>
+  <arg name="noise_seeding" default="fixed" doc="fixed: every reset reseeds the noise from seed (runs repeat whatever ran before); per_reset: reset k reseeds from (seed, k), varied noise for training"/>
   <arg name="gui" default="false" doc="open PyBullet's viewer"/>
   <arg name="scripted_motion" default="true" doc="false when the reference mover nodes drive the obstacles"/>
   <arg name="lidar_beams" default="24"/>
   <arg name="world" default="stage_3" doc="stage_1..stage_4 or a path to a world .yaml"/>
+  <arg name="motion" default="gazebo" doc="gazebo: the group is kicked to 0.5 rad/s every 0.115 s and braked by friction (~0.10 rad/s, as Gazebo with the reference mover); kinematic: exactly 0.5 rad/s (the variant stage_3:kinematic)"/>
 
   <param name="/use_sim_time" value="true"/>
   <node pkg="tb3_sim_bullet" type="gazebo_sim" name="gazebo" output="screen" required="true">
-    <param name="world" value="$(arg world)"/>
+    <param name="world" value="$(eval arg('world') if arg('motion') == 'gazebo' else arg('world') + ':' + arg('motion'))"/>
     <param name="model" value="$(arg model)"/>
     <param name="x_pos" value="$(arg x_pos)"/>
     <param name="y_pos" value="$(arg y_pos)"/>
     <param name="lockstep" value="$(arg lockstep)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="noise_seeding" value="$(arg noise_seeding)"/>
     <param name="gui" value="$(arg gui)"/>
     <param name="scripted_motion" value="$(arg scripted_motion)"/>
     <param name="lidar_beams" value="$(arg lidar_beams)"/>

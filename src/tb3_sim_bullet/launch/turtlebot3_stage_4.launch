@@ -6,7 +6,8 @@
   <arg name="z_pos" default="0.0" doc="accepted for compatibility; the robot stays on the ground"/>
   <arg name="lockstep" default="false" doc="true: each /cmd_vel advances exactly one scan period (0.2 s)"/>
   <arg name="real_time_factor" default="1.0" doc="without lockstep: 1 = real time, N = N times faster, 0 = as fast as possible"/>
-  <arg name="seed" default="0" doc="seed of the lidar noise (reseeded at every reset)"/>
+  <arg name="seed" default="0" doc="seed of the lidar noise"/>
+  <arg name="noise_seeding" default="fixed" doc="fixed: every reset reseeds the noise from seed (runs repeat whatever ran before); per_reset: reset k reseeds from (seed, k), varied noise for training"/>
   <arg name="gui" default="false" doc="open PyBullet's viewer"/>
   <arg name="scripted_motion" default="true" doc="false when the reference mover nodes drive the obstacles"/>
   <arg name="lidar_beams" default="24"/>
@@ -21,6 +22,7 @@
     <param name="lockstep" value="$(arg lockstep)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="noise_seeding" value="$(arg noise_seeding)"/>
     <param name="gui" value="$(arg gui)"/>
     <param name="scripted_motion" value="$(arg scripted_motion)"/>
     <param name="lidar_beams" value="$(arg lidar_beams)"/>

@@ -2,13 +2,16 @@
 import pybullet as p
 
 from .bodies import create_body, remove_body, ray_shapes, is_upright
+from .friction import braking, brake
+from .transforms import quat_from_yaw, quat_mul, normalize_quat
 
 ZERO_TWIST = (0.0,) * 6
 
 
 class Entity:
     __slots__ = ("name", "spec", "contact_client", "ray_client", "scan_z", "body", "handles", "ray_body",
-                 "ray_handles", "ray_key", "pose", "init_pose", "twist", "runner", "reach", "clear", "dirty")
+                 "ray_handles", "ray_key", "pose", "init_pose", "twist", "runner", "reach", "clear", "dirty",
+                 "decel", "spin_decel")
 
     def __init__(self, spec, contact_client, ray_client, scan_z, runner, visuals=False):
         self.name = spec.name
@@ -19,6 +22,7 @@ class Entity:
         self.pose = spec.pose
         self.init_pose = spec.pose
         self.twist = ZERO_TWIST
+        self.decel = self.spin_decel = 0.0
         self.runner = runner
         self.reach = spec.reach()
         self.clear = -1.0  # unknown: measure before the robot moves near it
@@ -34,6 +38,34 @@ class Entity:
     def moving_twist(self):
         t = self.twist
         return t[0] != 0.0 or t[1] != 0.0 or t[2] != 0.0 or t[5] != 0.0
+
+    def set_twist(self, twist):
+        """The model's velocity from now on (world frame; spin about the centre of mass = model origin). On a model
+        resting on the ground, friction will brake it (friction.py): the decelerations are fixed here, at the pose of
+        the set (the body turns by ~0.01 rad before it stops, so alpha's change with orientation is negligible)."""
+        if self.spec.static:
+            self.twist = ZERO_TWIST
+            return
+        lin, spin = braking(self.spec, self.pose)
+        if lin > 0.0:
+            twist = (twist[0], twist[1], 0.0, 0.0, 0.0, twist[5])  # on the ground: no lift, no tilt
+        self.twist, self.decel, self.spin_decel = tuple(twist), lin, spin
+
+    def integrate(self, dt):
+        """Move by the twist for `dt` s, braked by friction (closed form); returns a bound on how far any point of
+        the model moved."""
+        vx, vy, vz, wx, wy, wz = self.twist
+        vx, dx = brake(vx, self.decel, dt)
+        vy, dy = brake(vy, self.decel, dt)
+        wz, dth = brake(wz, self.spin_decel, dt)
+        dz = vz * dt
+        pose = self.pose
+        q = pose[3:7]
+        if dth != 0.0:
+            q = normalize_quat(quat_mul(quat_from_yaw(dth), q))
+        self.pose = (pose[0] + dx, pose[1] + dy, pose[2] + dz) + q
+        self.twist = (vx, vy, vz, wx, wy, wz)
+        return abs(dx) + abs(dy) + abs(dz) + self.reach * abs(dth)
 
     def _build_ray_body(self):
         remove_body(self.ray_client, self.ray_body, self.ray_handles)

@@ -34,7 +34,46 @@ class Waypoints:
         return WaypointRunner(self)
 
 
+@dataclass(frozen=True)
+class Kicks:
+    """The reference `moving_obstacle` node as Gazebo runs it: every `period` s of sim time (from t = 0, also right
+    after a reset) the model's spin is set to `rate` rad/s about its centre of mass (the model origin), and ground
+    friction brakes it in between (friction.py). Deterministic: the kicks are at t = n * period exactly."""
+    rate: float
+    period: float
+
+    def runner(self):
+        return KickRunner(self)
+
+
+class KickRunner:
+    """Emits the kick times; the simulator applies each kick as a set twist and integrates the braking."""
+    kicks = True
+
+    def __init__(self, spec):
+        self.spec = spec
+        self.twist_at_kick = (0.0, 0.0, 0.0, 0.0, 0.0, spec.rate)
+
+    def reset(self):
+        pass
+
+    def kick_times(self, t0, t1):
+        """Kick times in (t0, t1] (seconds of sim time)."""
+        T = self.spec.period
+        n = math.floor(t0 / T + 1e-9) + 1
+        out = []
+        while n * T <= t1 + 1e-12:
+            out.append(n * T)
+            n += 1
+        return out
+
+    def twist(self, pose):
+        return (0.0,) * 6  # the model's own (braked) twist is the whole of it
+
+
 class RotateRunner:
+    kicks = False
+
     def __init__(self, spec):
         self.cx, self.cy = spec.center
         self.rate = spec.rate
@@ -59,6 +98,8 @@ class RotateRunner:
 
 
 class WaypointRunner:
+    kicks = False
+
     def __init__(self, spec):
         self.spec = spec
         self.period_ticks = seconds_to_ticks(spec.period, "waypoint period")

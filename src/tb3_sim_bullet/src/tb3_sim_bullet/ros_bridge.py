@@ -256,7 +256,8 @@ class GazeboNode:
             rospy.logwarn(f"gazebo_sim: robot model {model!r} is not simulated; using {world.robot.model!r}")
         sim = Simulator(world, seed=int(rospy.get_param("~seed", 0)),
                         lidar_beams=int(rospy.get_param("~lidar_beams", 24)), gui=bool(rospy.get_param("~gui", False)),
-                        scripted_motion=bool(rospy.get_param("~scripted_motion", True)))
+                        scripted_motion=bool(rospy.get_param("~scripted_motion", True)),
+                        noise_seeding=str(rospy.get_param("~noise_seeding", "fixed")))
         try:
             node = cls(sim, lockstep=bool(rospy.get_param("~lockstep", False)),
                        real_time_factor=float(rospy.get_param("~real_time_factor", 1.0)))
@@ -265,7 +266,8 @@ class GazeboNode:
             raise
         mode = "lockstep" if node.lockstep else f"real time x{node.rtf:g}" if node.rtf else "as fast as possible"
         rospy.loginfo(f"gazebo_sim: world {world.name} ({world.path}), {mode}, seed {sim.seed}, "
-                      f"{sim.lidar.beams} beams, scripted motion {'on' if sim.scripted_motion else 'off'}")
+                      f"{sim.lidar.beams} beams, scripted motion {'on' if sim.scripted_motion else 'off'}, "
+                      f"lidar noise reseeded {sim.noise_seeding.replace('_', ' ')}")
         return node
 
     # -- publishing (called with the lock held) --------------------------------------------------------------------
@@ -365,9 +367,12 @@ class GazeboNode:
         p, o, t = ms.pose.position, ms.pose.orientation, ms.twist
         try:
             with self._lock:
-                self.sim.set_model_state(ms.model_name, (p.x, p.y, p.z, o.x, o.y, o.z, o.w),
-                                         (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z),
-                                         reference_frame=ms.reference_frame)
+                note = self.sim.set_model_state(
+                    ms.model_name, (p.x, p.y, p.z, o.x, o.y, o.z, o.w),
+                    (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z),
+                    reference_frame=ms.reference_frame)
+            if note:
+                self._rospy.loginfo(f"gazebo_sim: {note}")
             return True, "SetModelState: set model state done"
         except SimError as e:
             return False, f"SetModelState: {e}"

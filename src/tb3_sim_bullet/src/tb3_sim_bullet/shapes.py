@@ -37,12 +37,17 @@ class Shape:
 
 @dataclass(frozen=True)
 class ModelSpec:
-    """A model as loaded or spawned: name, initial world pose (x, y, z, qx, qy, qz, qw), shapes, optional motion."""
+    """A model as loaded or spawned: name, initial world pose (x, y, z, qx, qy, qz, qw), shapes, optional motion, and
+    the inertial and friction values that brake a set twist on a dynamic model (SDF defaults: 1 kg, Izz 1 kg m^2,
+    mu 1; the centre of mass is the model origin)."""
     name: str
     pose: tuple = (0.0, 0.0, 0.0) + IDENTITY_QUAT
     static: bool = False
     shapes: tuple = field(default_factory=tuple)
     motion: object = None
+    mass: float = 1.0
+    izz: float = 1.0
+    friction: float = 1.0
 
     def collision_shapes(self):
         return tuple(s for s in self.shapes if s.collision)

@@ -20,21 +20,26 @@ from .lidar import Lidar, LidarConfig
 from .robot import ROBOT_MODELS
 from .sdf import parse_sdf
 from .shapes import ModelSpec
-from .transforms import (quat_from_yaw, yaw_from_quat, quat_mul, normalize_quat, pose_compose, pose_inverse,
+from .transforms import (quat_from_yaw, yaw_from_quat, normalize_quat, pose_compose, pose_inverse,
                          twist_to_frame, twist_from_frame, all_finite)
 from .world import load_world
 
-__all__ = ["Simulator", "SimError", "TICK", "SCAN_PERIOD_TICKS"]
+__all__ = ["Simulator", "SimError", "TICK", "SCAN_PERIOD_TICKS", "NOISE_SEEDINGS"]
 
 _WORLD_FRAMES = ("", "world", "map", "/map")
+NOISE_SEEDINGS = ("fixed", "per_reset")
 
 
 class Simulator:
     """See docs/design.md. Errors of requests raise SimError; a non-finite command raises ValueError."""
 
-    def __init__(self, world, seed=0, lidar_beams=24, gui=False, scripted_motion=True):
+    def __init__(self, world, seed=0, lidar_beams=24, gui=False, scripted_motion=True, noise_seeding="fixed"):
         self.world = load_world(world)
         self.seed = int(seed)
+        if noise_seeding not in NOISE_SEEDINGS:
+            raise SimError(f"noise_seeding must be one of {', '.join(NOISE_SEEDINGS)}, got {noise_seeding!r}")
+        self.noise_seeding = noise_seeding
+        self._resets = 0
         self.scripted_motion = bool(scripted_motion)
         self.gui = bool(gui)
         if self.gui and not os.environ.get("DISPLAY"):
@@ -61,6 +66,7 @@ class Simulator:
         self._mover = ContactMover(self._client, self._robot_body, self._robot_model.reach())
         self.lidar = LidarConfig(beams=beams)
         self._lidar = Lidar(self._ray_client, self.lidar, self._robot_model.scan_offset)
+        self._handed_over = set()  # models whose script was switched off by an external set_model_state
         self._models = []   # load order, then spawn order; None marks the robot's place
         self._by_name = {}
         for spec in w.models:
@@ -70,7 +76,8 @@ class Simulator:
         self.reset()
 
     def _add(self, spec):
-        runner = spec.motion.runner() if (spec.motion is not None and self.scripted_motion) else None
+        scripted = spec.motion is not None and self.scripted_motion and spec.name not in self._handed_over
+        runner = spec.motion.runner() if scripted else None
         m = Entity(spec, self._client, self._ray_client, self._robot_model.scan_offset[2], runner, visuals=self.gui)
         self._models.append(m)
         self._by_name[m.name] = m
@@ -110,18 +117,22 @@ class Simulator:
             self.tick()
 
     def tick(self):
-        """One 1/30 s step: scripted motions and kinematic twists first, then the robot (with contact)."""
+        """One 1/30 s step: scripted motions and set twists first, then the robot (with contact)."""
         self._ticks += 1
         t = self._ticks
         for m in self._active:
             disp = 0.0
-            if m.runner is not None:
-                pose, d = m.runner.step(t, m.pose, m.reach)
-                if pose is not None:
-                    m.pose = pose
-                    disp = d
-            if m.moving_twist():
-                disp += self._apply_twist(m)
+            runner = m.runner
+            if runner is not None and runner.kicks:
+                disp = self._integrate_kicks(m, runner, (t - 1) * TICK, t * TICK)
+            else:
+                if runner is not None:
+                    pose, d = runner.step(t, m.pose, m.reach)
+                    if pose is not None:
+                        m.pose = pose
+                        disp = d
+                if m.moving_twist():
+                    disp += m.integrate(TICK)
             if disp:
                 m.clear -= disp
                 m.dirty = True
@@ -137,15 +148,18 @@ class Simulator:
         if self.gui:
             self._flush(robot=True)
 
-    def _apply_twist(self, m):
-        """Integrate a set twist over one tick (linear in the world frame, yaw rate about the model origin)."""
-        vx, vy, vz, _, _, wz = m.twist
-        pose = m.pose
-        q = pose[3:7]
-        if wz != 0.0:
-            q = normalize_quat(quat_mul(quat_from_yaw(wz * TICK), q))
-        m.pose = (pose[0] + vx * TICK, pose[1] + vy * TICK, pose[2] + vz * TICK) + q
-        return (math.sqrt(vx * vx + vy * vy + vz * vz) + m.reach * abs(wz)) * TICK
+    @staticmethod
+    def _integrate_kicks(m, runner, t0, t1):
+        """Braked motion over (t0, t1], split at the kicks that fall inside it."""
+        disp, t = 0.0, t0
+        for tk in runner.kick_times(t0, t1):
+            if m.moving_twist():
+                disp += m.integrate(tk - t)
+            m.set_twist(runner.twist_at_kick)
+            t = tk
+        if m.moving_twist():
+            disp += m.integrate(t1 - t)
+        return disp
 
     def _flush(self, robot=False):
         for m in self._colliders:
@@ -234,8 +248,13 @@ class Simulator:
         return pose_compose(pose_inverse(rpose), pose), twist_to_frame(rpose, rtwist, twist)
 
     def set_model_state(self, name, pose, twist=_ZERO_TWIST, reference_frame=""):
-        """Teleport a model and give it a twist; a twist keeps a non-static model moving (kinematically) until it
-        is changed or the world is reset. For the robot only the planar pose is used (the diff drive owns its speed)."""
+        """Teleport a model and set its twist, as Gazebo does: on a dynamic model the twist is its velocity at that
+        instant, then ground friction brakes it (friction.py; a model off the ground keeps it); a static model
+        ignores it. For the robot only the planar pose is used (the diff drive owns its speed).
+
+        The first call on a model that the world's script drives hands the model over to the caller for the rest
+        of the simulator's life (a reference mover node and the script must not add up). Returns a one-line note
+        when that happens, else None."""
         pose, twist = tuple(float(v) for v in pose), tuple(float(v) for v in twist)
         if len(pose) != 7 or len(twist) != 6:
             raise SimError("set_model_state: pose needs 7 numbers (x y z qx qy qz qw), twist 6")
@@ -255,11 +274,18 @@ class Simulator:
                 m.clear = -1.0
             return
         m = self._by_name[name]
+        note = None
+        if m.runner is not None:
+            m.runner = None
+            self._handed_over.add(name)
+            note = (f"model {name!r} is now driven by set_model_state; its scripted motion is off until the "
+                    f"simulator restarts")
         m.pose = pose
-        m.twist = _ZERO_TWIST if m.spec.static else twist
+        m.set_twist(twist)
         m.dirty = True
         m.clear = -1.0
         self._refresh_lists()
+        return note
 
     # -- spawning ------------------------------------------------------------------------------------------------
     def spawn_sdf(self, name, xml, pose=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0), reference_frame=""):
@@ -304,14 +330,30 @@ class Simulator:
             m.twist = _ZERO_TWIST
             if m.runner is not None:
                 m.runner.reset()
+                if m.runner.kicks:
+                    m.set_twist(m.runner.twist_at_kick)  # the kick at t = 0
             m.dirty = True
             m.clear = -1.0
         self._x, self._y, self._yaw = self._spawn
         self._v = self._w = 0.0
         self._twist = (0.0, 0.0, 0.0)
-        self._rng = np.random.default_rng(self.seed)
+        self._rng = np.random.default_rng(self._noise_seed())
+        self._resets += 1
         self._refresh_lists()
         self._flush(robot=True)
+
+    def _noise_seed(self):
+        """`fixed`: every reset reseeds the lidar noise from `seed` (a run is a function of world, seed and what it
+        spawned, whatever ran before). `per_reset`: reset number k (0 = the constructor's) reseeds from (seed, k),
+        so that successive training episodes see different noise, still reproducible to the bit."""
+        if self.noise_seeding == "fixed" or self._resets == 0:
+            return self.seed
+        return [self.seed, self._resets]
+
+    @property
+    def resets(self):
+        """Resets so far, the constructor's included."""
+        return self._resets
 
     def close(self):
         for attr in ("_client", "_ray_client"):

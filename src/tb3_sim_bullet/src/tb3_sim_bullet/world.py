@@ -12,7 +12,7 @@ import yaml
 
 from . import paths
 from .errors import WorldError
-from .motions import Rotate, Waypoints
+from .motions import Kicks, Rotate, Waypoints
 from .robot import ROBOT_MODELS
 from .clock import seconds_to_ticks
 from .shapes import Shape, ModelSpec, DEFAULT_COLOR
@@ -77,10 +77,15 @@ class World:
 
 
 def load_world(name_or_path):
-    """Load `stage_1`..`stage_4` (or any name in worlds/) or a path to a YAML world file."""
+    """Load `stage_1`..`stage_4` (or any name in worlds/) or a path to a YAML world file; `NAME:VARIANT` (or
+    `PATH:VARIANT`) applies one of the file's named `variants` (e.g. `stage_3:kinematic`)."""
     if isinstance(name_or_path, World):
         return name_or_path
     s = str(name_or_path)
+    variant = None
+    m = re.fullmatch(r"(.+?):([A-Za-z0-9_\-]+)", s)
+    if m and not os.path.exists(s):
+        s, variant = m.group(1), m.group(2)
     if re.fullmatch(r"[A-Za-z0-9_\-]+", s):
         path = paths.world_file(s)
         if not os.path.isfile(path):
@@ -97,7 +102,7 @@ def load_world(name_or_path):
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
         raise WorldError(f"{fname}: not valid YAML: {e}") from None
-    return _Parser(fname, path).world(data)
+    return _Parser(fname, path).world(data, variant)
 
 
 class _Parser:
@@ -177,17 +182,22 @@ class _Parser:
         return self.number(node, "yaw", field, default=0.0)
 
     # -- the schema -----------------------------------------------------------------------------------------------
-    def world(self, data):
+    def world(self, data, variant=None):
         if data is None:
             self.fail("(top level)", "the file is empty")
-        self.mapping(data, "", required=("robot", "models"), optional=("name", "description", "tracked"))
+        self.mapping(data, "", required=("robot", "models"), optional=("name", "description", "tracked", "variants"))
         name = self.name(data, "name", "", default=os.path.splitext(self.fname)[0])
         robot = self.robot(data["robot"])
         if not isinstance(data["models"], list):
             self.fail("models", f"must be a list, got {type(data['models']).__name__}")
+        overrides = self.variant(data, variant)
+        if variant is not None:
+            name = f"{name}:{variant}"
         models = []
         seen = {robot.name: "robot.name"}
         for i, m in enumerate(data["models"]):
+            if isinstance(m, dict) and m.get("name") in overrides:
+                m = dict(m, **overrides[m["name"]])
             spec = self.model(m, f"models[{i}]")
             if spec.name in seen:
                 self.fail(f"models[{i}].name", f"duplicate name {spec.name!r} (also {seen[spec.name]})")
@@ -195,6 +205,27 @@ class _Parser:
             models.append(spec)
         tracked = self.tracked(data.get("tracked", []), models)
         return World(name=name, path=os.path.abspath(self.path), models=tuple(models), robot=robot, tracked=tracked)
+
+    def variant(self, data, variant):
+        """{model name: {field: value}} of the chosen variant ({} for none); each variant overrides model fields."""
+        variants = data.get("variants", {})
+        if not isinstance(variants, dict):
+            self.fail("variants", "must be a mapping of variant name -> {model name: {field: value}}")
+        names = {m.get("name") for m in data["models"] if isinstance(m, dict)}
+        for vname, v in variants.items():
+            if not isinstance(v, dict):
+                self.fail(f"variants.{vname}", "must be a mapping of model name -> {field: value}")
+            for mname, fields in v.items():
+                if mname not in names:
+                    self.fail(f"variants.{vname}.{mname}", "no model of that name in models")
+                if not isinstance(fields, dict) or "name" in fields:
+                    self.fail(f"variants.{vname}.{mname}", "must be a mapping of model fields (other than name)")
+        if variant is None:
+            return {}
+        if variant not in variants:
+            known = ", ".join(sorted(variants)) or "none"
+            self.fail("variants", f"no variant named {variant!r} (known: {known})")
+        return variants[variant]
 
     def robot(self, node):
         self.mapping(node, "robot", required=("pose",), optional=("name", "model"))
@@ -207,7 +238,8 @@ class _Parser:
                          y=self.number(pose, "y", "robot.pose", default=0.0), yaw=self.yaw(pose, "robot.pose"))
 
     def model(self, node, field):
-        self.mapping(node, field, required=("name",), optional=("static", "pose", "shapes", "motion"))
+        self.mapping(node, field, required=("name",),
+                     optional=("static", "pose", "shapes", "motion", "mass", "izz", "friction"))
         name = self.name(node, "name", field)
         static = self.boolean(node, "static", field, False)
         pose = self.mapping(node.get("pose", {}), f"{field}.pose", optional=("x", "y", "z", "yaw", "yaw_deg"))
@@ -227,7 +259,10 @@ class _Parser:
             if static:
                 self.fail(f"{field}.motion", "a static model cannot have a motion (set static: false)")
             motion = self.motion(node["motion"], f"{field}.motion")
-        return ModelSpec(name=name, pose=world_pose, static=static, shapes=shapes, motion=motion)
+        return ModelSpec(name=name, pose=world_pose, static=static, shapes=shapes, motion=motion,
+                         mass=self.number(node, "mass", field, default=1.0, positive=True),
+                         izz=self.number(node, "izz", field, default=1.0, positive=True),
+                         friction=self.number(node, "friction", field, default=1.0, nonneg=True))
 
     def shape(self, node, field, index):
         self.mapping(node, field, required=("type", "pos"),
@@ -258,12 +293,15 @@ class _Parser:
 
     def motion(self, node, field):
         if not isinstance(node, dict) or "type" not in node:
-            self.fail(f"{field}.type", "missing (rotate or waypoints)")
+            self.fail(f"{field}.type", "missing (rotate, kicks or waypoints)")
         kind = node["type"]
         if kind == "rotate":
             self.mapping(node, field, required=("type", "rate"), optional=("center",))
             return Rotate(center=self.vector(node, "center", field, 2, default=(0.0, 0.0)),
                           rate=self.number(node, "rate", field))
+        if kind == "kicks":
+            self.mapping(node, field, required=("type", "rate", "period"))
+            return Kicks(rate=self.number(node, "rate", field), period=self.number(node, "period", field, positive=True))
         if kind == "waypoints":
             self.mapping(node, field, required=("type", "period", "tolerance", "start", "steps"))
             period = self.number(node, "period", field, positive=True)
@@ -284,7 +322,7 @@ class _Parser:
                 rows.append(tuple(float(x) for x in row))
             return Waypoints(period=period, tolerance=self.number(node, "tolerance", field, positive=True),
                              start=self.vector(node, "start", field, 2), steps=tuple(rows))
-        self.fail(f"{field}.type", f"unknown motion type {kind!r} (known: rotate, waypoints)")
+        self.fail(f"{field}.type", f"unknown motion type {kind!r} (known: rotate, kicks, waypoints)")
 
     def tracked(self, node, models):
         if not isinstance(node, list):

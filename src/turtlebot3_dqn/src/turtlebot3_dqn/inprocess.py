@@ -28,9 +28,9 @@ def goal_box_sdf() -> str:
 
 class InProcessBackend:
     def __init__(self, world="stage_1", seed: int = 0, lidar_beams: int = 24, scripted_motion: bool = True,
-                 simulator=None):
+                 simulator=None, noise_seeding: str = "fixed"):
         self.sim = simulator or simmod.Simulator(load_world(world), seed=seed, lidar_beams=lidar_beams,
-                                                 scripted_motion=scripted_motion)
+                                                 scripted_motion=scripted_motion, noise_seeding=noise_seeding)
         self.scan_period_ticks = getattr(simmod, "SCAN_PERIOD_TICKS", 6)
         self.goal_xml = goal_box_sdf()
         self._observation = None
@@ -71,10 +71,10 @@ class InProcessBackend:
             close()
 
 
-def make_env(stage, seed: int = 0, lidar_beams: int = 24, **env_kw):
-    """An `env_core.Env` of a stage over a fresh in-process simulator (world `stage_N`, seeded)."""
+def make_env(stage, seed: int = 0, lidar_beams: int = 24, noise_seeding: str = "fixed", world=None, **env_kw):
+    """An `env_core.Env` of a stage over a fresh in-process simulator (world `stage_N` unless given, seeded)."""
     from .env_core import Env
     from .stages import get_stage
     st = get_stage(stage)
-    backend = InProcessBackend(st.world, seed=seed, lidar_beams=lidar_beams)
+    backend = InProcessBackend(world or st.world, seed=seed, lidar_beams=lidar_beams, noise_seeding=noise_seeding)
     return Env(st.number, backend, seed=seed, range_min=backend.range_min, **env_kw)

@@ -33,6 +33,11 @@ def parse_args(argv=None):
     p.add_argument("--plateau", type=int, metavar="N",
                    help="stop when that goal rate has not improved by 0.01 for N episodes (the success plateau)")
     p.add_argument("--lidar-beams", type=int, default=24)
+    p.add_argument("--noise-seeding", choices=("per_reset", "fixed"), default="per_reset",
+                   help="per_reset (default): episode k sees the lidar noise of (seed, k); fixed: every episode the "
+                        "same noise (how the stage 1, 2 and 4 models were trained)")
+    p.add_argument("--world", default="",
+                   help="world name, variant or .yaml path instead of the stage's own (e.g. stage_3:kinematic)")
     p.add_argument("--extra-terminal-rows", action="store_true",
                    help="reproduce the reference's extra s'->[r]*5 training rows for terminal samples")
     p.add_argument("--quiet", action="store_true", help="no progress line per episode")
@@ -52,7 +57,8 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     from .inprocess import make_env  # imports pybullet; after argument checks
-    env = make_env(args.stage, seed=args.seed, lidar_beams=args.lidar_beams)
+    env = make_env(args.stage, seed=args.seed, lidar_beams=args.lidar_beams, noise_seeding=args.noise_seeding,
+                   world=args.world or None)
     log = (lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
     try:
         result = train(env, agent, cfg, first, log=log)
