@@ -1,6 +1,7 @@
 """Obstacle motion of the reference mover nodes (reference 1.3, 1.4), as pure state machines; no rospy.
 
-`moving_obstacle` (stage 3) re-sends the group `obstacle` its pose with angular.z = 0.5 rad/s every tick.
+`moving_obstacle` (stage 3) sends the group `obstacle` its pose with angular.z = 0.5 rad/s about every 0.115 s (the
+reference's loop: wait for a model_states message, publish, sleep 0.1 s); friction stops the group in between.
 `combination_obstacle_1` / `_2` (stage 4) move `obstacle_1` / `obstacle_2` by (dx, dy) per tick towards a target,
 switching to the next state once within 0.05 m (per axis) of it, and back to state 0 whenever the model is within
 0.05 m of its start point (which re-synchronises the machine after a reset). One tick = 0.1 s.
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 TICK_SECONDS = 0.1
 ROTATION_RATE = 0.5  # rad/s, stage 3
+KICK_PERIOD = 0.115  # s between the reference moving_obstacle's messages (0.1 s sleep + waiting for model_states)
 TOLERANCE = 0.05
 
 # (dx, dy, target_x, target_y) per state

@@ -8,9 +8,9 @@ publishes `result` [score, max Q] per episode and `get_action` [action, score, r
 Movers `moving_obstacle`, `combination_obstacle_1`, `combination_obstacle_2` drive the obstacles through the
 /gazebo/set_model_state topic at 10 ticks per second of ROS time (sim time under use_sim_time), from the latest
 /gazebo/model_states of a persistent subscriber (the reference slept 0.1 s of wall time per tick).
-`moving_obstacle` sends its pose + 0.5 rad/s twist only while the group is not already turning at that rate
-(after start or a reset; under friction in Gazebo whenever it slowed down): re-sending the pose read from a
-model_states message every tick, as the reference did, sets the group back by the message latency each time.
+`moving_obstacle` sends the group's pose + a 0.5 rad/s twist every 0.115 s of ROS time, from the model_states
+message just received, as the reference did (0.1 s sleep + the wait for the next message); ground friction stops
+the group in between, so it turns at ~0.10 rad/s on average, as in Gazebo.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ import rospy
 from gazebo_msgs.msg import ModelState, ModelStates
 from std_msgs.msg import Float32MultiArray
 
-from .movers import ROTATION_RATE, TICK_SECONDS, mover_for
+from .movers import KICK_PERIOD, ROTATION_RATE, TICK_SECONDS, mover_for
 
 
 def _training_command(stage: int, params: dict) -> str:
@@ -124,17 +124,28 @@ def _run_ticks(node_name: str, tick) -> int:
 
 
 def moving_obstacle() -> int:
-    """Stage 3: keep the cylinder group `obstacle` turning at 0.5 rad/s about the origin."""
-    def tick(states, pub):
-        pose, twist = states.pose_of("obstacle"), states.twist_of("obstacle")
-        if pose is None:
+    """Stage 3: every KICK_PERIOD s of ROS time set the group `obstacle` spinning at 0.5 rad/s, at the pose of the
+    model_states message just received (so the pose is not older than the message), as the reference node does;
+    ground friction stops the group in between (in the simulator as in Gazebo)."""
+    rospy.init_node("moving_obstacle")
+    pub = rospy.Publisher("gazebo/set_model_state", ModelState, queue_size=1)
+    next_kick = [None]
+
+    def on_states(states):
+        if "obstacle" not in states.name:
             return
-        if abs(twist.angular.z - ROTATION_RATE) < 0.01:
-            return  # already turning: re-sending a (latency-old) pose would pull the group back every tick
-        msg = ModelState(model_name="obstacle", pose=pose)
+        now = rospy.get_time()
+        due = next_kick[0]
+        if due is not None and due - KICK_PERIOD <= now < due:
+            return  # not yet (a `now` before the last kick: time went back at a reset; kick at once)
+        next_kick[0] = now + KICK_PERIOD
+        msg = ModelState(model_name="obstacle", pose=states.pose[states.name.index("obstacle")])
         msg.twist.angular.z = ROTATION_RATE
         pub.publish(msg)
-    return _run_ticks("moving_obstacle", tick)
+
+    rospy.Subscriber("gazebo/model_states", ModelStates, on_states, queue_size=1)
+    rospy.spin()
+    return 0
 
 
 def combination_obstacle(model_name: str) -> int:
