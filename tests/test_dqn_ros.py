@@ -211,4 +211,6 @@ def test_moving_obstacle_turns_group(sim):
     (t0, yaw0), (t1, yaw1) = (part[0][0], part[0][3]), (part[-1][0], part[-1][3])
     assert t1 - t0 > 2.0, part
     turned = np.unwrap([r[3] for r in part])
-    assert (turned[-1] - turned[0]) / (t1 - t0) == pytest.approx(0.5, rel=0.15)   # 0.5 rad/s of sim time
+    # a 0.5 rad/s kick every 0.115 s of sim time (more with tick quantisation and latency), braked by friction in
+    # between: ~0.10 rad/s of sim time whatever the real-time factor (Gazebo: ~0.10 at factor 1)
+    assert 0.07 < (turned[-1] - turned[0]) / (t1 - t0) < 0.13

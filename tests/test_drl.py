@@ -239,8 +239,13 @@ def test_stage3_step_files_hold_the_four_moving_cylinders(tmp_path):
     assert header == "# robot_x robot_y " + " ".join(f"obstacle_{i}_{a}" for i in range(1, 5) for a in "xy") + " t"
     rows = [list(map(float, l.split())) for l in (tmp_path / "run" / "0.txt").read_text().splitlines()[1:]]
     assert all(len(r) == 11 for r in rows)
-    for r in rows:  # obstacle_1 starts at (-0.6, -0.6): angle -3pi/4 + 0.5 t, radius 0.6 sqrt 2
+    from tb3_sim_bullet.simulator import Simulator
+    from tb3_sim_bullet.transforms import yaw_from_quat
+    core = Simulator("stage_3")  # the group's angle is a function of the sim time since the reset (kicks at n T)
+    for r in rows:  # obstacle_1 starts at (-0.6, -0.6): angle -3pi/4 + the group's yaw, radius 0.6 sqrt 2
         ang = math.atan2(r[3], r[2])
-        want = math.remainder(-3 * math.pi / 4 + 0.5 * r[-1], 2 * math.pi)
+        core.reset()
+        core.advance(round(r[-1] * 30))
+        want = math.remainder(-3 * math.pi / 4 + yaw_from_quat(core.get_model_state("obstacle")[0][3:7]), 2 * math.pi)
         assert abs(math.remainder(ang - want, 2 * math.pi)) < 1e-3
         assert math.hypot(r[2], r[3]) == pytest.approx(0.6 * math.sqrt(2), abs=1e-3)

@@ -240,8 +240,10 @@ class TestLockstep:
         self.send(0.0)
         self.scan.wait_for(lambda m: len(m) >= 1, "a scan")
         ob = self.srv["get"]("obstacle_2", "")
-        # 0.2 s at 0.5 m/s, plus two steps of the scripted loop, still in state 0: (0.007, -0.001) each
-        assert ob.pose.position.y == pytest.approx(-1.5 + 0.1 - 2 * 0.001) and ob.twist.linear.y == 0.5
+        # set_model_state took the model over from its scripted loop; 0.5 m/s braked by ground friction (mu 1) stops
+        # after v^2 / (2 mu g); x stays where it was set
+        assert ob.pose.position.y == pytest.approx(-1.5 + 0.5 ** 2 / (2 * 9.81), rel=1e-9)
+        assert ob.pose.position.x == pytest.approx(-1.0) and ob.twist.linear.y == 0.0
         rel = self.srv["get"]("obstacle_2", "box")
         assert rel.success and rel.pose.position.x == pytest.approx(ob.pose.position.x)
         # the topic form (as the reference mover nodes use it)
@@ -273,7 +275,11 @@ class TestLockstep:
         from gazebo_msgs.msg import ModelStates
         states = Collector(self.rospy, "/gazebo/model_states", ModelStates)
         states.wait_connected()
+        states.clear()
         self.reset_and_first_scan()
+        # the reset's own model_states may arrive after its scan (another connection): wait for it, then count
+        states.wait_for(lambda m: len(m) >= 1, "the model_states published by the reset")
+        time.sleep(0.3)
         states.clear()
         self.send(0.0)
         msgs = states.wait_for(lambda m: len(m) >= 6, "six model_states messages in one period")

@@ -53,18 +53,24 @@ class KickRunner:
     def __init__(self, spec):
         self.spec = spec
         self.twist_at_kick = (0.0, 0.0, 0.0, 0.0, 0.0, spec.rate)
+        self._n = 1  # index of the next kick (the kick at t = 0 is the reset's)
 
     def reset(self):
-        pass
+        self._n = 1
 
     def kick_times(self, t0, t1):
-        """Kick times in (t0, t1] (seconds of sim time)."""
+        """Kick times n * period in (t0, t1] (seconds of sim time); called once per tick, in tick order."""
         T = self.spec.period
-        n = math.floor(t0 / T + 1e-9) + 1
+        n = self._n
+        if n * T > t1 + 1e-12 and (n - 1) * T <= t0 + 1e-12:
+            return ()  # the common case: no kick in this tick
+        if n * T <= t0 + 1e-12 or (n - 1) * T > t0 + 1e-12:  # time jumped (reset_world keeps the clock running)
+            n = math.floor(t0 / T + 1e-9) + 1
         out = []
         while n * T <= t1 + 1e-12:
             out.append(n * T)
             n += 1
+        self._n = n
         return out
 
     def twist(self, pose):

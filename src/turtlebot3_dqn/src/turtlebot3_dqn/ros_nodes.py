@@ -138,7 +138,9 @@ def moving_obstacle() -> int:
         due = next_kick[0]
         if due is not None and due - KICK_PERIOD <= now < due:
             return  # not yet (a `now` before the last kick: time went back at a reset; kick at once)
-        next_kick[0] = now + KICK_PERIOD
+        # on schedule: n * KICK_PERIOD, whatever the spacing of the model_states messages; after a jump: from now
+        on_time = due is not None and due <= now < due + KICK_PERIOD
+        next_kick[0] = (due if on_time else now) + KICK_PERIOD
         msg = ModelState(model_name="obstacle", pose=states.pose[states.name.index("obstacle")])
         msg.twist.angular.z = ROTATION_RATE
         pub.publish(msg)
