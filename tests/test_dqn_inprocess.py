@@ -220,19 +220,22 @@ def test_plateau_clock_waits_for_epsilon_to_decay(tmp_path):
     assert result.last_episode == 4 + 3
 
 
-def test_training_is_reproducible_to_the_bit(tmp_path):
-    """Two trainings with the same seed write byte-identical checkpoints (what lets a shipped model be re-made)."""
+@pytest.mark.parametrize("stage,noise", [(2, "fixed"), (3, "per_reset")])
+def test_training_is_reproducible_to_the_bit(tmp_path, stage, noise):
+    """Two trainings with the same seed write byte-identical checkpoints (what lets a shipped model be re-made),
+    also on stage 3's kicked group with per-reset noise (training's default)."""
     from turtlebot3_dqn.inprocess import make_env
     from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
     digests = []
     for run in ("a", "b"):
-        cfg = TrainConfig(stage=2, algorithm="d3qn", episodes=3, seed=5, save_dir=str(tmp_path / run), save_every=3)
+        cfg = TrainConfig(stage=stage, algorithm="d3qn", episodes=3, seed=5, save_dir=str(tmp_path / run),
+                          save_every=3)
         agent, first = make_agent(cfg)
-        env = make_env(2, seed=5)
+        env = make_env(stage, seed=5, noise_seeding=noise)
         try:
             result = train(env, agent, cfg, first, log=lambda m: None)
         finally:
             env.backend.close()
         assert result.global_step > 64  # the network was trained, not only initialised
-        digests.append((tmp_path / run / "stage_2_3.pt").read_bytes())
+        digests.append((tmp_path / run / f"stage_{stage}_3.pt").read_bytes())
     assert digests[0] == digests[1]

@@ -63,23 +63,38 @@ def test_readme_has_no_unfilled_placeholders():
 
 
 def test_demo_fast_variant_end_to_end(tmp_path):
-    """`make demo`'s own script on the first 3 goals: runs of both shipped stage-3 models and the report."""
+    """`make demo`'s own script on the first 3 goals: the three seeds of both shipped stage-3 algorithms on two
+    lockstep simulators side by side, and the grouped report."""
     out = tmp_path / "demo"
     res = subprocess.run([sys.executable, str(WORKSPACE / "tools" / "demo.py"), "--goals", "3", "--no-window",
-                          "--out", str(out)], capture_output=True, text=True, timeout=600)
+                          "--out", str(out)], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
-    for label in ("d2qn", "d3qn"):
-        run = out / "runs" / label
-        lines = (run / "episodes.txt").read_text().splitlines()
-        assert len(lines) == 4 and all(len(l.split()) == 6 for l in lines[1:])
-        meta = json.loads((run / "run.json").read_text())
-        assert meta["stage"] == 3 and meta["label"] == label and meta["finished"]
-        assert meta["obstacles"] == [f"obstacle_{i}" for i in range(1, 5)]
-        assert (run / "0.txt").exists()
+    for algo in ("d2qn", "d3qn"):
+        for seed in (0, 1, 2):
+            label = f"{algo}_s{seed}"
+            run = out / "runs" / label
+            lines = (run / "episodes.txt").read_text().splitlines()
+            assert len(lines) == 4 and all(len(l.split()) == 6 for l in lines[1:])
+            meta = json.loads((run / "run.json").read_text())
+            assert meta["stage"] == 3 and meta["label"] == label and meta["finished"]
+            assert meta["obstacles"] == [f"obstacle_{i}" for i in range(1, 5)]
+            assert (run / "0.txt").exists()
     report = out / "report"
     md = (report / "summary.md").read_text()
     assert "d2qn" in md and "d3qn" in md
     for name in ("summary.csv", "paths.png", "distributions.png"):
         assert (report / name).stat().st_size > 0
-    assert "summary: 3 episodes" in res.stdout and "no display" in res.stdout
-    assert not list((out / "ros_home").glob("**/*.pid"))
+    assert res.stdout.count("summary: 3 episodes") == 6 and "no display" in res.stdout
+    assert "run took" in res.stdout and "of wall time" in res.stdout
+    for home in ("ros_home_0", "ros_home_1"):
+        assert not list((out / home).glob("**/*.pid"))
+
+
+def test_demo_refuses_a_folder_it_did_not_make(tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("my notes")
+    res = subprocess.run([sys.executable, str(WORKSPACE / "tools" / "demo.py"), "--goals", "1", "--no-window",
+                          "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert res.returncode != 0 and "was not made by `make demo`; nothing was touched" in res.stderr
+    assert [p.name for p in out.iterdir()] == ["notes.txt"] and (out / "notes.txt").read_text() == "my notes"
