@@ -63,10 +63,46 @@ def drive(goal, gain: float, weave: float, rng, max_steps: int = 300, speed: flo
     return np.array(pts), "timeout"
 
 
+def _run_json(folder: Path, label: str, n_goals: int, seed: int, max_steps: int, training_seed=None) -> None:
+    info = {"format": "tb3_run/1", "label": label,
+            "model": {"path": f"save_model/{label}.pt", "sha256": "0" * 64, "algorithm": label},
+            "stage": 2, "goals": {"path": "goals.txt", "sha256": "0" * 64, "count": n_goals},
+            "settings": {"max_steps": max_steps, "reset_each_episode": False, "lockstep": True,
+                         "real_time_factor": 0.0, "seed": seed, "lidar_beams": 24},
+            "software": {"python": "3.11", "torch": None, "pybullet": None, "rospy": None, "project": "test"},
+            "started": "2024-01-01T00:00:00Z", "finished": "2024-01-01T00:10:00Z",
+            "obstacles": list(LABELS), "world": stage2_geometry(), "command": "evalfixtures"}
+    if training_seed is not None:
+        info["model"]["seed"] = training_seed
+    (folder / "run.json").write_text(json.dumps(info, indent=1))
+
+
+def write_line_run(folder, label: str, lengths, outcomes, travel_times, span: float = 10.0, steps: int = 10,
+                   goal_list=None, training_seed=None) -> Path:
+    """A run with known numbers: episode i is a straight drive along +x of lengths[i] metres in `steps` equal steps
+    over `span` s of step time (so its mean speed is lengths[i] / span, its curvature 0), ending as outcomes[i],
+    with travel_times[i] in episodes.txt."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    gl = goal_list if goal_list is not None else goals(len(lengths))
+    header = "# robot_x robot_y " + " ".join(f"{lab}_x {lab}_y" for lab in LABELS) + " t"
+    obs = " ".join(f"{cx:.3f} {cy:.3f}" for cx, cy in CYLINDERS)
+    lines = ["# episode goal_x goal_y travel_time succeeded outcome"]
+    for ep, (length, outcome, tt, goal) in enumerate(zip(lengths, outcomes, travel_times, gl)):
+        xs = np.linspace(0.0, length, steps + 1)
+        ts = np.linspace(0.0, span, steps + 1)
+        body = "\n".join(f"{x:.6f} 0.000000 {obs} {t:.6f}" for x, t in zip(xs, ts))
+        (folder / f"{ep}.txt").write_text(header + "\n" + body + "\n")
+        lines.append(f"{ep} {goal[0]:.3f} {goal[1]:.3f} {tt:.3f} {outcome == 'goal'} {outcome}")
+    (folder / "episodes.txt").write_text("\n".join(lines) + "\n")
+    _run_json(folder, label, len(gl), 0, 300, training_seed)
+    return folder
+
+
 def write_run(folder, label: str = "d3qn", n_episodes: int = 10, seed: int = 0, gain: float = 2.0,
               weave: float = 0.0, goal_list=None, max_steps: int = 300, run_json: bool = True,
-              newline_at_end: bool = True, speed: float = 0.15) -> Path:
-    """Write a stage-2 run folder and return its path."""
+              newline_at_end: bool = True, speed: float = 0.15, training_seed=None) -> Path:
+    """Write a stage-2 run folder and return its path (`training_seed`: written as run.json model.seed)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -84,15 +120,7 @@ def write_run(folder, label: str = "d3qn", n_episodes: int = 10, seed: int = 0, 
         t0 = float(ts[-1]) + 0.6
     (folder / "episodes.txt").write_text("\n".join(lines) + ("\n" if newline_at_end else ""))
     if run_json:
-        info = {"format": "tb3_run/1", "label": label,
-                "model": {"path": f"save_model/{label}.pt", "sha256": "0" * 64, "algorithm": label},
-                "stage": 2, "goals": {"path": "goals.txt", "sha256": "0" * 64, "count": len(gl)},
-                "settings": {"max_steps": max_steps, "reset_each_episode": False, "lockstep": True,
-                             "real_time_factor": 0.0, "seed": seed, "lidar_beams": 24},
-                "software": {"python": "3.11", "torch": None, "pybullet": None, "rospy": None, "project": "test"},
-                "started": "2024-01-01T00:00:00Z", "finished": "2024-01-01T00:10:00Z",
-                "obstacles": list(LABELS), "world": stage2_geometry(), "command": "evalfixtures"}
-        (folder / "run.json").write_text(json.dumps(info, indent=1))
+        _run_json(folder, label, len(gl), seed, max_steps, training_seed)
     return folder
 
 
@@ -101,4 +129,14 @@ def two_runs(root, n_episodes: int = 10, **kw) -> tuple[Path, Path]:
     root = Path(root)
     a = write_run(root / "d3qn", "d3qn", n_episodes, seed=1, gain=2.0, weave=0.1, **kw)
     b = write_run(root / "d2qn", "d2qn", n_episodes, seed=2, gain=1.2, weave=0.8, **kw)
+    return a, b
+
+
+def seed_groups(root, n_seeds: int = 3, n_episodes: int = 10, **kw) -> tuple[list[Path], list[Path]]:
+    """Folders root/d3qn/s<k> (straight driver) and root/d2qn/s<k> (weaving), k = 0..n_seeds-1, same goals."""
+    root = Path(root)
+    a = [write_run(root / "d3qn" / f"s{k}", "d3qn", n_episodes, seed=10 + k, gain=2.0, weave=0.1, **kw)
+         for k in range(n_seeds)]
+    b = [write_run(root / "d2qn" / f"s{k}", "d2qn", n_episodes, seed=20 + k, gain=1.2, weave=0.8, **kw)
+         for k in range(n_seeds)]
     return a, b

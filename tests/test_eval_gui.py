@@ -40,6 +40,7 @@ def test_opens_two_runs(win):
 
 
 def test_scale_sliders_set_view_range(win, qtbot):
+    win.equal_aspect.setChecked(False)  # each slider on its own
     vb = win.plot.getViewBox()
     (x0, x1), (y0, y1) = vb.viewRange()
     win.xscale.setValue(100)  # half width 1 m
@@ -51,9 +52,28 @@ def test_scale_sliders_set_view_range(win, qtbot):
     assert my1 - my0 == pytest.approx(1.0, abs=1e-6) and (mx0, mx1) == pytest.approx((nx0, nx1))
     win.xscale.setValue(win.xscale.maximum())
     assert vb.viewRange()[0][1] - vb.viewRange()[0][0] == pytest.approx(20.0, abs=1e-6)
+    assert win.xscale_label.text() == "20.00 m" and win.yscale_label.text() == "1.00 m"
     win.fit()
     (fx0, fx1), (fy0, fy1) = vb.viewRange()
     assert fx0 <= -2.0 and fx1 >= 2.0 and fy0 <= -2.0 and fy1 >= 2.0
+
+
+def test_scale_sliders_are_labelled_and_keep_equal_aspect(win, qtbot):
+    from PyQt5 import QtWidgets
+    texts = [w.text() for w in win.findChildren(QtWidgets.QLabel) if w.isVisible()]
+    assert "x span" in texts and "y span" in texts
+    assert win.equal_aspect.isVisible() and win.equal_aspect.isChecked()
+    vb = win.plot.getViewBox()
+    ratio = vb.width() / vb.height()
+    for slider, value in ((win.xscale, 150), (win.yscale, 90)):
+        slider.setValue(value)
+        (x0, x1), (y0, y1) = vb.viewRange()
+        assert (x1 - x0) / (y1 - y0) == pytest.approx(ratio, rel=0.03)  # 1 m on x is as long as 1 m on y
+        assert win.xscale_label.text() == f"{x1 - x0:.2f} m" and win.yscale_label.text() == f"{y1 - y0:.2f} m"
+    win.equal_aspect.setChecked(False)
+    (x0, x1), (y0, y1) = vb.viewRange()
+    win.xscale.setValue(60)
+    assert vb.viewRange()[1] == pytest.approx([y0, y1])  # now y stays
 
 
 def test_episode_selection_changes_tables(win, qtbot):
@@ -109,7 +129,8 @@ def test_export_png_and_csv(win, tmp_path):
     img = QtGui.QImage(str(png))
     assert not img.isNull() and img.width() >= 800
     files = win.export_csv(tmp_path / "tables.csv")
-    assert [f.name for f in files] == ["tables_episode.csv", "tables_statistics.csv", "tables_comparison.csv"]
+    assert [f.name for f in files] == ["tables_episode.csv", "tables_statistics.csv", "tables_runs.csv",
+                                       "tables_comparison.csv"]
     assert files[1].read_text().splitlines()[0] == "quantity,d3qn,d2qn"
 
 
@@ -119,7 +140,7 @@ def test_empty_window_then_open_and_close(qtbot, runs):
     assert not w.ep_slider.isEnabled()
     assert w.open_runs([str(runs[0])]) == 1 and w.ep_slider.isEnabled()
     w.all_act.setChecked(True)
-    assert "all episodes" in w.stats_table.item(8, 0).text()
+    assert "all episodes" in w.stats_table.item(7, 0).text()
     w.close_all()
     assert w.models == [] and w.ep_table.rowCount() == 0
 

@@ -28,13 +28,15 @@ def test_report_files(tmp_path):
     names = {f.name for f in files}
     assert {"summary.csv", "summary.md", "episodes.csv", "paths.png", "distributions.png", "paired.csv"} <= names
     rows = list(csv.DictReader(open(out / "summary.csv")))
-    sr = {r["model"]: float(r["value"]) for r in rows if r["quantity"] == "success_rate"}
-    assert set(sr) == {"d3qn", "d2qn"} and all(0 <= v <= 1 for v in sr.values())
+    sr = [(r["group"], float(r["value"])) for r in rows if r["quantity"] == "success_rate"]
+    assert sorted(g for g, _ in sr) == ["d2qn", "d3qn"] and all(0 <= v <= 1 for _, v in sr)  # once per model
+    keys = [(r["group"], r["run"], r["quantity"]) for r in rows]
+    assert len(keys) == len(set(keys))
     pl = [r for r in rows if r["quantity"] == "path_length"]
     assert len(pl) == 2 and all(float(r["ci_low"]) <= float(r["mean"]) <= float(r["ci_high"]) for r in pl)
     md = (out / "summary.md").read_text()
-    for text in ("## Statistics per model", "## Paired comparison", "## In plain words", "d3qn vs d2qn",
-                 "Wilcoxon", "path curvature"):
+    for text in ("## Statistics per group", "## Paired comparison", "## Practical thresholds", "d3qn vs d2qn",
+                 "Wilcoxon", "Path curvature"):
         assert text in md
     assert "d3qn is better" in md  # the straight driver turns less
     w, h = png_size(out / "paths.png")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import evalfixtures as fx
-from tb3_eval_gui import analysis, stats, tables
+from tb3_eval_gui import analysis, groups, seedstats, stats, tables
 from tb3_eval_gui.runfolder import read_run
 
 T_975_DF4 = 2.7764451051977987
@@ -81,9 +81,13 @@ def test_comparison_on_same_goals(tmp_path):
     assert c.warning is None and c.common == 30
     both = sum(x.succeeded and y.succeeded for x, y in zip(ma.metrics, mb.metrics))
     assert c.both_reached == both == c.metrics["path_length"].n
-    # the weaving model turns more: the straight one wins on curvature
-    assert tables.winner(c, "path_curvature") == "d3qn"
-    assert any("d3qn is better" in s for s in tables.verdict(c))
+    # the weaving model turns more: the straight one wins on curvature (a group of one run each)
+    gs, _ = groups.load_groups(groups.parse_specs([a, b]))
+    gc = seedstats.compare_groups(*gs)
+    assert gc.effect("path_curvature").better == "d3qn"
+    assert gc.effect("path_curvature").mean == pytest.approx(c.metrics["path_curvature"].mean_diff)
+    aggs = {g.name: seedstats.aggregate_group(g) for g in gs}
+    assert any("d3qn is better" in s for s in tables.headline(gc, aggs))
 
 
 def test_comparison_on_different_goal_sets(tmp_path):

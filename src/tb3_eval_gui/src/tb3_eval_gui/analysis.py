@@ -55,18 +55,28 @@ class Comparison:
     success: tuple[int, int, float]  # a only, b only, McNemar p
     metrics: dict[str, stats.Paired]
     warning: str | None = None
+    pairs: list = field(default_factory=list, repr=False)  # (a, b) EpisodeMetrics on the same goal
 
 
 def evaluate(run: Run, label: str | None = None) -> Model:
-    """Metrics of every episode; an unreadable step file gives NaN path metrics and a warning, not an error."""
-    out, warns = [], list(run.warnings)
+    """Metrics of every episode. An unreadable, empty or header-only step file gives NaN path metrics (the episode
+    is left out of the path statistics, whose n shows it) and a warning, not an error and not a 0 m path."""
+    out, warns, empty = [], list(run.warnings), []
     for ep in run.episodes:
         try:
             steps = run.steps(ep.number)
         except RunFormatError as exc:
-            warns.append(str(exc))
+            warns.append(f"{exc}; episode {ep.number} left out of the path statistics")
+            steps = None
+        if steps is not None and len(steps) == 0:
+            empty.append(ep.number)
             steps = None
         out.append(episode_metrics(ep, steps))
+    if empty:
+        shown = ", ".join(str(run.step_file(n).name) for n in empty[:10]) + (", ..." if len(empty) > 10 else "")
+        warns.append(f"{run.path}: {len(empty)} step file(s) with no steps (empty or header only): {shown}; "
+                     f"left out of the path statistics (n = {len(run.episodes) - len(empty)} of "
+                     f"{len(run.episodes)} episodes)")
     return Model(run, label or run.label, out, warns)
 
 
@@ -142,7 +152,7 @@ def compare(a: Model, b: Model) -> Comparison:
     for info in METRICS:
         res[info.name] = stats.paired([getattr(x, info.name) for x, _ in both],
                                       [getattr(y, info.name) for _, y in both])
-    return Comparison(a.label, b.label, len(pairs), len(both), succ, res, warn)
+    return Comparison(a.label, b.label, len(pairs), len(both), succ, res, warn, pairs)
 
 
 def compare_all(models: list[Model]) -> list[Comparison]:

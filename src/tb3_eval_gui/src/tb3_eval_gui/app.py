@@ -1,5 +1,6 @@
-"""The comparison window (PyQt5 + pyqtgraph): paths of one episode for every open run, scale sliders, replay,
-per-episode and aggregate tables, PNG / CSV export. Errors go to the status bar and the Messages tab."""
+"""The comparison window (PyQt5 + pyqtgraph): paths of one episode for every open run (runs grouped by algorithm,
+one colour per group, a shade per seed), labelled scale sliders with an equal-aspect option, replay, per-episode,
+per-group, per-run and comparison tables, PNG / CSV export. Every warning and error goes to the Messages tab."""
 from __future__ import annotations
 
 import traceback
@@ -8,16 +9,19 @@ from pathlib import Path
 import pyqtgraph as pg
 from PyQt5 import QtCore, QtGui, QtWidgets
 
-from . import analysis, tables
-from .drawing import EpisodeView, colour
+from . import groups as grp, seedstats, tables
+from .drawing import EpisodeView, group_colours
 from .runfolder import RunFormatError
 
 MAX_COLUMN = 250  # px; longer cells are elided, the full text is the tooltip
 SCALE_MIN, SCALE_MAX = 20, 1000  # slider units: half of the visible span, in cm (0.2 m .. 10 m)
 
 
-def _fill(table: QtWidgets.QTableWidget, header, rows) -> None:
+def _fill(table: QtWidgets.QTableWidget, header, rows, wrap: bool = False) -> None:
+    """Fill a read-only table. `wrap`: columns share the table's width and long cells wrap (no horizontal
+    scrolling); a row with text in its first cell only spans the whole width (a heading)."""
     table.clear()
+    table.clearSpans()
     table.setColumnCount(len(header))
     table.setRowCount(len(rows))
     table.setHorizontalHeaderLabels([str(h) for h in header])
@@ -27,10 +31,19 @@ def _fill(table: QtWidgets.QTableWidget, header, rows) -> None:
             item.setToolTip(str(cell))
             item.setFlags(item.flags() & ~QtCore.Qt.ItemIsEditable)
             table.setItem(i, j, item)
+    table.verticalHeader().setVisible(False)
+    if wrap:
+        table.setWordWrap(True)
+        table.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
+        table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
+        table.verticalHeader().setSectionResizeMode(QtWidgets.QHeaderView.ResizeToContents)
+        for i, row in enumerate(rows):
+            if len(row) > 1 and not any(str(c) for c in row[1:]):
+                table.setSpan(i, 0, 1, len(header))
+        return
     table.resizeColumnsToContents()
     for j in range(table.columnCount()):
         table.setColumnWidth(j, min(table.columnWidth(j), MAX_COLUMN))
-    table.verticalHeader().setVisible(False)
 
 
 def _table_rows(table: QtWidgets.QTableWidget):
@@ -46,7 +59,8 @@ class MainWindow(QtWidgets.QMainWindow):
     def __init__(self, run_paths=(), subset: str = "success"):
         super().__init__()
         self.setWindowTitle("tb3_eval_gui: model evaluation")
-        self.models: list[analysis.Model] = []
+        self.groups: list[grp.Group] = []
+        self.colours: list[str] = []
         self.numbers: list[int] = []
         self.subset = subset
         self.messages: list[str] = []
@@ -66,16 +80,35 @@ class MainWindow(QtWidgets.QMainWindow):
 
         self.xscale = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         self.yscale = QtWidgets.QSlider(QtCore.Qt.Vertical)
+        self.xscale_label = QtWidgets.QLabel()
+        self.yscale_label = QtWidgets.QLabel()
+        self.yscale_label.setAlignment(QtCore.Qt.AlignCenter)
         for s, tip in ((self.xscale, "x scale: visible width"), (self.yscale, "y scale: visible height")):
             s.setRange(SCALE_MIN, SCALE_MAX)
             s.setValue(220)
             s.setToolTip(tip)
-            s.valueChanged.connect(self._apply_scale)
+        self.xscale.valueChanged.connect(lambda: self._scale_moved(self.xscale))
+        self.yscale.valueChanged.connect(lambda: self._scale_moved(self.yscale))
+        self.equal_aspect = QtWidgets.QCheckBox("equal aspect (1 m on x = 1 m on y)")
+        self.equal_aspect.setChecked(True)
+        self.equal_aspect.toggled.connect(lambda on: self._scale_moved(self.xscale) if on else None)
 
+        ybox = QtWidgets.QVBoxLayout()
+        ylab = QtWidgets.QLabel("y span")
+        ylab.setAlignment(QtCore.Qt.AlignCenter)
+        ybox.addWidget(ylab)
+        ybox.addWidget(self.yscale, 1, QtCore.Qt.AlignHCenter)
+        ybox.addWidget(self.yscale_label)
+        xbox = QtWidgets.QHBoxLayout()
+        xbox.addWidget(QtWidgets.QLabel("x span"))
+        xbox.addWidget(self.xscale, 1)
+        xbox.addWidget(self.xscale_label)
+        xbox.addWidget(self.equal_aspect)
         plot_box = QtWidgets.QGridLayout()
-        plot_box.addWidget(self.yscale, 0, 0)
+        plot_box.addLayout(ybox, 0, 0)
         plot_box.addWidget(self.plot, 0, 1)
-        plot_box.addWidget(self.xscale, 1, 1)
+        plot_box.addLayout(xbox, 1, 1)
+        self._scale_labels()
 
         self.ep_slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         self.ep_spin = QtWidgets.QSpinBox()
@@ -111,14 +144,18 @@ class MainWindow(QtWidgets.QMainWindow):
 
         self.ep_table = QtWidgets.QTableWidget()
         self.stats_table = QtWidgets.QTableWidget()
+        self.runs_table = QtWidgets.QTableWidget()
         self.cmp_table = QtWidgets.QTableWidget()
         self.msg_list = QtWidgets.QPlainTextEdit()
         self.msg_list.setReadOnly(True)
+        self.msg_list.setPlaceholderText("No warnings or errors.")
         self.tabs = QtWidgets.QTabWidget()
         self.tabs.addTab(self.ep_table, "Episode")
         self.tabs.addTab(self.stats_table, "Statistics")
+        self.tabs.addTab(self.runs_table, "Per run")
         self.tabs.addTab(self.cmp_table, "Comparison")
         self.tabs.addTab(self.msg_list, "Messages")
+        self.msg_tab = self.tabs.indexOf(self.msg_list)
 
         split = QtWidgets.QSplitter()
         split.addWidget(left)
@@ -152,11 +189,17 @@ class MainWindow(QtWidgets.QMainWindow):
             w.setEnabled(on)
 
     # --- messages --------------------------------------------------------------------------------------------
+    @property
+    def models(self) -> list:
+        return [m for g in self.groups for m in g.models]
+
     def status(self, text: str, error: bool = False) -> None:
+        """Show `text` in the status bar; `error` (a warning or an error) also adds it, once, to Messages."""
         self.statusBar().showMessage(text)
-        if error:
+        if error and text not in self.messages:
             self.messages.append(text)
             self.msg_list.appendPlainText(text)
+            self.tabs.setTabText(self.msg_tab, f"Messages ({len(self.messages)})")
 
     def report_exception(self, exc: BaseException) -> None:
         """Show an unexpected error instead of crashing (also used as sys.excepthook by the CLI)."""
@@ -170,24 +213,30 @@ class MainWindow(QtWidgets.QMainWindow):
             self.open_runs([path])
 
     def open_runs(self, paths) -> int:
-        """Add run folders; returns how many opened. Bad folders are reported, the rest still open."""
-        runs, errors = analysis.read_runs(paths)
+        """Add run folders or groups (`groups.parse_spec` words); returns how many runs opened. Bad folders are
+        reported, the rest still open."""
+        try:
+            specs = grp.parse_specs(paths)
+        except ValueError as exc:
+            self.status(str(exc), error=True)
+            return 0
+        new, errors = grp.load_groups(specs, taken=[g.name for g in self.groups])
         for e in errors:
             self.status(e, error=True)
-        if runs:
-            labels = analysis.unique_labels([m.label for m in self.models] + [r.label for r in runs])
-            new = [analysis.evaluate(r, lab) for r, lab in zip(runs, labels[len(self.models):])]
-            for m in new:
+        if new:
+            for m in (m for g in new for m in g.models):
                 for w in m.warnings:
                     self.status(w, error=True)
-            self.models.extend(new)
+            self.groups.extend(new)
+            self.colours = group_colours(self.groups)
             self._refresh_all()
             if not errors:
-                self.status(f"opened {', '.join(m.label for m in new)}; {len(self.models)} run(s) open")
-        return len(runs)
+                self.status(f"opened {', '.join(g.name for g in new)}; {len(self.models)} run(s) in "
+                            f"{len(self.groups)} group(s) open")
+        return sum(len(g.models) for g in new)
 
     def close_all(self) -> None:
-        self.models = []
+        self.groups, self.colours = [], []
         self._refresh_all()
         self.status("all runs closed")
 
@@ -231,13 +280,14 @@ class MainWindow(QtWidgets.QMainWindow):
                 self.status("the open runs have no episodes (empty runs)", error=True)
 
     def _refresh_stats(self) -> None:
-        aggs = [analysis.aggregate(m, self.subset) for m in self.models]
-        _fill(self.stats_table, *tables.statistics_table(aggs, compact=False))
-        comps = analysis.compare_all(self.models)
-        _fill(self.cmp_table, *tables.comparison_table(comps))
+        gaggs = [seedstats.aggregate_group(g, self.subset) for g in self.groups]
+        _fill(self.stats_table, *tables.group_table(gaggs), wrap=True)
+        _fill(self.runs_table, *tables.statistics_table([a for g in gaggs for a in g.per_seed], compact=False))
+        comps = seedstats.compare_all_groups(self.groups)
+        _fill(self.cmp_table, *tables.comparison_table(comps, compact=True), wrap=True)
         for c in comps:
-            if c.warning:
-                self.status(c.warning, error=True)
+            for w in c.warnings:
+                self.status(w, error=True)
 
     # --- episode and step ------------------------------------------------------------------------------------
     @property
@@ -274,7 +324,7 @@ class MainWindow(QtWidgets.QMainWindow):
                     steps = m.run.steps(number)
                 except RunFormatError as exc:
                     problems.append(str(exc))
-            entries.append((m.label, colour(j), ep, steps))
+            entries.append((m.label, self.colours[j], ep, steps))
         self.view.set_episode(entries)
         self.step_slider.blockSignals(True)
         self.step_slider.setRange(0, max(0, self.view.n_steps - 1))
@@ -335,12 +385,29 @@ class MainWindow(QtWidgets.QMainWindow):
             self._shown = True
             QtCore.QTimer.singleShot(0, self.fit)  # once laid out, so the widget's aspect is known
 
+    def _scale_moved(self, slider) -> None:
+        """A slider moved: with equal aspect the other one follows, so 1 m is as long on x as on y."""
+        if self.equal_aspect.isChecked():
+            vb = self.plot.getViewBox()
+            w, h = vb.width(), vb.height()
+            if w > 10 and h > 10:
+                other, ratio = (self.yscale, h / w) if slider is self.xscale else (self.xscale, w / h)
+                other.blockSignals(True)
+                other.setValue(int(round(min(max(slider.value() * ratio, SCALE_MIN), SCALE_MAX))))
+                other.blockSignals(False)
+        self._apply_scale()
+
+    def _scale_labels(self) -> None:
+        self.xscale_label.setText(f"{2 * self.xscale.value() / 100:.2f} m")
+        self.yscale_label.setText(f"{2 * self.yscale.value() / 100:.2f} m")
+
     def _apply_scale(self) -> None:
         """Horizontal slider = half the visible x span, vertical slider = half the y span (cm), about the centre."""
         (x0, x1), (y0, y1) = self.plot.getViewBox().viewRange()
         cx, cy = getattr(self, "_centre", ((x0 + x1) / 2, (y0 + y1) / 2))
         hx, hy = self.xscale.value() / 100, self.yscale.value() / 100
         self.plot.getViewBox().setRange(xRange=(cx - hx, cx + hx), yRange=(cy - hy, cy + hy), padding=0)
+        self._scale_labels()
 
     def _sync_sliders(self, *_):
         """After a mouse pan or zoom the sliders follow the view."""
@@ -350,6 +417,7 @@ class MainWindow(QtWidgets.QMainWindow):
             s.blockSignals(True)
             s.setValue(int(round(min(max(half * 100, SCALE_MIN), SCALE_MAX))))
             s.blockSignals(False)
+        self._scale_labels()
 
     # --- export ----------------------------------------------------------------------------------------------
     def export_png(self, path) -> None:
@@ -362,7 +430,7 @@ class MainWindow(QtWidgets.QMainWindow):
         stem = base.with_suffix("")
         out = []
         for name, table in (("episode", self.ep_table), ("statistics", self.stats_table),
-                            ("comparison", self.cmp_table)):
+                            ("runs", self.runs_table), ("comparison", self.cmp_table)):
             p = Path(f"{stem}_{name}.csv")
             tables.write_csv(p, *_table_rows(table))
             out.append(p)
@@ -382,7 +450,7 @@ class MainWindow(QtWidgets.QMainWindow):
                 self.status(f"cannot write {path}: {exc}", error=True)
 
     def export_csv_dialog(self) -> None:
-        path = self._save_dialog("Export tables (writes <name>_episode.csv, _statistics.csv, _comparison.csv)",
+        path = self._save_dialog("Export tables (writes <name>_episode.csv, _statistics.csv, _runs.csv, _comparison.csv)",
                                  "tables.csv", "CSV files (*.csv)")
         if path:
             try:

@@ -1,5 +1,6 @@
-"""Command line: `tb3_eval_gui [RUN ...]` opens the window, `--report OUT RUN [RUN ...]` writes the report
-headless, `--import-bag BAG OUT` turns a ROS 1 bag into a run folder."""
+"""Command line: `tb3_eval_gui [RUN | NAME=RUN,RUN,... | GROUP_FOLDER ...]` opens the window, `--report OUT ...`
+writes the report headless, `--screenshot FILE ...` renders the window to a PNG and exits, `--import-bag BAG OUT`
+turns a ROS 1 bag into a run folder."""
 from __future__ import annotations
 
 import argparse
@@ -11,13 +12,20 @@ def parser() -> argparse.ArgumentParser:
         prog="tb3_eval_gui",
         description="Compare tb3_drl.py run folders: path length, path curvature, travel time, collisions, "
                     "success. Without --report or --import-bag, opens the window.")
-    p.add_argument("runs", nargs="*", metavar="RUN", help="run folders (episodes.txt, 0.txt, ..., run.json)")
+    p.add_argument("runs", nargs="*", metavar="RUN",
+                   help="run folders (episodes.txt, 0.txt, ..., run.json), or groups of runs of one algorithm over "
+                        "training seeds: NAME=RUN,RUN,... or a folder whose subfolders are run folders")
     p.add_argument("--report", metavar="OUT", help="write summary.csv, summary.md, episodes.csv, paths.png and "
                                                    "distributions.png into OUT, without a window")
     p.add_argument("--episodes", metavar="LIST", help="episodes drawn in the report's paths.png, e.g. 0,1,2 or 0-5 "
                                                       "(default: the first six)")
     p.add_argument("--over", choices=("success", "all"), default="success",
                    help="aggregate the path metrics over reached goals (default) or all episodes")
+    p.add_argument("--screenshot", metavar="FILE", help="render the window to the PNG FILE and exit (works "
+                                                        "offscreen and under xvfb-run)")
+    p.add_argument("--episode", type=int, metavar="N", help="--screenshot: the episode number shown (default: first)")
+    p.add_argument("--step", type=int, metavar="K", help="--screenshot: the step shown (default: the last)")
+    p.add_argument("--size", default="1250x820", metavar="WxH", help="--screenshot: window size (default 1250x820)")
     p.add_argument("--import-bag", nargs=2, metavar=("BAG", "OUT"), help="convert a ROS 1 bag of a run into the "
                                                                          "run folder OUT")
     p.add_argument("--step-period", type=float, default=None, metavar="S",
@@ -54,12 +62,85 @@ def main(argv=None) -> int:
         for f in files:
             print(f)
         return 0
+    if args.screenshot:
+        try:
+            size = tuple(int(v) for v in args.size.lower().split("x"))
+            if len(size) != 2 or min(size) < 200:
+                raise ValueError
+        except ValueError:
+            return _fail(f"--size {args.size!r}: expected WIDTHxHEIGHT, each at least 200, e.g. 1250x820")
+        return screenshot(args.runs, args.screenshot, args.episode, args.step, size, args.over)
+    if args.episode is not None or args.step is not None:
+        return _fail("--episode and --step go with --screenshot")
     return run_window(args.runs, args.over)
+
+
+def _app():
+    from .render import ensure_app
+    return ensure_app()
+
+
+def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: str = "success") -> int:
+    """Open the window on `runs`, show episode `episode` at step `step`, write it to the PNG `path` and exit.
+    An existing FILE is replaced only when it is a PNG (a screenshot from before); anything else is refused."""
+    from pathlib import Path
+    from .groups import parse_specs
+    out = Path(path)
+    if out.suffix.lower() != ".png":
+        return _fail(f"--screenshot {path}: the file name must end in .png")
+    if out.is_dir():
+        return _fail(f"--screenshot {path}: is a directory")
+    if out.exists():
+        with open(out, "rb") as fh:
+            if fh.read(8) != b"\x89PNG\r\n\x1a\n":
+                return _fail(f"--screenshot {path}: exists and is not a PNG; refusing to replace it")
+    if not out.parent.is_dir():
+        return _fail(f"--screenshot {path}: no such directory {out.parent}")
+    if not runs:
+        return _fail("--screenshot needs at least one RUN folder or group")
+    try:
+        parse_specs(runs)
+    except ValueError as exc:
+        return _fail(str(exc))
+    app = _app()
+    from .app import MainWindow
+    win = MainWindow(runs, subset)
+    try:
+        if not win.models:
+            return _fail("no run could be opened" + (f": {win.messages[0]}" if win.messages else ""))
+        win.resize(*size)
+        win.show()
+        app.processEvents()
+        win.fit()
+        if episode is not None:
+            if episode not in win.numbers:
+                return _fail(f"--episode {episode}: no such episode (the runs hold {win.numbers[0]} to "
+                             f"{win.numbers[-1]})")
+            win.ep_slider.setValue(win.numbers.index(episode))
+        if step is not None:
+            last = win.step_slider.maximum()
+            if not 0 <= step <= last:
+                return _fail(f"--step {step}: episode {win.episode} has steps 0 to {last}")
+            win.step_slider.setValue(step)
+        app.processEvents()
+        if not win.grab().save(str(out), "PNG"):
+            return _fail(f"--screenshot {path}: cannot write the PNG")
+    finally:
+        win.close()
+    for m in win.messages:
+        print(f"tb3_eval_gui: warning: {m}", file=sys.stderr)
+    print(out)
+    return 0
 
 
 def run_window(runs, subset: str = "success") -> int:
     from PyQt5 import QtWidgets
     from .app import MainWindow
+    from .groups import parse_specs
+    try:
+        parse_specs(runs)
+    except ValueError as exc:
+        return _fail(str(exc))
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(sys.argv[:1])
     win = MainWindow(runs, subset)
     previous = sys.excepthook

@@ -17,6 +17,19 @@ def colour(i: int) -> str:
     return PALETTE[i % len(PALETTE)]
 
 
+def group_colours(groups) -> list[str]:
+    """One colour per run of `groups` (flattened in order): the group's palette colour for its first run, then
+    darker and lighter shades of it for the other seeds."""
+    out = []
+    for gi, g in enumerate(groups):
+        base = QtGui.QColor(colour(gi))
+        for k in range(len(g.models)):
+            c = base if k == 0 else (base.darker(100 + 35 * ((k + 1) // 2)) if k % 2 else
+                                     base.lighter(100 + 25 * (k // 2)))
+            out.append(c.name())
+    return out
+
+
 def _circle(x: float, y: float, r: float, pen, brush) -> QtWidgets.QGraphicsEllipseItem:
     item = QtWidgets.QGraphicsEllipseItem(x - r, y - r, 2 * r, 2 * r)
     item.setPen(pen)

@@ -29,18 +29,25 @@ class MetricInfo:
     better: str  # "lower" or "higher"
     fmt: str = "{:.3f}"
     judged: bool = True  # used when saying which model is better
+    practical: float = float("nan")  # smallest difference that counts as "better" (same unit); judged metrics only
 
 
+# The practical thresholds (README, tb3_eval_gui "Statistics"): a difference smaller than this is no win, however
+# significant. Path length 5 cm ~ a fifth of the robot's 0.2 m collision margin; curvature 0.02 rad (~1.1 deg) per
+# segment; travel time 0.5 s = 2.5 control periods of 0.2 s; mean speed 0.01 m/s ~ 7 % of the 0.15 m/s drive speed;
+# yaw rate 0.05 rad/s ~ 3 % of the 1.5 rad/s turn command; smoothness 0.25 rad/s^2 (a turn command change of 0.05
+# rad/s within one 0.2 s period).
 METRICS = (
-    MetricInfo("path_length", "Path length", "m", "lower"),
-    MetricInfo("path_curvature", "Path curvature", "rad", "lower", "{:.4f}"),
+    MetricInfo("path_length", "Path length", "m", "lower", practical=0.05),
+    MetricInfo("path_curvature", "Path curvature", "rad", "lower", "{:.4f}", practical=0.02),
     MetricInfo("curvature_eq13_literal", "Curvature (Eq. 13 literal)", "rad", "lower", "{:.4f}", False),
-    MetricInfo("travel_time", "Travel time", "s", "lower", "{:.2f}"),
-    MetricInfo("mean_speed", "Mean speed", "m/s", "higher", "{:.4f}"),
-    MetricInfo("yaw_rate", "Mean |yaw rate|", "rad/s", "lower"),
-    MetricInfo("yaw_accel", "Smoothness (mean |yaw accel.|)", "rad/s^2", "lower"),
+    MetricInfo("travel_time", "Travel time", "s", "lower", "{:.2f}", practical=0.5),
+    MetricInfo("mean_speed", "Mean speed", "m/s", "higher", "{:.4f}", practical=0.01),
+    MetricInfo("yaw_rate", "Mean |yaw rate|", "rad/s", "lower", practical=0.05),
+    MetricInfo("yaw_accel", "Smoothness (mean |yaw accel.|)", "rad/s^2", "lower", practical=0.25),
     MetricInfo("final_goal_distance", "Final distance to goal", "m", "lower", judged=False),
 )
+SUCCESS_PRACTICAL = 0.05  # success rate: 5 percentage points
 METRIC_BY_NAME = {m.name: m for m in METRICS}
 
 
@@ -146,9 +153,9 @@ class EpisodeMetrics:
 def episode_metrics(episode, steps) -> EpisodeMetrics:
     """All metrics of one episode (`episode`: runfolder.Episode, `steps`: runfolder.Steps or None when unreadable)."""
     nan = float("nan")
-    if steps is None or len(steps) == 0:
+    if steps is None or len(steps) == 0:  # unreadable or empty step file: no path, not a 0 m path
         return EpisodeMetrics(episode.number, episode.goal_x, episode.goal_y, episode.succeeded, episode.outcome,
-                              0, episode.travel_time, nan if steps is None else 0.0, nan, nan, nan, nan, nan, nan)
+                              0, episode.travel_time, nan, nan, nan, nan, nan, nan, nan)
     p, t = steps.robot, steps.t
     end = p[-1]
     return EpisodeMetrics(

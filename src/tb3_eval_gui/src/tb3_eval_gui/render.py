@@ -45,7 +45,7 @@ def _layout(width: int, height: int):
     return app, win
 
 
-def paths_png(models, episodes, path, cols: int = 3, cell: int = 460) -> list[str]:
+def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=None) -> list[str]:
     """One plot per episode number with every model's path, the world and the obstacles at the end; returns
     messages about what could not be drawn."""
     from .drawing import EpisodeView, colour
@@ -68,7 +68,7 @@ def paths_png(models, episodes, path, cols: int = 3, cell: int = 460) -> list[st
             except ValueError as exc:
                 steps = None
                 messages.append(f"paths.png: {exc}")
-            entries.append((m.label, colour(j), ep, steps))
+            entries.append((m.label, colours[j] if colours else colour(j), ep, steps))
         view.set_episode(entries)
         plot.setAspectLocked(True)
         outcomes = ", ".join(f"{lab}: {ep.outcome if ep else 'missing'}" for lab, _, ep, _ in entries)
@@ -98,7 +98,7 @@ def _box(plot, x: float, v: np.ndarray, col: str, rng) -> None:
                                                                                         c.blue(), 140)))
 
 
-def distributions_png(models, path, subset: str = "success", cols: int = 4, cell: int = 330) -> None:
+def distributions_png(models, path, subset: str = "success", cols: int = 4, cell: int = 330, colours=None) -> None:
     """One plot per metric: a box plot (quartiles, 1.5 IQR whiskers) and the points of each model."""
     from .drawing import colour
     from .metrics import METRICS
@@ -118,7 +118,7 @@ def distributions_png(models, path, subset: str = "success", cols: int = 4, cell
             v = m.values(info.name, subset)
             v = v[np.isfinite(v)]
             if len(v):
-                _box(plot, j, v, colour(j), rng)
+                _box(plot, j, v, colours[j] if colours else colour(j), rng)
     app.processEvents()
     export_png(win.scene(), path)
     win.close()

@@ -5,7 +5,7 @@ import csv
 import sys
 from pathlib import Path
 
-from . import analysis, tables
+from . import tables
 from .metrics import METRICS
 
 
@@ -29,102 +29,140 @@ def parse_episodes(text: str | None) -> list[int] | None:
     return out
 
 
-def summary_rows(aggs):
-    """Long format: one row per model and quantity, numeric columns."""
-    header = ["model", "quantity", "unit", "subset", "n", "value", "mean", "median", "std", "ci_low", "ci_high"]
+def _stat_row(group, run, quantity, unit, subset, summary):
+    m = summary
+    return [group, run, quantity, unit, subset, m.n, "", m.mean, m.median, m.std, m.ci_low, m.ci_high, "t"]
+
+
+def summary_rows(gaggs):
+    """Long format, one row per (group, run, quantity): run "" = pooled over the group's runs, "seed mean" = the
+    mean of the per-seed values with a t interval across seeds, else the run's own figures."""
+    header = ["group", "run", "quantity", "unit", "subset", "n", "value", "mean", "median", "std", "ci_low",
+              "ci_high", "ci_method"]
     rows = []
-    for a in aggs:
-        s = a.success
-        rows.append([a.label, "episodes", "", "all", a.episodes, a.episodes, "", "", "", "", ""])
-        rows.append([a.label, "success_rate", "", "all", s.n, s.rate, "", "", "", s.ci_low, s.ci_high])
-        rows.append([a.label, "collisions", "", "all", a.episodes, a.collisions, "", "", "", "", ""])
-        rows.append([a.label, "timeouts", "", "all", a.episodes, a.timeouts, "", "", "", "", ""])
-        for info in METRICS:
-            m = a.metrics[info.name]
-            rows.append([a.label, info.name, info.unit, a.subset, m.n, "", m.mean, m.median, m.std, m.ci_low,
-                         m.ci_high])
+    for g in gaggs:
+        levels = [("", g.episodes, g.success, g.collisions, g.timeouts, g.metrics)]
+        if g.runs > 1:  # a group of one is its run: listed once
+            levels += [(a.label, a.episodes, a.success, a.collisions, a.timeouts, a.metrics) for a in g.per_seed]
+        for run, n, succ, coll, tout, metrics in levels:
+            rows.append([g.name, run, "episodes", "", "all", n, n, "", "", "", "", "", ""])
+            rows.append([g.name, run, "success_rate", "", "all", succ.n, succ.rate, "", "", "", succ.ci_low,
+                         succ.ci_high, "Wilson"])
+            rows.append([g.name, run, "collisions", "", "all", n, coll, "", "", "", "", "", ""])
+            rows.append([g.name, run, "timeouts", "", "all", n, tout, "", "", "", "", "", ""])
+            rows += [_stat_row(g.name, run, info.name, info.unit, g.subset, metrics[info.name]) for info in METRICS]
+        if g.runs > 1:
+            s = g.success_seeds
+            rows.append([g.name, "seed mean", "success_rate", "", "all", s.n, "", s.mean, s.median, s.std, s.ci_low,
+                         s.ci_high, "t across seeds"])
     return header, rows
 
 
-def write_episodes_csv(path, models) -> None:
+def write_episodes_csv(path, groups) -> None:
     names = ["episode", "goal_x", "goal_y", "succeeded", "outcome", "steps"] + [i.name for i in METRICS]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(["model", "run"] + names)
-        for m in models:
-            for e in m.metrics:
-                d = e.as_dict()
-                w.writerow([m.label, str(m.run.path)] + [d[n] for n in names])
+        w.writerow(["group", "model", "run"] + names)
+        for g in groups:
+            for m in g.models:
+                for e in m.metrics:
+                    d = e.as_dict()
+                    w.writerow([g.name, m.label, str(m.run.path)] + [d[n] for n in names])
 
 
-def _markdown(models, aggs, comps, files, subset, messages) -> str:
-    lines = ["# Model evaluation", ""]
-    lines += ["Runs:", ""]
-    for m in models:
-        info = m.run.info
-        algo = (info.get("model") or {}).get("algorithm", "")
-        lines.append(f"- **{m.label}**: `{m.run.path}` (stage {info.get('stage', '?')}, {algo}, "
-                     f"{len(m.metrics)} episodes)")
-    over = "the goals each model reached" if subset == "success" else "all episodes"
-    lines += ["", f"## Statistics per model (metrics over {over})", "",
-              "Cells: mean ± std [95% CI of the mean] median (n).", "",
-              tables.markdown(*tables.statistics_table(aggs)), ""]
-    if comps:
-        lines += ["## Paired comparison (goals both models reached)", "",
-                  "Difference = a - b per goal; CI from Student t; Wilcoxon signed-rank and paired t tests, "
-                  "two-sided. Success compared with an exact McNemar test over the common goals.", "",
-                  tables.markdown(*tables.comparison_table(comps)), "", "## In plain words", ""]
-        for c in comps:
-            lines.append(f"### {c.a} vs {c.b}")
-            lines.append("")
-            lines += [f"- {s}" for s in tables.verdict(c)]
-            lines.append("")
+def _method(subset: str) -> list[str]:
+    over = "the goals each run reached" if subset == "success" else "all episodes"
+    return [f"Metrics over {over}. Pooled: every episode of every run of the group (t interval of the mean). "
+            "Success: pooled k/n with the Wilson interval, and the mean of the per-seed rates with a Student-t "
+            "interval across seeds (n = seeds).", "",
+            "Paired comparison: runs paired by training seed when run.json records one for every run (`model.seed`), "
+            "else by their order in the group; within a seed pair, episodes paired by goal (success: every common "
+            "goal; path metrics: the goals both reached). Effect = mean over seeds of the per-seed mean difference "
+            "a - b, with a Student-t 95 % interval across seeds. Test on all pooled pairs: Wilcoxon signed-rank "
+            "(metrics), exact McNemar on the summed discordant goals (success); with a handful of seeds a test "
+            "across seeds has almost no power, so the pooled test asks whether these trained models differ on "
+            "these goals and the across-seed interval shows how much the seeds disagree. p-values Holm-adjusted "
+            "over the judged quantities. **Better** = Holm p < 0.05 AND |effect| >= the practical threshold below, "
+            "in the good direction.", ""]
+
+
+def _markdown(groups, gaggs, gcomps, files, subset, messages) -> str:
+    title = " vs ".join(g.name for g in groups)
+    lines = [f"# Model evaluation: {title}", ""]
+    by_name = {g.name: g for g in gaggs}
+    if gcomps:
+        for c in gcomps:
+            lines += tables.headline(c, by_name) + [""]
     else:
-        lines += ["(One model only: no comparison.)", ""]
+        g = gaggs[0]
+        lines += [f"**{g.name}** alone ({g.runs} run(s)): success {tables._success_cell(g)}; no comparison.", ""]
+    lines += ["## Runs", ""]
+    for g in groups:
+        for m, seed in zip(g.models, g.seeds):
+            info = m.run.info
+            algo = (info.get("model") or {}).get("algorithm", "")
+            sd = f", training seed {seed}" if seed is not None else ""
+            lines.append(f"- **{m.label}** (group {g.name}): `{m.run.path}` (stage {info.get('stage', '?')}, "
+                         f"{algo}{sd}, {len(m.metrics)} episodes)")
+    lines += ["", "## Method", ""] + _method(subset)
+    lines += ["## Statistics per group (pooled, and per seed in run order)", "",
+              tables.markdown(*tables.group_table(gaggs)), "",
+              "## Statistics per run", "", "Cells: mean ± std [95% CI of the mean] median (n).", "",
+              tables.markdown(*tables.statistics_table([a for g in gaggs for a in g.per_seed])), ""]
+    if gcomps:
+        lines += ["## Paired comparison between groups", "", tables.markdown(*tables.comparison_table(gcomps)), ""]
+    lines += ["## Practical thresholds", "", tables.markdown(*tables.thresholds_table()), ""]
     lines += ["## Metric definitions", "",
               "- Path length: sum of the distances between consecutive robot positions (Eq. 12).",
               "- Path curvature: mean |heading change| between consecutive non-zero segments, wrapped to "
               "[-pi, pi) (the average of directional changes that Eq. 13 describes).",
-              "- Curvature (Eq. 13 literal): mean |atan2(dy, dx)| over segments, as printed in seed 000.",
+              "- Curvature (Eq. 13 literal): mean |atan2(dy, dx)| over segments, as printed in the paper (not judged).",
               "- Mean speed: path length / time span of the step file.",
               "- Mean |yaw rate| and smoothness (mean |yaw acceleration|): from the heading changes and the real "
-              "step times.", "- Travel time, outcome: from episodes.txt.", "", "## Files", ""]
+              "step times.", "- Travel time, outcome: from episodes.txt.",
+              "- An episode whose step file is missing, unreadable, empty or header-only is left out of the path "
+              "statistics (see n and the warnings).", "", "## Files", ""]
     lines += [f"- `{f}`" for f in files]
     if messages:
         lines += ["", "## Warnings", ""] + [f"- {m}" for m in messages]
     return "\n".join(lines) + "\n"
 
 
-def write_report(out, run_paths, episodes=None, subset: str = "success", log=sys.stderr) -> list[Path]:
-    """Evaluate the runs and write the report into `out`; returns the files written. Raises ValueError if no run
-    could be opened."""
+def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.stderr) -> list[Path]:
+    """Evaluate the runs or groups (`groups.parse_spec` words: RUN, NAME=RUN,RUN,... or a folder of runs) and write
+    the report into `out`; returns the files written. Raises ValueError if no run could be opened."""
+    from . import groups as grp, seedstats
     out = Path(out)
-    models, errors = analysis.load_models(run_paths)
+    gs, errors = grp.load_groups(grp.parse_specs(run_args))
     for e in errors:
         print(f"tb3_eval_gui: error: {e}", file=log)
-    if not models:
+    if not gs:
         raise ValueError("no run could be opened" + (f": {errors[0]}" if errors else ""))
     out.mkdir(parents=True, exist_ok=True)
+    models = [m for g in gs for m in g.models]
     messages = []
     for m in models:
         messages += m.warnings
-    aggs = [analysis.aggregate(m, subset) for m in models]
-    comps = analysis.compare_all(models)
-    messages += [c.warning for c in comps if c.warning]
+    gaggs = [seedstats.aggregate_group(g, subset) for g in gs]
+    gcomps = seedstats.compare_all_groups(gs)
+    for c in gcomps:
+        messages += c.warnings
     if episodes is None:
         numbers = sorted({e.episode for m in models for e in m.metrics})
         episodes = numbers[:6]
     files = [out / "summary.csv", out / "summary.md", out / "episodes.csv", out / "paths.png",
              out / "distributions.png"]
-    tables.write_csv(files[0], *summary_rows(aggs))
-    write_episodes_csv(files[2], models)
+    tables.write_csv(files[0], *summary_rows(gaggs))
+    write_episodes_csv(files[2], gs)
     from . import render
-    messages += render.paths_png(models, episodes, files[3])
-    render.distributions_png(models, files[4], subset)
-    if comps:
+    from .drawing import group_colours
+    cols = group_colours(gs)
+    messages += render.paths_png(models, episodes, files[3], colours=cols)
+    render.distributions_png(models, files[4], subset, colours=cols)
+    if gcomps:
         files.append(out / "paired.csv")
-        tables.write_csv(files[-1], *tables.comparison_table(comps))
-    files[1].write_text(_markdown(models, aggs, comps, [f.name for f in files], subset, errors + messages),
+        tables.write_csv(files[-1], *tables.comparison_table(gcomps))
+    files[1].write_text(_markdown(gs, gaggs, gcomps, [f.name for f in files], subset, errors + messages),
                         encoding="utf-8")
     for m in messages:
         print(f"tb3_eval_gui: warning: {m}", file=log)

@@ -6,7 +6,9 @@ Format (docs/design.md, "Run folders"):
 - `<episode>.txt`: `# robot_x robot_y <label>_x <label>_y ... t`, one line per step. Without `t` the times are unknown.
 - `run.json`: label, model, stage, settings, `obstacles` (labels in step-file order), `world` (geometry for drawing).
 `#` lines and blank lines are skipped anywhere; a missing trailing newline is fine. Every problem raises
-`RunFormatError` naming the file and, where there is one, the line.
+`RunFormatError` naming the file and, where there is one, the line, with one exception: a malformed LAST line of
+episodes.txt without its newline is a line torn by a killed writer (the writer itself drops it on resume), so it is
+left out with a warning. The files are only read, never changed.
 """
 from __future__ import annotations
 
@@ -119,47 +121,63 @@ def _read_text(path: Path, what: str) -> str:
         raise RunFormatError(path, f"cannot read {what}: {exc}") from None
 
 
-def read_episodes(path) -> list[Episode]:
-    """Parse episodes.txt (6 columns, or seed 000's 5)."""
+def read_episodes(path, warnings: list[str] | None = None) -> list[Episode]:
+    """Parse episodes.txt (6 columns, or seed 000's 5). A torn last line (malformed, no final newline) is left out
+    and described in `warnings` (an error when `warnings` is None)."""
     path = Path(path)
-    _, rows = _data_lines(_read_text(path, "episodes.txt"))
+    text = _read_text(path, "episodes.txt")
+    _, rows = _data_lines(text)
     episodes, seen = [], {}
-    for lineno, s in rows:
-        f = s.split()
-        if len(f) not in (5, 6):
-            raise RunFormatError(path, f"expected 6 fields 'episode goal_x goal_y travel_time succeeded outcome', "
-                                       f"got {len(f)}: {s!r}", lineno)
-        try:
-            number = int(f[0])
-        except ValueError:
-            raise RunFormatError(path, f"episode number {f[0]!r} is not an integer", lineno) from None
-        if number < 0:
-            raise RunFormatError(path, f"episode number {number} is negative", lineno)
-        vals = []
-        for name, tok in zip(("goal_x", "goal_y", "travel_time"), f[1:4]):
+    torn = (warnings is not None and bool(rows) and not text.endswith(("\n", "\r"))
+            and rows[-1][0] == len(text.splitlines()))
+    for i, (lineno, s) in enumerate(rows):
+        if torn and i == len(rows) - 1:
             try:
-                v = float(tok)
-            except ValueError:
-                raise RunFormatError(path, f"{name} {tok!r} is not a number", lineno) from None
-            if not math.isfinite(v):
-                raise RunFormatError(path, f"{name} {tok!r} is not finite", lineno)
-            vals.append(v)
-        ok = _BOOLS.get(f[4].lower())
-        if ok is None:
-            raise RunFormatError(path, f"succeeded {f[4]!r} is not True or False", lineno)
-        if len(f) == 6:
-            outcome = f[5].lower()
-            if outcome not in OUTCOMES:
-                raise RunFormatError(path, f"outcome {f[5]!r} is not one of {', '.join(OUTCOMES)}", lineno)
-            if ok != (outcome == "goal"):
-                raise RunFormatError(path, f"succeeded={f[4]} contradicts outcome={f[5]}", lineno)
-        else:
-            outcome = "goal" if ok else "collision"
-        if number in seen:
-            raise RunFormatError(path, f"episode {number} repeated (first on line {seen[number]})", lineno)
-        seen[number] = lineno
-        episodes.append(Episode(number, vals[0], vals[1], vals[2], ok, outcome))
+                episodes.append(_episode(path, lineno, s, seen))
+            except RunFormatError as exc:
+                warnings.append(f"{path}:{lineno}: torn last line left out ({exc.reason}); a killed run stops "
+                                f"mid-line and tb3_drl.py drops that line when it resumes")
+            continue
+        episodes.append(_episode(path, lineno, s, seen))
     return episodes
+
+
+def _episode(path: Path, lineno: int, s: str, seen: dict) -> Episode:
+    """One data line of episodes.txt; `seen` maps episode numbers to their line (updated)."""
+    f = s.split()
+    if len(f) not in (5, 6):
+        raise RunFormatError(path, f"expected 6 fields 'episode goal_x goal_y travel_time succeeded outcome', "
+                                   f"got {len(f)}: {s!r}", lineno)
+    try:
+        number = int(f[0])
+    except ValueError:
+        raise RunFormatError(path, f"episode number {f[0]!r} is not an integer", lineno) from None
+    if number < 0:
+        raise RunFormatError(path, f"episode number {number} is negative", lineno)
+    vals = []
+    for name, tok in zip(("goal_x", "goal_y", "travel_time"), f[1:4]):
+        try:
+            v = float(tok)
+        except ValueError:
+            raise RunFormatError(path, f"{name} {tok!r} is not a number", lineno) from None
+        if not math.isfinite(v):
+            raise RunFormatError(path, f"{name} {tok!r} is not finite", lineno)
+        vals.append(v)
+    ok = _BOOLS.get(f[4].lower())
+    if ok is None:
+        raise RunFormatError(path, f"succeeded {f[4]!r} is not True or False", lineno)
+    if len(f) == 6:
+        outcome = f[5].lower()
+        if outcome not in OUTCOMES:
+            raise RunFormatError(path, f"outcome {f[5]!r} is not one of {', '.join(OUTCOMES)}", lineno)
+        if ok != (outcome == "goal"):
+            raise RunFormatError(path, f"succeeded={f[4]} contradicts outcome={f[5]}", lineno)
+    else:
+        outcome = "goal" if ok else "collision"
+    if number in seen:
+        raise RunFormatError(path, f"episode {number} repeated (first on line {seen[number]})", lineno)
+    seen[number] = lineno
+    return Episode(number, vals[0], vals[1], vals[2], ok, outcome)
 
 
 def _columns(path: Path, header, ncols: int, labels) -> tuple[tuple[str, ...], bool]:
@@ -265,7 +283,7 @@ def read_run(path) -> Run:
             warnings.append(f"{path / 'run.json'}: unknown format {fmt!r} (expected {FORMAT})")
     else:
         warnings.append(f"{path}: no run.json, so no label, stage or world geometry")
-    episodes = read_episodes(path / "episodes.txt")
+    episodes = read_episodes(path / "episodes.txt", warnings)
     if not episodes:
         warnings.append(f"{path / 'episodes.txt'}: no episodes (empty run)")
     labels = info.get("obstacles")

@@ -5,6 +5,7 @@
 - `paired`: differences a - b over pairs where both are finite: mean and median difference, t CI of the mean
   difference, Wilcoxon signed-rank p (two-sided, zero differences dropped as in Wilcoxon's method) and paired t p.
 - `mcnemar`: exact McNemar test (binomial on the discordant pairs) for success/failure on the same goals.
+- `holm`: Holm's step-down adjustment of a family of p-values (NaN values stay NaN and are not counted).
 """
 from __future__ import annotations
 
@@ -119,6 +120,25 @@ def mcnemar(success_a, success_b) -> tuple[int, int, float]:
     a = np.asarray(success_a, dtype=bool)
     b = np.asarray(success_b, dtype=bool)
     only_a, only_b = int(np.sum(a & ~b)), int(np.sum(b & ~a))
+    return only_a, only_b, mcnemar_p(only_a, only_b)
+
+
+def mcnemar_p(only_a: int, only_b: int) -> float:
+    """Exact two-sided McNemar p from the discordant counts."""
     if only_a + only_b == 0:
-        return only_a, only_b, 1.0
-    return only_a, only_b, float(st.binomtest(min(only_a, only_b), only_a + only_b, 0.5).pvalue)
+        return 1.0
+    return float(st.binomtest(min(only_a, only_b), only_a + only_b, 0.5).pvalue)
+
+
+def holm(pvalues) -> list[float]:
+    """Holm-adjusted p-values, in the input order: the i-th smallest of m finite p-values becomes
+    max over j <= i of min(1, (m - j) * p_(j)) (j from 0)."""
+    p = [float(x) for x in pvalues]
+    idx = sorted((i for i, x in enumerate(p) if math.isfinite(x)), key=lambda i: p[i])
+    m = len(idx)
+    out = [NAN] * len(p)
+    running = 0.0
+    for rank, i in enumerate(idx):
+        running = max(running, min(1.0, (m - rank) * p[i]))
+        out[i] = running
+    return out

@@ -4,10 +4,9 @@ from __future__ import annotations
 import csv
 import math
 
-from .metrics import METRICS, METRIC_BY_NAME
-from .analysis import Aggregate, Comparison, Model
-
-ALPHA = 0.05
+from .metrics import METRICS, SUCCESS_PRACTICAL
+from .analysis import Aggregate, Model
+from .seedstats import SUCCESS, Effect, GroupAggregate, GroupComparison
 
 
 def fmt(v, f: str = "{:.3f}") -> str:
@@ -68,74 +67,136 @@ def statistics_table(aggs: list[Aggregate], compact: bool = True):
     return header, rows
 
 
-def comparison_table(comps: list[Comparison]):
-    header = ["models (a vs b)", "quantity", "n", "mean diff a-b", "95% CI", "median diff", "Wilcoxon p",
-              "paired t p", "better"]
-    rows = []
-    for c in comps:
-        pair = f"{c.a} vs {c.b}"
-        oa, ob, p = c.success
-        better = (c.a if oa > ob else c.b) if (p < ALPHA and oa != ob) else "-"
-        rows.append([pair, "reached goal (a only / b only, McNemar)", str(c.common), f"{oa} / {ob}", "", "",
-                     "", fmt_p(p), better])
-        for info in METRICS:
-            r = c.metrics[info.name]
-            f = info.fmt
-            rows.append([pair, f"{info.title} [{info.unit}]", str(r.n), fmt(r.mean_diff, f),
-                         f"[{fmt(r.ci_low, f)}, {fmt(r.ci_high, f)}]", fmt(r.median_diff, f), fmt_p(r.wilcoxon_p),
-                         fmt_p(r.ttest_p), winner(c, info.name) or "-"])
+def _pct(v) -> str:
+    return fmt(v, "{:.1%}")
+
+
+def group_table(gaggs: list[GroupAggregate]):
+    """Rows = quantities, one column per group: pooled figures and the per-seed ones (`a / b / c`, run order)."""
+    header = ["quantity"] + [g.name for g in gaggs]
+    rows = [["runs (seeds)"] + [str(g.runs) for g in gaggs],
+            ["episodes"] + [str(g.episodes) for g in gaggs],
+            ["success rate, pooled [95% Wilson CI]"] + [
+                f"{_pct(g.success.rate)} ({g.success.k}/{g.success.n}) [{_pct(g.success.ci_low)}, "
+                f"{_pct(g.success.ci_high)}]" for g in gaggs],
+            ["success rate, mean over seeds [95% t CI across seeds]"] + [
+                f"{_pct(g.success_seeds.mean)} [{_pct(g.success_seeds.ci_low)}, {_pct(g.success_seeds.ci_high)}]"
+                for g in gaggs],
+            ["success rate per seed"] + [" / ".join(_pct(a.success.rate) for a in g.per_seed) for g in gaggs],
+            ["collisions (all seeds)"] + [str(g.collisions) for g in gaggs],
+            ["timeouts (all seeds)"] + [str(g.timeouts) for g in gaggs]]
+    over = "reached goals" if (gaggs and gaggs[0].subset == "success") else "all episodes"
+    for info in METRICS:
+        f = info.fmt
+        name = f"{info.title} [{info.unit}]"
+        cells, seeds = [], []
+        for g in gaggs:
+            s = g.metrics[info.name]
+            cells.append(f"{fmt(s.mean, f)} ± {fmt(s.std, f)} [{fmt(s.ci_low, f)}, {fmt(s.ci_high, f)}] (n={s.n})")
+            seeds.append(" / ".join(fmt(a.metrics[info.name].mean, f) for a in g.per_seed))
+        rows.append([f"{name}, pooled over {over}: mean ± std [95% CI]"] + cells)
+        rows.append([f"{name}, mean per seed"] + seeds)
     return header, rows
 
 
-def winner(c: Comparison, name: str) -> str | None:
-    """The model that is better on metric `name` (Wilcoxon p < 0.05), else None."""
-    r, info = c.metrics[name], METRIC_BY_NAME[name]
-    if not (r.n >= 2 and math.isfinite(r.wilcoxon_p) and r.wilcoxon_p < ALPHA and r.mean_diff != 0):
-        return None
-    a_lower = r.median_diff < 0 if r.median_diff != 0 else r.mean_diff < 0
-    return c.a if a_lower == (info.better == "lower") else c.b
+def effect_text(e: Effect, v: float) -> str:
+    """A difference in the quantity's unit (success in percentage points)."""
+    if e.name == SUCCESS:
+        return "n/a" if not math.isfinite(v) else f"{v * 100:+.1f} pp"
+    return f"{fmt(v, e.fmt.replace('{:', '{:+'))} {e.unit}"
 
 
-def verdict(c: Comparison) -> list[str]:
-    """Plain sentences on which model is better on what."""
-    out = []
-    if c.warning:
-        out.append(f"Note: {c.warning}.")
-    oa, ob, p = c.success
-    if oa == ob:
-        out.append(f"Success: no difference; of {c.common} common goals, {oa} were reached only by {c.a} and "
-                   f"{ob} only by {c.b}.")
-    else:
-        lead, lo, hi = (c.a, oa, ob) if oa > ob else (c.b, ob, oa)
-        sig = "significant" if p < ALPHA else "not significant"
-        out.append(f"Success: {lead} reached {lo} goals the other missed, against {hi} the other way "
-                   f"(McNemar {p_is(p)}, {sig}).")
-    if c.both_reached < 2:
-        out.append(f"Only {c.both_reached} goals were reached by both, too few to compare paths.")
-        return out
-    wins = {c.a: [], c.b: []}
-    same = []
-    for info in METRICS:
-        if not info.judged:
+def threshold_text(e: Effect) -> str:
+    if not e.judged:
+        return "not judged"
+    return f"{e.threshold * 100:g} pp" if e.name == SUCCESS else f"{e.threshold:g} {e.unit}"
+
+
+def _ci(e: Effect, words: bool = False) -> str:
+    if e.seeds < 2:
+        return "(one seed: no CI across seeds)" if words else "n/a (one seed)"
+    lo, hi = effect_text(e, e.ci_low), effect_text(e, e.ci_high)
+    return f"[95% CI across seeds {lo}, {hi}]" if words else f"[{lo}, {hi}]"
+
+
+def _better(e: Effect) -> str:
+    if not e.judged:
+        return "(not judged)"
+    if e.better:
+        return e.better
+    if e.significant and not e.practical:
+        return "- (below threshold)"
+    return "-"
+
+
+def comparison_table(gcomps: list[GroupComparison], compact: bool = False):
+    """One row per quantity per group pair. Compact (window): four columns, the pair as a heading row."""
+    if compact:
+        header = ["quantity", "a - b: mean over seeds [95% CI across seeds]", "pooled pairs: p, Holm p",
+                  "better (threshold)"]
+        rows = []
+        for c in gcomps:
+            rows.append([f"{c.a} vs {c.b}", f"{len(c.seed_pairs)} seed pair(s), paired {c.pairing}", "", ""])
+            for e in c.effects:
+                rows.append([e.title, f"{effect_text(e, e.mean)} {_ci(e)}",
+                             f"n={e.pairs}, p={fmt_p(e.p)}, Holm {fmt_p(e.p_holm) if e.judged else '-'}",
+                             f"{_better(e)} ({threshold_text(e)})"])
+        return header, rows
+    header = ["groups (a vs b)", "quantity", "unit", "seed pairs", "per-seed difference a-b", "mean over seeds a-b",
+              "95% CI across seeds", "pooled pairs", "pooled mean diff a-b", "test", "p", "Holm p",
+              "practical threshold", "better"]
+    rows = []
+    for c in gcomps:
+        for e in c.effects:
+            f = e.fmt
+            per = " / ".join(f"{v * 100:+.1f}" if e.name == SUCCESS else fmt(v, f) for v in e.per_seed)
+            rows.append([f"{c.a} vs {c.b}", e.title, e.unit, str(e.seeds), per, effect_text(e, e.mean), _ci(e),
+                         str(e.pairs), effect_text(e, e.pooled_diff), e.test, fmt_p(e.p),
+                         fmt_p(e.p_holm) if e.judged else "", threshold_text(e), _better(e)])
+    return header, rows
+
+
+def thresholds_table():
+    """The practical thresholds, as in the README."""
+    rows = [["Success rate", f"{SUCCESS_PRACTICAL * 100:g} percentage points", "higher"]]
+    rows += [[m.title, f"{m.practical:g} {m.unit}", m.better] for m in METRICS if m.judged]
+    return ["quantity", "smallest difference that counts", "better when"], rows
+
+
+def _success_cell(g: GroupAggregate) -> str:
+    s = g.success_seeds
+    if g.runs < 2:
+        return f"{_pct(g.success.rate)} [Wilson 95% CI {_pct(g.success.ci_low)}, {_pct(g.success.ci_high)}]"
+    return f"{_pct(s.mean)} [95% CI across seeds {_pct(s.ci_low)}, {_pct(s.ci_high)}]"
+
+
+def headline(c: GroupComparison, gaggs: dict) -> list[str]:
+    """Plain sentences on which group is better at what, with numbers and intervals (summary.md starts here)."""
+    ga, gb = gaggs[c.a], gaggs[c.b]
+    s = c.effect(SUCCESS)
+    path_pairs = c.effect("path_length").pairs
+    out = [f"**{c.a} vs {c.b}**: {len(c.seed_pairs)} seed pair(s), paired {c.pairing}; success over {s.pairs} "
+           f"paired goals, path metrics over the {path_pairs} goals both reached. Differences are {c.a} - {c.b}."]
+    verdict = (f"{s.better} is better" if s.better else "no practical, significant difference")
+    out.append(f"- Success rate: {c.a} {_success_cell(ga)} vs {c.b} {_success_cell(gb)}; difference "
+               f"{effect_text(s, s.mean)} {_ci(s, True)}, McNemar Holm {p_is(s.p_holm)}: {verdict}.")
+    same, small = [], []
+    for e in c.effects[1:]:
+        if not e.judged:
             continue
-        r = c.metrics[info.name]
-        w = winner(c, info.name)
-        word = "lower" if info.better == "lower" else "higher"
-        if w is None:
-            same.append(info.title.lower())
-            continue
-        wins[w].append(info.title.lower())
-        out.append(f"{info.title}: {w} is better ({word}); mean difference {c.a} - {c.b} = "
-                   f"{fmt(r.mean_diff, info.fmt)} {info.unit} [95% CI {fmt(r.ci_low, info.fmt)}, "
-                   f"{fmt(r.ci_high, info.fmt)}], Wilcoxon {p_is(r.wilcoxon_p)}, over {r.n} goals both reached.")
+        if e.better:
+            out.append(f"- {e.title}: **{e.better} is better**, {effect_text(e, e.mean)} {_ci(e, True)} "
+                       f"(threshold {threshold_text(e)}), Wilcoxon Holm {p_is(e.p_holm)}.")
+        elif e.significant and not e.practical:
+            small.append(f"{e.title.lower()} ({effect_text(e, e.mean)}, below {threshold_text(e)})")
+        else:
+            same.append(e.title.lower())
+    if small:
+        out.append(f"- Significant but too small to matter: {'; '.join(small)}.")
     if same:
-        out.append(f"No significant difference (Wilcoxon p >= {ALPHA}) in: {', '.join(same)}.")
-    summary = []
-    for lab in (c.a, c.b):
-        if wins[lab]:
-            summary.append(f"{lab} is better on {', '.join(wins[lab])}")
-    if summary:
-        out.append("In short: " + "; ".join(summary) + ".")
+        out.append(f"- No practical, significant difference in: {', '.join(same)}.")
+    if not any(e.better for e in c.effects):
+        out.append(f"- In short: no practical, significant difference between {c.a} and {c.b}.")
     return out
 
 
