@@ -78,8 +78,9 @@ def _run_json(folder: Path, label: str, n_goals: int, seed: int, max_steps: int,
 
 
 def write_line_run(folder, label: str, lengths, outcomes, travel_times, span: float = 10.0, steps: int = 10,
-                   goal_list=None, training_seed=None) -> Path:
-    """A run with known numbers: episode i is a straight drive along +x of lengths[i] metres in `steps` equal steps
+                   goal_list=None, training_seed=None, direction=(1.0, 0.0), start=(0.0, 0.0)) -> Path:
+    """A run with known numbers: episode i is a straight drive from `start` along the unit vector `direction`
+    (default +x) of lengths[i] metres in `steps` equal steps
     over `span` s of step time (so its mean speed is lengths[i] / span, its curvature 0), ending as outcomes[i],
     with travel_times[i] in episodes.txt."""
     folder = Path(folder)
@@ -89,9 +90,10 @@ def write_line_run(folder, label: str, lengths, outcomes, travel_times, span: fl
     obs = " ".join(f"{cx:.3f} {cy:.3f}" for cx, cy in CYLINDERS)
     lines = ["# episode goal_x goal_y travel_time succeeded outcome"]
     for ep, (length, outcome, tt, goal) in enumerate(zip(lengths, outcomes, travel_times, gl)):
-        xs = np.linspace(0.0, length, steps + 1)
+        d = np.linspace(0.0, length, steps + 1)
         ts = np.linspace(0.0, span, steps + 1)
-        body = "\n".join(f"{x:.6f} 0.000000 {obs} {t:.6f}" for x, t in zip(xs, ts))
+        body = "\n".join(f"{start[0] + r * direction[0]:.6f} {start[1] + r * direction[1]:.6f} {obs} {t:.6f}"
+                         for r, t in zip(d, ts))
         (folder / f"{ep}.txt").write_text(header + "\n" + body + "\n")
         lines.append(f"{ep} {goal[0]:.3f} {goal[1]:.3f} {tt:.3f} {outcome == 'goal'} {outcome}")
     (folder / "episodes.txt").write_text("\n".join(lines) + "\n")

@@ -194,13 +194,15 @@ def test_window_opens_groups(qtbot, tmp_path):
     per_seed = next(i for i in range(w.stats_table.rowCount())
                     if w.stats_table.item(i, 0).text() == "success rate per seed")
     assert w.stats_table.item(per_seed, 2).text() == "80.0% / 90.0% / 70.0%"
-    w.tabs.setCurrentWidget(w.cmp_table)
+    w.tabs.setCurrentIndex(3)
     qtbot.waitUntil(lambda: w.cmp_table.isVisible(), timeout=30000)
     t = w.cmp_table
     rows = {t.item(i, 0).text(): i for i in range(t.rowCount())}
-    assert t.item(rows["Travel time"], 3).text() == "A (0.5 s)"
-    assert t.item(rows["Path length"], 3).text() == "- (below threshold) (0.05 m)"
-    assert "Holm" in t.item(rows["Path length"], 2).text()
+    assert t.item(rows["Travel time"], 3).text() == "A (>= 0.5 s)"
+    assert t.item(rows["Path length"], 3).text() == "no: below 0.05 m"
+    assert t.item(rows["Success rate"], 3).text() == "no (threshold 5 pp)"
+    assert "Holm p = " in t.item(rows["Path length"], 2).text() and "(n=24)" in t.item(rows["Path length"], 2).text()
+    assert [t.item(0, j).text() for j in range(3)] == ["A vs B", "3 seed pair(s)", "paired by run order in the group"]
     # the table fits: no horizontal scrolling needed to read p-values and "better"
     assert t.horizontalScrollBar().maximum() == 0
     assert sum(t.columnWidth(j) for j in range(t.columnCount())) <= t.viewport().width() + 1

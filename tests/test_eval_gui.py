@@ -157,3 +157,17 @@ def test_malformed_world_is_reported(qtbot, tmp_path):
     text = w.msg_list.toPlainText()
     assert "world.boxes[0] left out" in text and "world.cylinders is not a list" in text
     assert len(w.view._world_items) == 3 and w.ep_table.rowCount() > 0
+
+
+def test_messages_tab_shows_reader_warnings(qtbot, tmp_path):
+    d = fx.write_run(tmp_path / "w", n_episodes=4)
+    (d / "2.txt").write_text("")
+    with open(d / "episodes.txt", "a") as f:
+        f.write("4 0.5")
+    w = MainWindow([str(d)])
+    qtbot.addWidget(w)
+    text = w.msg_list.toPlainText()
+    assert "episodes.txt:6: torn last line left out" in text
+    assert "1 step file(s) with no steps (empty or header only): 2.txt" in text
+    assert w.tabs.tabText(w.msg_tab) == f"Messages ({len(w.messages)})" and len(w.messages) >= 2
+    assert len(w.models[0].metrics) == 4

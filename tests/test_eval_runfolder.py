@@ -1,7 +1,9 @@
 """tb3_eval_gui.runfolder: reading run folders, and clear errors on bad ones."""
 import json
+from pathlib import Path
 
 import numpy as np
+
 import pytest
 
 import evalfixtures as fx
@@ -181,6 +183,72 @@ def test_empty_step_file(tmp_path):
     f.write_text("# robot_x robot_y obstacle_1_x obstacle_1_y t\n")
     s = read_steps(f)
     assert len(s) == 0 and s.obstacles.shape == (0, 1, 2)
+
+
+def snapshot(folder):
+    return {f.name: f.read_bytes() for f in sorted(Path(folder).iterdir())}
+
+
+def test_empty_and_header_only_step_files_are_left_out_with_a_warning(tmp_path):
+    run_dir = fx.write_run(tmp_path / "r", n_episodes=6)
+    (run_dir / "1.txt").write_text("")
+    (run_dir / "3.txt").write_text("# robot_x robot_y obstacle_1_x obstacle_1_y obstacle_2_x obstacle_2_y "
+                                   "obstacle_3_x obstacle_3_y obstacle_4_x obstacle_4_y t\n")
+    before = snapshot(run_dir)
+    model = analysis.evaluate(read_run(run_dir))
+    warn = [w for w in model.warnings if "no steps" in w]
+    assert len(warn) == 1 and "2 step file(s) with no steps (empty or header only): 1.txt, 3.txt" in warn[0]
+    assert "left out of the path statistics (n = 4 of 6 episodes)" in warn[0]
+    by = model.by_episode()
+    assert np.isnan(by[1].path_length) and np.isnan(by[3].path_length)  # not 0 m
+    assert by[1].travel_time == read_run(run_dir).episode(1).travel_time  # episodes.txt still counts
+    agg = analysis.aggregate(model, "all")
+    assert agg.metrics["path_length"].n == 4 and agg.episodes == 6
+    assert agg.metrics["path_length"].mean == pytest.approx(np.mean([by[i].path_length for i in (0, 2, 4, 5)]))
+    out = tmp_path / "rep"
+    from tb3_eval_gui import report
+    report.write_report(out, [run_dir], episodes=[0, 1], subset="all")
+    md = (out / "summary.md").read_text()
+    assert "2 step file(s) with no steps" in md and "(n=4)" in md
+    assert snapshot(run_dir) == before  # the reader changes nothing
+
+
+def test_torn_last_line_of_episodes_is_a_warning(tmp_path):
+    run_dir = fx.write_run(tmp_path / "r", n_episodes=4)
+    with open(run_dir / "episodes.txt", "a") as f:
+        f.write("4 0.512 -1.2")  # the writer was killed mid-line
+    before = snapshot(run_dir)
+    run = read_run(run_dir)
+    assert [e.number for e in run.episodes] == [0, 1, 2, 3]
+    warn = [w for w in run.warnings if "torn last line" in w]
+    assert len(warn) == 1 and warn[0].startswith(f"{run_dir / 'episodes.txt'}:6: torn last line left out")
+    assert "expected 6 fields" in warn[0] and "drops that line when it resumes" in warn[0]
+    assert snapshot(run_dir) == before
+    from tb3_eval_gui import report
+    report.write_report(tmp_path / "rep", [run_dir], episodes=[0])
+    assert "torn last line left out" in (tmp_path / "rep" / "summary.md").read_text()
+    assert snapshot(run_dir) == before
+
+
+@pytest.mark.parametrize("text,line", [
+    ("0 0 0 1 True goal\n1 0 0 1 Tru\n2 0 0 1 True goal\n", 3),  # torn inside: an error
+    ("0 0 0 1 True goal\n1 0 0 1 Tru\n", 3),  # malformed last line WITH its newline: not torn, an error
+    ("0 0 0 1 True goal\n1 0 0 1 Tru\n# comment", 3),  # last line is a comment: the data line is not torn
+])
+def test_malformed_episode_line_elsewhere_is_an_error(tmp_path, text, line):
+    run_dir = fx.write_run(tmp_path / "r", n_episodes=3)
+    (run_dir / "episodes.txt").write_text("# episode goal_x goal_y travel_time succeeded outcome\n" + text)
+    before = snapshot(run_dir)
+    with pytest.raises(RunFormatError) as err:
+        read_run(run_dir)
+    assert str(err.value).startswith(f"{run_dir / 'episodes.txt'}:{line}: succeeded 'Tru' is not True or False")
+    assert snapshot(run_dir) == before
+
+
+def test_complete_last_line_without_newline_is_kept(tmp_path):
+    run_dir = fx.write_run(tmp_path / "r", n_episodes=3, newline_at_end=False)
+    run = read_run(run_dir)
+    assert len(run.episodes) == 3 and not any("torn" in w for w in run.warnings)
 
 
 def test_package_imports_no_rospy():

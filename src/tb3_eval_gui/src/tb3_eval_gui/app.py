@@ -19,9 +19,8 @@ SCALE_MIN, SCALE_MAX = 20, 1000  # slider units: half of the visible span, in cm
 
 def _fill(table: QtWidgets.QTableWidget, header, rows, wrap: bool = False) -> None:
     """Fill a read-only table. `wrap`: columns share the table's width and long cells wrap (no horizontal
-    scrolling); a row with text in its first cell only spans the whole width (a heading)."""
+    scrolling)."""
     table.clear()
-    table.clearSpans()
     table.setColumnCount(len(header))
     table.setRowCount(len(rows))
     table.setHorizontalHeaderLabels([str(h) for h in header])
@@ -37,9 +36,6 @@ def _fill(table: QtWidgets.QTableWidget, header, rows, wrap: bool = False) -> No
         table.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
         table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
         table.verticalHeader().setSectionResizeMode(QtWidgets.QHeaderView.ResizeToContents)
-        for i, row in enumerate(rows):
-            if len(row) > 1 and not any(str(c) for c in row[1:]):
-                table.setSpan(i, 0, 1, len(header))
         return
     table.resizeColumnsToContents()
     for j in range(table.columnCount()):
@@ -153,7 +149,14 @@ class MainWindow(QtWidgets.QMainWindow):
         self.tabs.addTab(self.ep_table, "Episode")
         self.tabs.addTab(self.stats_table, "Statistics")
         self.tabs.addTab(self.runs_table, "Per run")
-        self.tabs.addTab(self.cmp_table, "Comparison")
+        cmp_page = QtWidgets.QWidget()
+        cv = QtWidgets.QVBoxLayout(cmp_page)
+        cv.setContentsMargins(0, 0, 0, 0)
+        note = QtWidgets.QLabel(tables.COMPARISON_NOTE)
+        note.setWordWrap(True)
+        cv.addWidget(note)
+        cv.addWidget(self.cmp_table, 1)
+        self.tabs.addTab(cmp_page, "Comparison")
         self.tabs.addTab(self.msg_list, "Messages")
         self.msg_tab = self.tabs.indexOf(self.msg_list)
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+TABS = ("episode", "statistics", "runs", "comparison", "messages")
+
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -25,6 +27,7 @@ def parser() -> argparse.ArgumentParser:
                                                         "offscreen and under xvfb-run)")
     p.add_argument("--episode", type=int, metavar="N", help="--screenshot: the episode number shown (default: first)")
     p.add_argument("--step", type=int, metavar="K", help="--screenshot: the step shown (default: the last)")
+    p.add_argument("--tab", choices=TABS, help="--screenshot: the tab shown on the right (default: episode)")
     p.add_argument("--size", default="1250x820", metavar="WxH", help="--screenshot: window size (default 1250x820)")
     p.add_argument("--import-bag", nargs=2, metavar=("BAG", "OUT"), help="convert a ROS 1 bag of a run into the "
                                                                          "run folder OUT")
@@ -69,9 +72,9 @@ def main(argv=None) -> int:
                 raise ValueError
         except ValueError:
             return _fail(f"--size {args.size!r}: expected WIDTHxHEIGHT, each at least 200, e.g. 1250x820")
-        return screenshot(args.runs, args.screenshot, args.episode, args.step, size, args.over)
-    if args.episode is not None or args.step is not None:
-        return _fail("--episode and --step go with --screenshot")
+        return screenshot(args.runs, args.screenshot, args.episode, args.step, size, args.over, args.tab)
+    if args.episode is not None or args.step is not None or args.tab is not None:
+        return _fail("--episode, --step and --tab go with --screenshot")
     return run_window(args.runs, args.over)
 
 
@@ -80,7 +83,7 @@ def _app():
     return ensure_app()
 
 
-def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: str = "success") -> int:
+def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: str = "success", tab=None) -> int:
     """Open the window on `runs`, show episode `episode` at step `step`, write it to the PNG `path` and exit.
     An existing FILE is replaced only when it is a PNG (a screenshot from before); anything else is refused."""
     from pathlib import Path
@@ -122,6 +125,8 @@ def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: st
             if not 0 <= step <= last:
                 return _fail(f"--step {step}: episode {win.episode} has steps 0 to {last}")
             win.step_slider.setValue(step)
+        if tab:
+            win.tabs.setCurrentIndex(TABS.index(tab))
         app.processEvents()
         if not win.grab().save(str(out), "PNG"):
             return _fail(f"--screenshot {path}: cannot write the PNG")

@@ -6,7 +6,7 @@ import math
 
 from .metrics import METRICS, SUCCESS_PRACTICAL
 from .analysis import Aggregate, Model
-from .seedstats import SUCCESS, Effect, GroupAggregate, GroupComparison
+from .seedstats import ALPHA, SUCCESS, Effect, GroupAggregate, GroupComparison
 
 
 def fmt(v, f: str = "{:.3f}") -> str:
@@ -129,18 +129,32 @@ def _better(e: Effect) -> str:
     return "-"
 
 
+COMPARISON_NOTE = (f"a - b = mean over seeds of the per-seed mean difference, [95% t CI across seeds]; p from all "
+                   f"pooled pairs (n): Wilcoxon signed-rank, McNemar for success; Holm-adjusted over the judged "
+                   f"quantities. Better = Holm p < {ALPHA} and a difference of at least the threshold.")
+
+
+def _better_compact(e: Effect) -> str:
+    if not e.judged:
+        return "not judged"
+    if e.better:
+        return f"{e.better} (>= {threshold_text(e)})"
+    if e.significant and not e.practical:
+        return f"no: below {threshold_text(e)}"
+    return f"no (threshold {threshold_text(e)})"
+
+
 def comparison_table(gcomps: list[GroupComparison], compact: bool = False):
     """One row per quantity per group pair. Compact (window): four columns, the pair as a heading row."""
     if compact:
-        header = ["quantity", "a - b: mean over seeds [95% CI across seeds]", "pooled pairs: p, Holm p",
-                  "better (threshold)"]
+        header = ["quantity", "a - b [95% CI]", "p, Holm p", "better"]
         rows = []
         for c in gcomps:
-            rows.append([f"{c.a} vs {c.b}", f"{len(c.seed_pairs)} seed pair(s), paired {c.pairing}", "", ""])
+            rows.append([f"{c.a} vs {c.b}", f"{len(c.seed_pairs)} seed pair(s)", f"paired {c.pairing}", ""])
             for e in c.effects:
-                rows.append([e.title, f"{effect_text(e, e.mean)} {_ci(e)}",
-                             f"n={e.pairs}, p={fmt_p(e.p)}, Holm {fmt_p(e.p_holm) if e.judged else '-'}",
-                             f"{_better(e)} ({threshold_text(e)})"])
+                holm = f"; Holm {p_is(e.p_holm)}" if e.judged else ""
+                rows.append([e.title, f"{effect_text(e, e.mean)} {_ci(e)}", f"{p_is(e.p)}{holm} (n={e.pairs})",
+                             _better_compact(e)])
         return header, rows
     header = ["groups (a vs b)", "quantity", "unit", "seed pairs", "per-seed difference a-b", "mean over seeds a-b",
               "95% CI across seeds", "pooled pairs", "pooled mean diff a-b", "test", "p", "Holm p",
