@@ -85,7 +85,8 @@ def test_per_seed_and_pooled_figures(tmp_path):
     assert (agg.success.ci_low, agg.success.ci_high) == pytest.approx((wilson.low, wilson.high), abs=1e-9)
     half = st.t.ppf(0.975, SEEDS - 1) * np.std(rates, ddof=1) / math.sqrt(SEEDS)
     assert agg.success_seeds.mean == pytest.approx(0.8)
-    assert (agg.success_seeds.ci_low, agg.success_seeds.ci_high) == pytest.approx((0.8 - half, 0.8 + half))
+    assert 0.8 + half > 1  # the t interval across seeds is clipped to [0, 1]
+    assert (agg.success_seeds.ci_low, agg.success_seeds.ci_high) == pytest.approx((0.8 - half, 1.0))
     reached = [LEN_B[s][i] for s in range(SEEDS) for i in range(FAILS[s], N)]
     assert agg.metrics["path_length"].n == 24
     assert agg.metrics["path_length"].mean == pytest.approx(np.mean(reached), abs=1e-6)

@@ -255,7 +255,8 @@ def test_package_imports_no_rospy():
     import subprocess
     import sys
     code = ("import sys; import tb3_eval_gui.runfolder, tb3_eval_gui.metrics, tb3_eval_gui.stats, "
-            "tb3_eval_gui.analysis, tb3_eval_gui.tables, tb3_eval_gui.report, tb3_eval_gui.bag_import, "
+            "tb3_eval_gui.analysis, tb3_eval_gui.groups, tb3_eval_gui.seedstats, tb3_eval_gui.tables, "
+            "tb3_eval_gui.report, tb3_eval_gui.bag_import, "
             "tb3_eval_gui.cli, tb3_eval_gui.drawing, tb3_eval_gui.render, tb3_eval_gui.app; "
             "print('rospy' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,

@@ -60,23 +60,29 @@ class Comparison:
 
 def evaluate(run: Run, label: str | None = None) -> Model:
     """Metrics of every episode. An unreadable, empty or header-only step file gives NaN path metrics (the episode
-    is left out of the path statistics, whose n shows it) and a warning, not an error and not a 0 m path."""
-    out, warns, empty = [], list(run.warnings), []
+    is left out of the path statistics, whose n shows it) and a warning, not an error and not a 0 m path. Warnings
+    are summarised per run (the first few files named, then a count)."""
+    out, warns, unreadable, empty = [], list(run.warnings), [], []
     for ep in run.episodes:
         try:
             steps = run.steps(ep.number)
         except RunFormatError as exc:
-            warns.append(f"{exc}; episode {ep.number} left out of the path statistics")
+            where = run.step_file(ep.number).name + (f":{exc.line}" if exc.line is not None else "")
+            unreadable.append(f"{where}: {exc.reason}")
             steps = None
         if steps is not None and len(steps) == 0:
-            empty.append(ep.number)
+            empty.append(run.step_file(ep.number).name)
             steps = None
         out.append(episode_metrics(ep, steps))
+    n = len(run.episodes)
+    if unreadable:
+        more = f"; and {len(unreadable) - 3} more" if len(unreadable) > 3 else ""
+        warns.append(f"{run.path}: {len(unreadable)} step file(s) missing or unreadable, left out of the path statistics "
+                     f"(n = {n - len(unreadable) - len(empty)} of {n} episodes): {'; '.join(unreadable[:3])}{more}")
     if empty:
-        shown = ", ".join(str(run.step_file(n).name) for n in empty[:10]) + (", ..." if len(empty) > 10 else "")
+        shown = ", ".join(empty[:10]) + (", ..." if len(empty) > 10 else "")
         warns.append(f"{run.path}: {len(empty)} step file(s) with no steps (empty or header only): {shown}; "
-                     f"left out of the path statistics (n = {len(run.episodes) - len(empty)} of "
-                     f"{len(run.episodes)} episodes)")
+                     f"left out of the path statistics (n = {n - len(unreadable) - len(empty)} of {n} episodes)")
     return Model(run, label or run.label, out, warns)
 
 

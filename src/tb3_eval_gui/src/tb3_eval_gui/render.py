@@ -54,6 +54,7 @@ def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=No
     app, win = _layout(c * cell, r * cell)
     world = next((m.run.world for m in models if m.run.world), None)
     messages = []
+    undrawn: dict = {}  # model label -> step-file problems
     for i, number in enumerate(episodes):
         plot = win.addPlot(row=i // c, col=i % c)
         view = EpisodeView(plot)
@@ -67,7 +68,7 @@ def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=No
                 steps = m.run.steps(number) if ep is not None else None
             except ValueError as exc:
                 steps = None
-                messages.append(f"paths.png: {exc}")
+                undrawn.setdefault(m.label, []).append(str(exc))
             entries.append((m.label, colours[j] if colours else colour(j), ep, steps))
         view.set_episode(entries)
         plot.setAspectLocked(True)
@@ -77,6 +78,8 @@ def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=No
     app.processEvents()
     export_png(win.scene(), path)
     win.close()
+    for label, problems in undrawn.items():
+        messages.append(f"paths.png: {label}: {len(problems)} path(s) not drawn, first: {problems[0]}")
     return messages
 
 

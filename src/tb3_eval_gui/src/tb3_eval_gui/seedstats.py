@@ -2,7 +2,7 @@
 
 Per group:
 - success: the pooled rate k/n over every episode of every run, with its Wilson interval, and the mean of the
-  per-seed rates with a Student-t interval ACROSS SEEDS (n = seeds, undefined for one seed);
+  per-seed rates with a Student-t interval ACROSS SEEDS (n = seeds, undefined for one seed, clipped to [0, 1]);
 - metrics: pooled over all runs (n = episodes), and per seed (each run's own aggregate).
 
 Between groups a and b (`compare_groups`):
@@ -22,7 +22,7 @@ Between groups a and b (`compare_groups`):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -101,8 +101,10 @@ def aggregate_group(g: Group, subset: str = "success") -> GroupAggregate:
     pooled = {}
     for info in METRICS:
         pooled[info.name] = stats.describe(np.concatenate([m.values(info.name, subset) for m in g.models]))
-    return GroupAggregate(g.name, len(per), n, stats.proportion(k, n),
-                          stats.describe([a.success.rate for a in per]), sum(a.collisions for a in per),
+    seeds = stats.describe([a.success.rate for a in per])
+    if seeds.n > 1:  # a rate lies in [0, 1]: the t interval is clipped to it
+        seeds = replace(seeds, ci_low=max(0.0, seeds.ci_low), ci_high=min(1.0, seeds.ci_high))
+    return GroupAggregate(g.name, len(per), n, stats.proportion(k, n), seeds, sum(a.collisions for a in per),
                           sum(a.timeouts for a in per), subset, pooled, per)
 
 

@@ -188,27 +188,30 @@ def headline(c: GroupComparison, gaggs: dict) -> list[str]:
     """Plain sentences on which group is better at what, with numbers and intervals (summary.md starts here)."""
     ga, gb = gaggs[c.a], gaggs[c.b]
     s = c.effect(SUCCESS)
-    path_pairs = c.effect("path_length").pairs
     out = [f"**{c.a} vs {c.b}**: {len(c.seed_pairs)} seed pair(s), paired {c.pairing}; success over {s.pairs} "
-           f"paired goals, path metrics over the {path_pairs} goals both reached. Differences are {c.a} - {c.b}."]
+           f"paired goals, the other quantities over the goals both reached (n). Differences are {c.a} - {c.b}."]
     verdict = (f"{s.better} is better" if s.better else "no practical, significant difference")
     out.append(f"- Success rate: {c.a} {_success_cell(ga)} vs {c.b} {_success_cell(gb)}; difference "
                f"{effect_text(s, s.mean)} {_ci(s, True)}, McNemar Holm {p_is(s.p_holm)}: {verdict}.")
-    same, small = [], []
+    same, small, untested = [], [], []
     for e in c.effects[1:]:
         if not e.judged:
             continue
         if e.better:
             out.append(f"- {e.title}: **{e.better} is better**, {effect_text(e, e.mean)} {_ci(e, True)} "
-                       f"(threshold {threshold_text(e)}), Wilcoxon Holm {p_is(e.p_holm)}.")
+                       f"(threshold {threshold_text(e)}), Wilcoxon Holm {p_is(e.p_holm)}, n={e.pairs}.")
+        elif not math.isfinite(e.p):
+            untested.append(f"{e.title.lower()} (n={e.pairs})")
         elif e.significant and not e.practical:
-            small.append(f"{e.title.lower()} ({effect_text(e, e.mean)}, below {threshold_text(e)})")
+            small.append(f"{e.title.lower()} ({effect_text(e, e.mean)}, below {threshold_text(e)}, n={e.pairs})")
         else:
-            same.append(e.title.lower())
+            same.append(f"{e.title.lower()} (n={e.pairs})")
     if small:
         out.append(f"- Significant but too small to matter: {'; '.join(small)}.")
     if same:
         out.append(f"- No practical, significant difference in: {', '.join(same)}.")
+    if untested:
+        out.append(f"- Not testable (fewer than 2 goals both reached with readable steps): {', '.join(untested)}.")
     if not any(e.better for e in c.effects):
         out.append(f"- In short: no practical, significant difference between {c.a} and {c.b}.")
     return out
