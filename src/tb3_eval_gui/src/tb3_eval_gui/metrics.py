@@ -32,11 +32,10 @@ class MetricInfo:
     practical: float = float("nan")  # smallest difference that counts as "better" (same unit); judged metrics only
 
 
-# The practical thresholds (README, tb3_eval_gui "Statistics"): a difference smaller than this is no win, however
-# significant. Path length 5 cm ~ a fifth of the robot's 0.2 m collision margin; curvature 0.02 rad (~1.1 deg) per
-# segment; travel time 0.5 s = 2.5 control periods of 0.2 s; mean speed 0.01 m/s ~ 7 % of the 0.15 m/s drive speed;
-# yaw rate 0.05 rad/s ~ 3 % of the 1.5 rad/s turn command; smoothness 0.25 rad/s^2 (a turn command change of 0.05
-# rad/s within one 0.2 s period).
+# The practical thresholds (tb3_eval_gui README, "Statistics", gives the reasons): a difference smaller than this is
+# no win, however significant. Path length 0.05 m (a quarter of the 0.2 m goal radius), curvature 0.02 rad per
+# segment (~1 deg per 0.2 s step), travel time 0.5 s (2.5 control periods), mean speed 0.01 m/s (~7 % of 0.15 m/s),
+# yaw rate 0.05 rad/s (~3 % of the 1.5 rad/s largest turn), smoothness 0.25 rad/s^2 (0.05 rad/s per 0.2 s period).
 METRICS = (
     MetricInfo("path_length", "Path length", "m", "lower", practical=0.05),
     MetricInfo("path_curvature", "Path curvature", "rad", "lower", "{:.4f}", practical=0.02),
