@@ -203,7 +203,7 @@ def test_window_opens_groups(qtbot, tmp_path):
     assert t.item(rows["Path length"], 3).text() == "no: below 0.05 m"
     assert t.item(rows["Success rate"], 3).text() == "no (threshold 5 pp)"
     assert "Holm p = " in t.item(rows["Path length"], 2).text() and "(n=24)" in t.item(rows["Path length"], 2).text()
-    assert [t.item(0, j).text() for j in range(3)] == ["A vs B", "3 seed pair(s)", "paired by run order in the group"]
+    assert [t.item(0, j).text() for j in range(2)] == ["A vs B", "3 seed pair(s), paired by run order in the group"]
     # the table fits: no horizontal scrolling needed to read p-values and "better"
     assert t.horizontalScrollBar().maximum() == 0
     assert sum(t.columnWidth(j) for j in range(t.columnCount())) <= t.viewport().width() + 1

@@ -11,7 +11,7 @@ Between groups a and b (`compare_groups`):
 2. Within a seed pair, episodes are paired by goal (`analysis.match_episodes`); a path metric compares the goals
    both reached, success compares every common goal.
 3. The effect of a quantity is the MEAN OVER SEEDS of the per-seed mean difference a - b (each seed weighs the
-   same), with a Student-t interval across seeds. The test is on ALL POOLED PAIRS: Wilcoxon signed-rank for the
+   same), with a Student-t interval across seeds (with a single run per group: over its goal pairs). The test is on ALL POOLED PAIRS: Wilcoxon signed-rank for the
    metrics, exact McNemar on the summed discordant goals for success. With three seeds a test across seeds has two
    degrees of freedom and misses all but huge effects; the pooled test asks whether these trained models differ on
    these goals, and the across-seed interval next to it shows how much the seeds disagree.
@@ -67,6 +67,7 @@ class Effect:
     pooled_diff: float  # mean difference over the pooled pairs
     test: str
     p: float
+    ci_over: str = "seeds"  # "goals" with one seed pair: the t interval over its goal pairs
     p_holm: float = float("nan")
     better: str | None = None
     direction: str = "lower"
@@ -111,6 +112,8 @@ def aggregate_group(g: Group, subset: str = "success") -> GroupAggregate:
 def pair_runs(a: Group, b: Group) -> tuple[list[tuple[int, int]], str, list[str]]:
     """Index pairs (run of a, run of b), how they were paired, and warnings."""
     warns = []
+    if len(a.models) == len(b.models) == 1:
+        return [(0, 0)], "one run per group", warns
     if all(s is not None for s in a.seeds + b.seeds) and len(set(a.seeds)) == len(a.seeds) \
             and len(set(b.seeds)) == len(b.seeds):
         common = [s for s in a.seeds if s in b.seeds]
@@ -153,9 +156,12 @@ def compare_groups(a: Group, b: Group) -> GroupComparison:
         xb = [getattr(y, info.name) for c in comps for x, y in c.pairs if x.succeeded and y.succeeded]
         pooled = stats.paired(xa, xb)
         n, m, lo, hi = _across(per)
+        over = "seeds"
+        if len(comps) == 1:  # one seed pair: the interval over its goal pairs
+            lo, hi, over = pooled.ci_low, pooled.ci_high, "goals"
         effects.append(Effect(info.name, info.title, info.unit, info.fmt, info.judged, info.practical, n,
                               per, m, lo, hi, pooled.n, pooled.mean_diff, "Wilcoxon signed-rank", pooled.wilcoxon_p,
-                              direction=info.better))
+                              over, direction=info.better))
     judged = [e for e in effects if e.judged]
     for e, ph in zip(judged, stats.holm([e.p for e in judged])):
         e.p_holm = ph

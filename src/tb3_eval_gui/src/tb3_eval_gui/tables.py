@@ -113,10 +113,11 @@ def threshold_text(e: Effect) -> str:
 
 
 def _ci(e: Effect, words: bool = False) -> str:
-    if e.seeds < 2:
-        return "(one seed: no CI across seeds)" if words else "n/a (one seed)"
+    if not (math.isfinite(e.ci_low) and math.isfinite(e.ci_high)):
+        return "" if words else "n/a"
     lo, hi = effect_text(e, e.ci_low), effect_text(e, e.ci_high)
-    return f"[95% CI across seeds {lo}, {hi}]" if words else f"[{lo}, {hi}]"
+    over = "across seeds" if e.ci_over == "seeds" else "over goals"
+    return f"[95% CI {over} {lo}, {hi}]" if words else f"[{lo}, {hi}]"
 
 
 def _better(e: Effect) -> str:
@@ -150,14 +151,14 @@ def comparison_table(gcomps: list[GroupComparison], compact: bool = False):
         header = ["quantity", "a - b [95% CI]", "p, Holm p", "better"]
         rows = []
         for c in gcomps:
-            rows.append([f"{c.a} vs {c.b}", f"{len(c.seed_pairs)} seed pair(s)", f"paired {c.pairing}", ""])
+            rows.append([f"{c.a} vs {c.b}", _pairs_text(c), "", ""])
             for e in c.effects:
                 holm = f"; Holm {p_is(e.p_holm)}" if e.judged else ""
                 rows.append([e.title, f"{effect_text(e, e.mean)} {_ci(e)}", f"{p_is(e.p)}{holm} (n={e.pairs})",
                              _better_compact(e)])
         return header, rows
     header = ["groups (a vs b)", "quantity", "unit", "seed pairs", "per-seed difference a-b", "mean over seeds a-b",
-              "95% CI across seeds", "pooled pairs", "pooled mean diff a-b", "test", "p", "Holm p",
+              "95% CI (across seeds; over goals with one run per group)", "pooled pairs", "pooled mean diff a-b", "test", "p", "Holm p",
               "practical threshold", "better"]
     rows = []
     for c in gcomps:
@@ -184,15 +185,21 @@ def _success_cell(g: GroupAggregate) -> str:
     return f"{_pct(s.mean)} [95% CI across seeds {_pct(s.ci_low)}, {_pct(s.ci_high)}]"
 
 
+def _pairs_text(c: GroupComparison) -> str:
+    if c.pairing == "one run per group":
+        return "one run per group"
+    return f"{len(c.seed_pairs)} seed pair(s), paired {c.pairing}"
+
+
 def headline(c: GroupComparison, gaggs: dict) -> list[str]:
     """Plain sentences on which group is better at what, with numbers and intervals (summary.md starts here)."""
     ga, gb = gaggs[c.a], gaggs[c.b]
     s = c.effect(SUCCESS)
-    out = [f"**{c.a} vs {c.b}**: {len(c.seed_pairs)} seed pair(s), paired {c.pairing}; success over {s.pairs} "
+    out = [f"**{c.a} vs {c.b}**: {_pairs_text(c)}; success over {s.pairs} "
            f"paired goals, the other quantities over the goals both reached (n). Differences are {c.a} - {c.b}."]
     verdict = (f"{s.better} is better" if s.better else "no practical, significant difference")
     out.append(f"- Success rate: {c.a} {_success_cell(ga)} vs {c.b} {_success_cell(gb)}; difference "
-               f"{effect_text(s, s.mean)} {_ci(s, True)}, McNemar Holm {p_is(s.p_holm)}: {verdict}.")
+               f"{' '.join(filter(None, (effect_text(s, s.mean), _ci(s, True))))}, McNemar Holm {p_is(s.p_holm)}: {verdict}.")
     same, small, untested = [], [], []
     for e in c.effects[1:]:
         if not e.judged:
