@@ -1,4 +1,5 @@
-"""Runs -> per-episode metrics -> per-model aggregates and paired comparisons (shared by the window and the report).
+"""Runs -> per-episode metrics -> per-run aggregates and paired comparisons of two runs (the building blocks of
+`seedstats`, shared by the window and the report).
 
 Aggregates of the path metrics are taken over the episodes that reached their goal (`subset="success"`, default:
 a collision's path length says little) or over all episodes (`subset="all"`). Paired comparisons use the goals that
@@ -8,7 +9,6 @@ coordinates (rounded to 1 mm), with a warning, on the common goals only.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import combinations
 
 import numpy as np
 
@@ -159,8 +159,3 @@ def compare(a: Model, b: Model) -> Comparison:
         res[info.name] = stats.paired([getattr(x, info.name) for x, _ in both],
                                       [getattr(y, info.name) for _, y in both])
     return Comparison(a.label, b.label, len(pairs), len(both), succ, res, warn, pairs)
-
-
-def compare_all(models: list[Model]) -> list[Comparison]:
-    """Every pair of models, in the order given."""
-    return [compare(a, b) for a, b in combinations(models, 2)]

@@ -5,7 +5,7 @@ import csv
 import sys
 from pathlib import Path
 
-from . import tables
+from . import groups as grp, seedstats, tables
 from .metrics import METRICS
 
 
@@ -131,7 +131,6 @@ def _markdown(groups, gaggs, gcomps, files, subset, messages) -> str:
 def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.stderr) -> list[Path]:
     """Evaluate the runs or groups (`groups.parse_spec` words: RUN, NAME=RUN,RUN,... or a folder of runs) and write
     the report into `out`; returns the files written. Raises ValueError if no run could be opened."""
-    from . import groups as grp, seedstats
     out = Path(out)
     gs, errors = grp.load_groups(grp.parse_specs(run_args))
     for e in errors:
