@@ -1,4 +1,5 @@
-"""Runs -> per-episode metrics -> per-model aggregates and paired comparisons (shared by the window and the report).
+"""Runs -> per-episode metrics -> per-run aggregates and paired comparisons of two runs (the building blocks of
+`seedstats`, shared by the window and the report).
 
 Aggregates of the path metrics are taken over the episodes that reached their goal (`subset="success"`, default:
 a collision's path length says little) or over all episodes (`subset="all"`). Paired comparisons use the goals that
@@ -8,7 +9,6 @@ coordinates (rounded to 1 mm), with a warning, on the common goals only.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import combinations
 
 import numpy as np
 
@@ -55,18 +55,34 @@ class Comparison:
     success: tuple[int, int, float]  # a only, b only, McNemar p
     metrics: dict[str, stats.Paired]
     warning: str | None = None
+    pairs: list = field(default_factory=list, repr=False)  # (a, b) EpisodeMetrics on the same goal
 
 
 def evaluate(run: Run, label: str | None = None) -> Model:
-    """Metrics of every episode; an unreadable step file gives NaN path metrics and a warning, not an error."""
-    out, warns = [], list(run.warnings)
+    """Metrics of every episode. An unreadable, empty or header-only step file gives NaN path metrics (the episode
+    is left out of the path statistics, whose n shows it) and a warning, not an error and not a 0 m path. Warnings
+    are summarised per run (the first few files named, then a count)."""
+    out, warns, unreadable, empty = [], list(run.warnings), [], []
     for ep in run.episodes:
         try:
             steps = run.steps(ep.number)
         except RunFormatError as exc:
-            warns.append(str(exc))
+            where = run.step_file(ep.number).name + (f":{exc.line}" if exc.line is not None else "")
+            unreadable.append(f"{where}: {exc.reason}")
+            steps = None
+        if steps is not None and len(steps) == 0:
+            empty.append(run.step_file(ep.number).name)
             steps = None
         out.append(episode_metrics(ep, steps))
+    n = len(run.episodes)
+    if unreadable:
+        more = f"; and {len(unreadable) - 3} more" if len(unreadable) > 3 else ""
+        warns.append(f"{run.path}: {len(unreadable)} step file(s) missing or unreadable, left out of the path statistics "
+                     f"(n = {n - len(unreadable) - len(empty)} of {n} episodes): {'; '.join(unreadable[:3])}{more}")
+    if empty:
+        shown = ", ".join(empty[:10]) + (", ..." if len(empty) > 10 else "")
+        warns.append(f"{run.path}: {len(empty)} step file(s) with no steps (empty or header only): {shown}; "
+                     f"left out of the path statistics (n = {n - len(unreadable) - len(empty)} of {n} episodes)")
     return Model(run, label or run.label, out, warns)
 
 
@@ -142,9 +158,4 @@ def compare(a: Model, b: Model) -> Comparison:
     for info in METRICS:
         res[info.name] = stats.paired([getattr(x, info.name) for x, _ in both],
                                       [getattr(y, info.name) for _, y in both])
-    return Comparison(a.label, b.label, len(pairs), len(both), succ, res, warn)
-
-
-def compare_all(models: list[Model]) -> list[Comparison]:
-    """Every pair of models, in the order given."""
-    return [compare(a, b) for a, b in combinations(models, 2)]
+    return Comparison(a.label, b.label, len(pairs), len(both), succ, res, warn, pairs)
