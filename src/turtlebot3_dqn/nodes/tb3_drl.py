@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""tb3_drl.py: drive a trained model to every goal of a goals file and write a run folder (seed 000, 3.4).
+"""tb3_drl.py: drive a trained model to every goal of a goals file and write a run folder (as in [DQN-eval]).
 
     rosrun turtlebot3_dqn tb3_drl.py _model:=MODEL.pt _out:=runs/d3qn [_goals:=goals.txt] [_stage:=3]
     rosrun turtlebot3_dqn tb3_drl.py --model MODEL.pt --out runs/d3qn      (the same as flags)

@@ -85,7 +85,8 @@ def _markdown(models, aggs, comps, files, subset, messages) -> str:
               "- Path length: sum of the distances between consecutive robot positions (Eq. 12).",
               "- Path curvature: mean |heading change| between consecutive non-zero segments, wrapped to "
               "[-pi, pi) (the average of directional changes that Eq. 13 describes).",
-              "- Curvature (Eq. 13 literal): mean |atan2(dy, dx)| over segments, as printed in seed 000.",
+              "- Curvature (Eq. 13 literal): mean |atan2(dy, dx)| over segments, as printed in *Evaluation of the Deep "
+              "Q-Learning Models for Mobile Robot Path Planning Problem*.",
               "- Mean speed: path length / time span of the step file.",
               "- Mean |yaw rate| and smoothness (mean |yaw acceleration|): from the heading changes and the real "
               "step times.", "- Travel time, outcome: from episodes.txt.", "", "## Files", ""]

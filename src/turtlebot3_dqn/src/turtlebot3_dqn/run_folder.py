@@ -1,4 +1,4 @@
-"""Writing a tb3_drl.py run folder (format in ARCHITECTURE.md, "Files on disk"); no rospy.
+"""Writing a tb3_drl.py run folder (format in the README, "Files on disk"); no rospy.
 
 Every line already written stays valid when a run is interrupted: a step file is written as `<ep>.txt.part`
 and renamed when its episode ends, then the episode's line is appended to episodes.txt and flushed.
