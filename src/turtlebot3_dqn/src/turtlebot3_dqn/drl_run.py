@@ -13,7 +13,8 @@ from .goals import GoalsFileError, load_goals
 from .run_folder import RunFolder, RunFolderError, now_iso, sha256_of
 from .stages import get_stage
 
-WORKSPACE_GOALS = Path(__file__).resolve().parents[4] / "goals.txt"
+WORKSPACE = Path(__file__).resolve().parents[4]
+WORKSPACE_GOALS = WORKSPACE / "goals.txt"
 PROJECT_VERSION = "0.1.0"
 
 
@@ -35,6 +36,29 @@ class PreparedRun:
 def default_goals(stage: int) -> Path:
     """goals.txt for stages 1-3, goals_stage_4.txt for the plaza (both at the workspace top level)."""
     return WORKSPACE_GOALS if stage != 4 else WORKSPACE_GOALS.with_name("goals_stage_4.txt")
+
+
+def recorded_path(path) -> str:
+    """How run.json records a path: relative to the workspace when it lies inside it (so committed run records
+    do not carry the machine's directories), absolute otherwise."""
+    p = Path(path).expanduser().resolve()
+    if (WORKSPACE / "goals.txt").is_file() and (WORKSPACE / "src").is_dir():
+        try:
+            return str(p.relative_to(WORKSPACE))
+        except ValueError:
+            pass
+    return str(p)
+
+
+def recorded_command(command: str) -> str:
+    """The command line with every absolute path inside the workspace made workspace-relative (also after
+    `_name:=` or `--name=`)."""
+    def one(word):
+        head, sep, tail = word.rpartition(":=") if ":=" in word else word.rpartition("=")
+        if tail.startswith("/") and recorded_path(tail) != str(Path(tail).resolve()):
+            return head + sep + recorded_path(tail)
+        return word
+    return " ".join(one(w) for w in command.split(" "))
 
 
 def software_versions() -> dict:
@@ -96,17 +120,17 @@ def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
     pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
     run_meta = {
         "label": opts.get("label") or meta["algorithm"],
-        "model": {"path": str(pt.resolve()), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
+        "model": {"path": recorded_path(pt), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
                   "trained_stage": meta["stage"], "episode": meta.get("episode")},
         "stage": stage,
-        "goals": {"path": str(goals_path.resolve()), "sha256": sha256_of(goals_path), "count": len(goals)},
+        "goals": {"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)},
         "settings": dict(settings, max_steps=int(opts.get("max_steps", 500)),
                          reset_each_episode=bool(opts.get("reset_each_episode", False))),
         "software": software_versions(),
         "started": now_iso(),
         "obstacles": [label for label, _m, _o in tracked],
         "world": world.geometry(),
-        "command": command,
+        "command": recorded_command(command),
     }
     try:
         folder = RunFolder(Path(opts["out"]).expanduser(), run_meta, overwrite=bool(opts.get("overwrite")))

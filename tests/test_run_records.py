@@ -1,0 +1,43 @@
+"""run.json records workspace paths relative to the workspace, so committed run records carry no machine paths."""
+import json
+import sys
+from pathlib import Path
+
+from rosharness import WORKSPACE
+
+sys.path[:0] = [str(WORKSPACE / "src" / "turtlebot3_dqn" / "src"), str(WORKSPACE / "src" / "tb3_sim_bullet" / "src")]
+from turtlebot3_dqn import drl_run, evaluate  # noqa: E402
+
+MODEL = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / "stage_1_d3qn.pt"
+
+
+def test_paths_inside_the_workspace_are_recorded_relative(tmp_path):
+    assert drl_run.recorded_path(WORKSPACE / "goals.txt") == "goals.txt"
+    assert drl_run.recorded_path(tmp_path / "g.txt") == str((tmp_path / "g.txt").resolve())
+    cmd = f"{WORKSPACE}/devel/lib/turtlebot3_dqn/tb3_drl.py _model:={MODEL} _out:={tmp_path}/r --goals={WORKSPACE}/goals.txt"
+    assert drl_run.recorded_command(cmd) == (f"devel/lib/turtlebot3_dqn/tb3_drl.py "
+                                             f"_model:=src/turtlebot3_dqn/save_model/stage_1_d3qn.pt "
+                                             f"_out:={tmp_path}/r --goals=goals.txt")
+
+
+def test_a_run_records_relative_model_and_goals(tmp_path):
+    goals = WORKSPACE / "goals.txt"
+    out = tmp_path / "run"
+    evaluate.run({"model": str(MODEL), "out": str(out), "goals": str(goals), "max_steps": 3}, log=lambda m: None,
+                 command=f"python -m turtlebot3_dqn.evaluate --model {MODEL} --out {out}")
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["model"]["path"] == "src/turtlebot3_dqn/save_model/stage_1_d3qn.pt"
+    assert meta["goals"]["path"] == "goals.txt"
+    assert f"--model src/turtlebot3_dqn/save_model/stage_1_d3qn.pt --out {out}" in meta["command"]
+
+
+def test_committed_run_records_hold_no_machine_paths():
+    records = sorted((WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / "eval").glob("*/run.json"))
+    assert records
+    for f in records:
+        meta = json.loads(f.read_text())
+        for key in ("model", "goals"):
+            assert not Path(meta[key]["path"]).is_absolute(), f"{f}: {key}.path {meta[key]['path']}"
+        assert str(WORKSPACE) not in meta["command"] and "/work/main" not in meta["command"], f
+        if meta["model"]["path"].startswith("src/"):
+            assert (WORKSPACE / meta["model"]["path"]).is_file(), f
