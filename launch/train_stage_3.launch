@@ -12,12 +12,14 @@
   <arg name="real_time" default="false"/>
   <arg name="real_time_factor" default="1.0"/>
   <arg name="gui" default="false"/>
+  <arg name="rviz" default="false" doc="true: rviz with the robot model, scan, odometry, goal and obstacles"/>
   <arg name="graphs" default="false" doc="also open result_graph and action_graph"/>
   <include file="$(find tb3_sim_bullet)/launch/turtlebot3_stage_3.launch">
     <arg name="lockstep" value="$(eval not real_time)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="gui" value="$(arg gui)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
     <arg name="scripted_motion" value="$(eval not real_time)"/>
   </include>
   <include file="$(find turtlebot3_dqn)/launch/turtlebot3_dqn_stage_3.launch">

@@ -12,6 +12,10 @@
   <arg name="lidar_beams" default="24"/>
   <arg name="world" default="stage_4" doc="stage_1..stage_4 or a path to a world .yaml"/>
 
+  <arg name="rviz" default="false" doc="true: also start rviz with the shipped config (implies robot_description)"/>
+  <arg name="rviz_config" default="$(find tb3_sim_bullet)/rviz/turtlebot3_stage.rviz"/>
+  <arg name="robot_description" default="$(arg rviz)" doc="true: load the Burger URDF as robot_description and run robot_state_publisher (tf base_footprint -> base_link -> wheels, base_scan)"/>
+
   <param name="/use_sim_time" value="true"/>
   <node pkg="tb3_sim_bullet" type="gazebo_sim" name="gazebo" output="screen" required="true">
     <param name="world" value="$(arg world)"/>
@@ -24,5 +28,12 @@
     <param name="gui" value="$(arg gui)"/>
     <param name="scripted_motion" value="$(arg scripted_motion)"/>
     <param name="lidar_beams" value="$(arg lidar_beams)"/>
+    <!-- robot_state_publisher publishes base_link -> base_scan from the URDF: the simulator then leaves it out -->
+    <param name="publish_scan_tf" value="$(eval not robot_description)"/>
   </node>
+  <group if="$(arg robot_description)">
+    <param name="robot_description" textfile="$(find tb3_sim_bullet)/urdf/turtlebot3_burger.urdf"/>
+    <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
+  </group>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>
 </launch>

@@ -35,6 +35,7 @@ PARAMS = {  # name: (type, default, help)
     "overwrite": (bool, False, "replace a run folder that holds a different run"),
     "label": (str, "", "name of the model in the evaluation (default: its algorithm)"),
     "timeout": (float, 30.0, "seconds to wait for the simulator's topics and services"),
+    "allow_world_mismatch": (bool, False, "run even when the simulator's world is not the model's stage's"),
 }
 
 

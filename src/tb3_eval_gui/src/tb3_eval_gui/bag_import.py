@@ -12,6 +12,11 @@ Topics read (as published by tb3_drl.py and the simulator):
   else one step every `step_period` s of odom time (default 0.2 s, the scan period) plus the episode's last odom.
   Giving `step_period` always resamples.
 The first step of an episode is the first odom after its goal message. Messages are ordered by bag time.
+A bag of `rosbag record` (odom at every tick, /scan, the goal's header stamp = the sim time at its spawn) is read by
+header stamps instead: the episode's steps are the scan at the goal's spawn (the last one recorded before the goal
+message, with the goal's stamp) and every later scan up to the result, each paired with the odom of the same stamp
+(nearest in bag time) and to the last
+/gazebo/model_states recorded before it, so the record times need only be roughly ordered across topics (wall-clock recording).
 Obstacle label -> model: `world.tracked[i]` `model`/`offset` keys if present, else a model named like the label,
 else the stage 2/3 body `obstacle` with the cylinder offsets of the reference (obstacle_1..4).
 """
@@ -53,6 +58,7 @@ class _Goal:
     number: int | None
     x: float
     y: float
+    stamp: float | None = None
 
 
 def _typestore(reader):
@@ -108,9 +114,10 @@ def _read(bag: Path):
                 data["states"].append((t, list(msg.name), [(p.position.x, p.position.y, _yaw(p.orientation))
                                                            for p in msg.pose]))
             elif conn.topic == TOPIC_SCAN:
-                data["scan"].append(t)
+                data["scan"].append((t, _stamp(msg.header)))
             elif conn.topic == TOPIC_GOAL:
-                data["goals"].append(_Goal(t, _episode_number(msg.header), msg.point.x, msg.point.y))
+                data["goals"].append(_Goal(t, _episode_number(msg.header), msg.point.x, msg.point.y,
+                                           _stamp(msg.header)))
             elif conn.topic == TOPIC_RESULT:
                 try:
                     data["results"].append((t, json.loads(msg.data)))
@@ -190,6 +197,26 @@ def _step_indices(odom_t, odom_stamp, lo, hi, scans, period):
     return idx
 
 
+def _stamp_matched_steps(goal, result_t, scans, odom_t, odom_stamp, window=24):
+    """(odom index, scan bag time) of an episode's steps by header stamp (see the module doc), or None when the
+    bag does not have the scan at the goal's spawn (then the bag-time rules apply)."""
+    if goal.stamp is None or not scans:
+        return None
+    scan_t = [s[0] for s in scans]
+    k = bisect.bisect_right(scan_t, goal.bag_t) - 1
+    if k < 0 or abs(scans[k][1] - goal.stamp) > 1e-6:
+        return None
+    out = []
+    for st, stamp in scans[k:bisect.bisect_right(scan_t, result_t)]:
+        c = bisect.bisect_right(odom_t, st)
+        near = [j for j in range(max(0, c - window), min(len(odom_t), c + window))
+                if abs(odom_stamp[j] - stamp) < 1e-6]
+        if not near:
+            return None
+        out.append((min(near, key=lambda j: abs(odom_t[j] - st)), st))
+    return out
+
+
 def _nearest(times, t) -> int:
     k = bisect.bisect_left(times, t)
     if k == 0:
@@ -231,7 +258,7 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
     if step_period is not None:
         scans, how = None, f"every {period} s of /odom time"
     elif d["scan"]:
-        scans, how = d["scan"], "one per /scan"
+        scans, how = [s[0] for s in d["scan"]], "one per /scan"
     elif len(odom_stamp) > 1 and float(np.median(np.diff(odom_stamp))) >= PER_MESSAGE_DT:
         scans, how = "odom", "one per /odom message"
     else:
@@ -266,13 +293,23 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
         lo = bisect.bisect_left(odom_t, goal.bag_t)
         hi = bisect.bisect_right(odom_t, rt)
         lines = []
-        for j in _step_indices(odom_t, odom_stamp, lo, hi, scans, period):
+        steps = _stamp_matched_steps(goal, rt, d["scan"], odom_t, odom_stamp) if scans is not None and \
+            scans != "odom" else None
+        if steps is not None:
+            info["imported_from"]["steps"] = how = "one per /scan, matched to /odom by header stamp"
+        if steps is None:
+            steps = [(j, None) for j in _step_indices(odom_t, odom_stamp, lo, hi, scans, period)]
+        for j, scan_t in steps:
             _, stamp, x, y = odom[j]
             row = [x, y]
             if labels:
                 if not states_t:
                     raise BagImportError(f"{bag}: obstacles {labels} but no {TOPIC_STATES} messages")
-                _, names, poses = d["states"][_nearest(states_t, odom_t[j])]
+                # with a scan: the last model states sent before it (the simulator sends a period's ticks
+                # before its scan); else the nearest in bag time
+                k = _nearest(states_t, odom_t[j]) if scan_t is None else \
+                    max(0, bisect.bisect_right(states_t, scan_t) - 1)
+                _, names, poses = d["states"][k]
                 for px, py in locator.positions(names, poses):
                     row += [px, py]
             lines.append(" ".join(f"{v:.4f}" for v in row) + f" {stamp:.3f}")

@@ -156,7 +156,7 @@ class _FairLock:
 
 
 class GazeboNode:
-    def __init__(self, sim, lockstep=False, real_time_factor=1.0):
+    def __init__(self, sim, lockstep=False, real_time_factor=1.0, publish_scan_tf=True):
         import rospy
         from geometry_msgs.msg import Twist, Pose, TransformStamped
         from nav_msgs.msg import Odometry
@@ -201,7 +201,8 @@ class GazeboNode:
         scan_tf.transform.translation.x, scan_tf.transform.translation.y, scan_tf.transform.translation.z = mx, my, mz
         scan_tf.transform.rotation.w = 1.0
         self._tf_base = base
-        self._tf = TFMessage(transforms=[base, scan_tf])
+        # without the scan transform when robot_state_publisher publishes the URDF's (base_link -> base_scan)
+        self._tf = TFMessage(transforms=[base, scan_tf] if publish_scan_tf else [base])
         cfg = sim.lidar
         scan = LaserScan()
         scan.header.frame_id, scan.header.stamp = "base_scan", self._stamp
@@ -221,6 +222,8 @@ class GazeboNode:
             self.pub_scan = rospy.Publisher("scan", LaserScan, queue_size=None)
             self.pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=None)
             self.pub_states = rospy.Publisher("~model_states", ModelStates, queue_size=None)
+        from .ros_extras import Announcer
+        self._extras = Announcer(sim)  # /gazebo/world, /joint_states, /gazebo/markers
         self._subs = [
             rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=10, tcp_nodelay=True),
             rospy.Subscriber("~set_model_state", ModelState, self._on_set_model_state_topic, queue_size=10,
@@ -259,7 +262,8 @@ class GazeboNode:
                         scripted_motion=bool(rospy.get_param("~scripted_motion", True)))
         try:
             node = cls(sim, lockstep=bool(rospy.get_param("~lockstep", False)),
-                       real_time_factor=float(rospy.get_param("~real_time_factor", 1.0)))
+                       real_time_factor=float(rospy.get_param("~real_time_factor", 1.0)),
+                       publish_scan_tf=bool(rospy.get_param("~publish_scan_tf", True)))
         except Exception:
             sim.close()
             raise
@@ -324,6 +328,7 @@ class GazeboNode:
 
     def _publish_scan(self):
         ranges = self.sim.scan()  # always: the noise sequence must not depend on who listens
+        self._extras.publish(self._stamp)
         if self.pub_scan.get_num_connections():
             self._scan.ranges = ranges.tolist()
             self.pub_scan.publish(self._scan)

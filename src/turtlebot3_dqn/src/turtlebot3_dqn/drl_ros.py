@@ -83,6 +83,60 @@ def simulator_settings() -> dict:
             "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24))}
 
 
+RECORDER_PREFIX = "/record"  # `rosbag record` names itself /record_<pid>_<time>
+
+
+def wait_for_recorders(pubs: dict, timeout: float, log=print, poll: float = 0.05) -> None:
+    """Give every running `rosbag record` time to subscribe to (and connect to) our topics before the first goal:
+    `rosbag record -a` finds new topics by polling the master about once a second, and in lockstep the first
+    episodes would be over by then. Waits at most `timeout` s, then says which recorder was not connected."""
+    import rosgraph
+    master = rosgraph.Master(rospy.get_name())
+
+    def missing():
+        _pubs, subs, _srvs = master.getSystemState()
+        subscribers = {topic: set(nodes) for topic, nodes in subs}
+        recorders = {n for nodes in subscribers.values() for n in nodes if n.startswith(RECORDER_PREFIX)}
+        out = []
+        for topic, pub in pubs.items():
+            for rec in recorders - subscribers.get(topic, set()):
+                out.append(f"{rec} to subscribe to {topic}")
+            if pub.get_num_connections() < len(recorders):
+                out.append(f"a recorder to connect to {topic}")
+        return out
+    deadline = time.monotonic() + timeout
+    left = missing()
+    while left and time.monotonic() < deadline and not rospy.is_shutdown():
+        time.sleep(poll)
+        left = missing()
+    if left:
+        log(f"warning: after {timeout:.0f} s still waiting for {', '.join(left)}; a bag may miss the first episodes")
+
+
+def announced_world(timeout: float):
+    """The simulator's latched /gazebo/world (dict), or None when it announces none within `timeout` s."""
+    try:
+        msg = rospy.wait_for_message("/gazebo/world", String, timeout=timeout)
+        return json.loads(msg.data)
+    except (rospy.ROSException, ValueError):
+        return None
+
+
+def _check_stage_world(opts, announced, log):
+    """Refuse a model whose stage's world is not the one running (unless allow_world_mismatch)."""
+    from tb3_sim_bullet.world import WorldError, load_world
+    from .checkpoint import CheckpointError, read_checkpoint
+    from .drl_run import check_world
+    from .stages import get_stage
+    try:
+        stage = int(opts.get("stage") or read_checkpoint(Path(opts["model"]).expanduser())[0]["stage"])
+        world = load_world(get_stage(stage).world)
+    except (CheckpointError, WorldError, ValueError, KeyError, TypeError):
+        return  # prepare_run reports these with the file named
+    for w in check_world(stage, world, announced, bool(opts.get("allow_world_mismatch"))):
+        log("warning: " + w)
+
+
 def run_on_ros(opts: dict, log=print, command: str = ""):
     timeout = float(opts.get("timeout", 30.0))
     try:
@@ -91,7 +145,9 @@ def run_on_ros(opts: dict, log=print, command: str = ""):
         raise RunSetupError(f"no simulator: /gazebo/reset_simulation not advertised within {timeout:.0f} s "
                             f"(start one, e.g. roslaunch tb3_sim_bullet turtlebot3_stage_3.launch)") from None
     settings = simulator_settings()
-    prep = prepare_run(opts, settings, command)
+    announced = announced_world(min(timeout, 5.0))
+    _check_stage_world(opts, announced, log)
+    prep = prepare_run(opts, settings, command, announced_world=announced)
     for w in arena_warnings(prep.goals, prep.world):
         log("warning: " + w)
     if prep.folder.done and not settings["lockstep"]:
@@ -102,6 +158,7 @@ def run_on_ros(opts: dict, log=print, command: str = ""):
     pub_info = rospy.Publisher(INFO_TOPIC, String, queue_size=1, latch=True)
     info = String(data=json.dumps(prep.folder.meta, sort_keys=True))
     pub_info.publish(info)
+    wait_for_recorders({GOAL_TOPIC: pub_goal, RESULT_TOPIC: pub_result}, min(timeout, 10.0), log)
     bag = None
     if opts.get("bag") and str(opts["bag"]).lower() not in ("false", "0", "no"):
         path = prep.folder.path / "run.bag" if str(opts["bag"]).lower() in ("true", "1", "yes") else Path(opts["bag"])

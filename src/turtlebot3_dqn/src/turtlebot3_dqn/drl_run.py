@@ -92,8 +92,27 @@ def world_half_extent(world) -> float:
     return min(faces) if faces else math.inf
 
 
-def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
-    """Load model and goals, check them against the stage, open (or resume) the run folder."""
+def check_world(stage: int, stage_world, announced: dict | None, allow_mismatch: bool) -> list[str]:
+    """Compare the world of the run's stage with the one the simulator announced (/gazebo/world). A mismatch is a
+    RunSetupError unless allowed, then a warning (returned). No announcement (an older simulator): a warning."""
+    if announced is None:
+        return [f"the simulator does not announce its world (/gazebo/world); assuming {stage_world.name}"]
+    same = announced.get("sha256") == sha256_of(stage_world.path) if Path(stage_world.path).is_file() else \
+        announced.get("name") == stage_world.name
+    if same:
+        return []
+    what = (f"the model is for stage {stage} (world {stage_world.name}, {recorded_path(stage_world.path)}) but the "
+            f"simulator runs world {announced.get('name')!r} ({announced.get('path')}, sha256 "
+            f"{str(announced.get('sha256'))[:12]}...)")
+    if not allow_mismatch:
+        raise RunSetupError(what + "; start the simulator with the stage's world, or set _allow_world_mismatch:=true "
+                                   "to run anyway (run.json then records the simulator's world)")
+    return ["world mismatch allowed: " + what]
+
+
+def prepare_run(opts: dict, settings: dict, command: str = "", announced_world: dict | None = None) -> PreparedRun:
+    """Load model and goals, check them against the stage, open (or resume) the run folder. `announced_world` is
+    the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded)."""
     from tb3_sim_bullet.world import WorldError, load_world
     if not opts.get("model"):
         raise RunSetupError("no model given: set _model:=PATH.pt (or --model PATH.pt)")
@@ -114,6 +133,9 @@ def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
     try:
         goals = load_goals(goals_path)
         world = load_world(get_stage(stage).world)
+        if announced_world and Path(announced_world.get("path", "")).is_file() and \
+                announced_world.get("sha256") == sha256_of(announced_world["path"]):
+            world = load_world(announced_world["path"])  # the simulator's own file: its obstacles and arena
     except (GoalsFileError, WorldError) as e:
         raise RunSetupError(str(e)) from None
     tracked = world.tracked_obstacles()
@@ -129,9 +151,13 @@ def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
         "software": software_versions(),
         "started": now_iso(),
         "obstacles": [label for label, _m, _o in tracked],
-        "world": world.geometry(),
+        "world": announced_world["geometry"] if announced_world else world.geometry(),
         "command": recorded_command(command),
     }
+    if announced_world:
+        run_meta["world_file"] = {"name": announced_world.get("name"), "sha256": announced_world.get("sha256"),
+                                  "path": recorded_path(announced_world["path"]) if announced_world.get("path")
+                                  else None, "source": "simulator (/gazebo/world)"}
     try:
         folder = RunFolder(Path(opts["out"]).expanduser(), run_meta, overwrite=bool(opts.get("overwrite")))
     except RunFolderError as e:

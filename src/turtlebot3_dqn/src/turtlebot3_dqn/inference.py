@@ -54,8 +54,8 @@ class Summary:
     def line(self) -> str:
         rate = 100.0 * self.goals / self.episodes if self.episodes else 0.0
         return (f"{self.episodes} episodes: success {rate:.1f} % ({self.goals}), collisions {self.collisions}, "
-                f"timeouts {self.timeouts}, mean travel time of successes {self.mean_travel_time:.2f} s sim, "
-                f"{self.wall_seconds:.1f} s wall")
+                f"timeouts {self.timeouts}, mean travel time of successes {self.mean_travel_time:.2f} s (sim time); "
+                f"the whole run took {self.wall_seconds:.1f} s of wall time")
 
 
 def summarize(results: Sequence[EpisodeResult], wall_seconds: float = 0.0) -> Summary:
