@@ -40,6 +40,7 @@ TOPIC_RESULT = "/tb3_drl/result"
 TOPIC_ODOM = "/odom"
 TOPIC_STATES = "/gazebo/model_states"
 TOPIC_SCAN = "/scan"
+TOPIC_MARKERS = "/gazebo/markers"  # the simulator's goal / tracked-obstacle markers, stamped with the scan time
 DEFAULT_PERIOD = 0.2
 PER_MESSAGE_DT = 0.1  # odom recorded at most this often (median interval) = one message per step (tb3_drl.py ~bag)
 MODEL_STATES_MSG = """string[] name
@@ -91,7 +92,7 @@ def _episode_number(header) -> int | None:
 
 def _read(bag: Path):
     from rosbags.rosbag1 import Reader
-    data = {"info": None, "goals": [], "results": [], "odom": [], "states": [], "scan": []}
+    data = {"info": None, "goals": [], "results": [], "odom": [], "states": [], "scan": [], "markers": []}
     try:
         reader_cm = Reader(bag)
         reader_cm.open()
@@ -104,7 +105,7 @@ def _read(bag: Path):
             if need not in topics:
                 raise BagImportError(f"{bag}: no {need} topic (found: {', '.join(sorted(topics)) or 'none'})")
         wanted = [c for c in reader_cm.connections if c.topic in
-                  (TOPIC_INFO, TOPIC_GOAL, TOPIC_RESULT, TOPIC_ODOM, TOPIC_STATES, TOPIC_SCAN)]
+                  (TOPIC_INFO, TOPIC_GOAL, TOPIC_RESULT, TOPIC_ODOM, TOPIC_STATES, TOPIC_SCAN, TOPIC_MARKERS)]
         for conn, t, raw in reader_cm.messages(connections=wanted):
             msg = store.deserialize_ros1(raw, conn.msgtype)
             if conn.topic == TOPIC_ODOM:
@@ -113,6 +114,10 @@ def _read(bag: Path):
             elif conn.topic == TOPIC_STATES:
                 data["states"].append((t, list(msg.name), [(p.position.x, p.position.y, _yaw(p.orientation))
                                                            for p in msg.pose]))
+            elif conn.topic == TOPIC_MARKERS:
+                pts = {m.ns: (m.pose.position.x, m.pose.position.y) for m in msg.markers if m.action == 0}
+                if msg.markers:
+                    data["markers"].append((t, _stamp(msg.markers[0].header), pts))
             elif conn.topic == TOPIC_SCAN:
                 data["scan"].append((t, _stamp(msg.header)))
             elif conn.topic == TOPIC_GOAL:
@@ -197,24 +202,67 @@ def _step_indices(odom_t, odom_stamp, lo, hi, scans, period):
     return idx
 
 
-def _stamp_matched_steps(goal, result_t, scans, odom_t, odom_stamp, window=24):
-    """(odom index, scan bag time) of an episode's steps by header stamp (see the module doc), or None when the
-    bag does not have the scan at the goal's spawn (then the bag-time rules apply)."""
-    if goal.stamp is None or not scans:
+def _episode_scans(goal_stamp, travel, scans, start, period=DEFAULT_PERIOD):
+    """Indices into `scans` (in recorded order, which is the simulator's order: one connection) of an episode that
+    starts at sim time `goal_stamp` and lasts `travel` s: the first run from `start` on whose stamps go from the
+    goal's stamp up to its end without going back (a reset). None when the bag has no such run."""
+    end = goal_stamp + travel
+    tol = 1e-6
+    i = start
+    while i < len(scans):
+        if abs(scans[i][1] - goal_stamp) < tol:
+            run = [i]
+            j = i + 1
+            while run and scans[run[-1]][1] < end - tol and j < len(scans):
+                if scans[j][1] < scans[run[-1]][1] - tol or scans[j][1] > end + tol:
+                    break  # a reset, or past the end: not this run
+                if scans[j][1] > scans[run[-1]][1] + tol:
+                    run.append(j)
+                j += 1
+            if abs(scans[run[-1]][1] - end) < tol:
+                return run
+        i += 1
+    return None
+
+
+def _stamp_matched_steps(goal, travel, scans, start, odom, odom_t, odom_stamp, markers, markers_t, window=100):
+    """[(x, y, stamp, scan bag time, odom index or None)] of an episode's steps by header stamp (see the module
+    doc), and the index of its last scan; the robot pose from the simulator's `robot` marker of the scan's stamp,
+    else from the odom of that stamp. None when the bag lacks the episode's scans or a step has neither."""
+    if goal is None or goal.stamp is None or not scans:
         return None
-    scan_t = [s[0] for s in scans]
-    k = bisect.bisect_right(scan_t, goal.bag_t) - 1
-    if k < 0 or abs(scans[k][1] - goal.stamp) > 1e-6:
+    idx = _episode_scans(goal.stamp, travel, scans, start)
+    if idx is None:
         return None
     out = []
-    for st, stamp in scans[k:bisect.bisect_right(scan_t, result_t)]:
+    for i in idx:
+        st, stamp = scans[i]
+        robot = _marker_points(markers, markers_t, st, stamp, ["robot"])
+        if robot is not None:
+            out.append((robot[0][0], robot[0][1], stamp, st, None))
+            continue
         c = bisect.bisect_right(odom_t, st)
         near = [j for j in range(max(0, c - window), min(len(odom_t), c + window))
                 if abs(odom_stamp[j] - stamp) < 1e-6]
         if not near:
             return None
-        out.append((min(near, key=lambda j: abs(odom_t[j] - st)), st))
-    return out
+        j = min(near, key=lambda j: abs(odom_t[j] - st))
+        out.append((odom[j][2], odom[j][3], stamp, st, j))
+    return out, idx[-1]
+
+
+def _marker_points(markers, markers_t, scan_t, stamp, labels, window=50):
+    """The tracked obstacle points of the /gazebo/markers message with the scan's stamp (nearest in bag time),
+    or None when there is none holding every label."""
+    if not markers:
+        return None
+    c = bisect.bisect_right(markers_t, scan_t)
+    near = [m for m in markers[max(0, c - window):c + window] if abs(m[1] - stamp) < 1e-6 and
+            all(lab in m[2] for lab in labels)]
+    if not near:
+        return None
+    best = min(near, key=lambda m: abs(m[0] - scan_t))
+    return [best[2][lab] for lab in labels]
 
 
 def _nearest(times, t) -> int:
@@ -254,6 +302,7 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
     odom_t = [o[0] for o in odom]
     odom_stamp = [o[1] for o in odom]
     states_t = [s[0] for s in d["states"]]
+    markers_t = [m[0] for m in d["markers"]]
     period = step_period or DEFAULT_PERIOD
     if step_period is not None:
         scans, how = None, f"every {period} s of /odom time"
@@ -272,11 +321,15 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
     results = sorted(d["results"], key=lambda r: r[0])
     if not results:
         raise BagImportError(f"{bag}: no {TOPIC_RESULT} message, so no finished episode")
+    scan_pos = 0  # episodes follow each other in the scan sequence
     for rt, res in results:
         started = [g for g in goals if g.bag_t <= rt]
         if not started:
             raise BagImportError(f"{bag}: a {TOPIC_RESULT} message at {rt} ns comes before any goal")
         goal = started[-1]
+        same = [g for g in goals if g.number is not None and g.number == res.get("episode")]
+        if same:  # by number: the goal and result topics need not be ordered against each other in bag time
+            goal = same[-1]
         try:
             number = int(res.get("episode", goal.number))
             gx = float(res.get("goal_x", goal.x))
@@ -293,25 +346,30 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
         lo = bisect.bisect_left(odom_t, goal.bag_t)
         hi = bisect.bisect_right(odom_t, rt)
         lines = []
-        steps = _stamp_matched_steps(goal, rt, d["scan"], odom_t, odom_stamp) if scans is not None and \
-            scans != "odom" else None
-        if steps is not None:
-            info["imported_from"]["steps"] = how = "one per /scan, matched to /odom by header stamp"
+        matched = _stamp_matched_steps(goal, travel, d["scan"], scan_pos, odom, odom_t, odom_stamp, d["markers"],
+                                       markers_t) if scans is not None and scans != "odom" else None
+        steps = None
+        if matched is not None:
+            steps, scan_pos = matched
+            info["imported_from"]["steps"] = how = ("one per /scan, poses by header stamp "
+                                                    f"({TOPIC_MARKERS} or {TOPIC_ODOM})")
         if steps is None:
-            steps = [(j, None) for j in _step_indices(odom_t, odom_stamp, lo, hi, scans, period)]
-        for j, scan_t in steps:
-            _, stamp, x, y = odom[j]
+            steps = [(odom[j][2], odom[j][3], odom[j][1], None, j)
+                     for j in _step_indices(odom_t, odom_stamp, lo, hi, scans, period)]
+        for x, y, stamp, scan_t, j in steps:
             row = [x, y]
             if labels:
-                if not states_t:
+                stamped = None if scan_t is None else _marker_points(d["markers"], markers_t, scan_t, stamp, labels)
+                if stamped is None and not states_t:
                     raise BagImportError(f"{bag}: obstacles {labels} but no {TOPIC_STATES} messages")
-                # with a scan: the last model states sent before it (the simulator sends a period's ticks
-                # before its scan); else the nearest in bag time
-                k = _nearest(states_t, odom_t[j]) if scan_t is None else \
-                    max(0, bisect.bisect_right(states_t, scan_t) - 1)
-                _, names, poses = d["states"][k]
-                for px, py in locator.positions(names, poses):
-                    row += [px, py]
+                if stamped is not None:  # the simulator's markers of this very scan: exact
+                    row += [v for pt in stamped for v in pt]
+                else:  # with a scan: the last model states sent before it, else the nearest in bag time
+                    k = _nearest(states_t, odom_t[j]) if scan_t is None else \
+                        max(0, bisect.bisect_right(states_t, scan_t) - 1)
+                    _, names, poses = d["states"][k]
+                    for px, py in locator.positions(names, poses):
+                        row += [px, py]
             lines.append(" ".join(f"{v:.4f}" for v in row) + f" {stamp:.3f}")
         (out / f"{number}.txt").write_text(header + "\n" + "".join(s + "\n" for s in lines))
         ep_lines.append(f"{number} {gx:.3f} {gy:.3f} {travel:.3f} {ok} {outcome}")

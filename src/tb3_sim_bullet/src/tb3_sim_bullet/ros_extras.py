@@ -6,8 +6,10 @@
 - `/joint_states` (sensor_msgs/JointState): the wheel joints (angle integrated from the robot's twist), once per
   scan, for robot_state_publisher (Gazebo's diff drive publishes them too).
 - `/gazebo/markers` (visualization_msgs/MarkerArray), once per scan, stamped with the scan's time, frame `odom`:
-  the goal (namespace `goal`) and each tracked obstacle point (namespace = its step-file label), for rviz; the
-  stamp also lets a bag of a run pair the obstacle positions with the scan of the same time.
+  the robot's base_footprint pose (namespace `robot`, an arrow), the goal (namespace `goal`) and each tracked
+  obstacle point (namespace = its step-file label), for rviz; the stamp also lets a bag of a run pair the poses with
+  the scan of the same time, at one message per scan (a recorder may drop some of the per-tick /odom when the
+  machine is busy, and ModelStates has no stamp).
 """
 import hashlib
 import json
@@ -85,6 +87,9 @@ class Announcer:
             m.color.r, m.color.g, m.color.b, m.color.a = rgba
             out.markers.append(m)
 
+        x, y, yaw = self.sim.robot_pose()
+        marker("robot", Marker.ARROW, x, y, 0.2, 0.2, 0.03, 0.03, (0.1, 0.4, 1.0, 0.9))
+        out.markers[-1].pose.orientation.z, out.markers[-1].pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
         if self.sim.has_model(GOAL_MODEL):
             p, _ = self.sim.get_model_state(GOAL_MODEL)
             marker("goal", Marker.CUBE, p[0], p[1], 0.05, 0.3, 0.3, 0.1, (1.0, 0.1, 0.1, 0.6))
