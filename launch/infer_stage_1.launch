@@ -15,14 +15,17 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="gui" default="false"/>
   <arg name="rviz" default="false" doc="true: rviz with the robot model, scan, odometry, goal and obstacles"/>
-  <include file="$(find tb3_sim_bullet)/launch/turtlebot3_stage_1.launch">
+  <arg name="simulator" default="true" doc="false: use the simulator already running on this master (one /gazebo per master; a second one refuses to start)"/>
+  <include if="$(arg simulator)" file="$(find tb3_sim_bullet)/launch/turtlebot3_stage_1.launch">
     <arg name="lockstep" value="$(eval not real_time)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
-  <node pkg="turtlebot3_dqn" type="tb3_drl.py" name="tb3_drl" output="screen" required="true">
+  <!-- not required="true": a clean finish ends the launch through ~end_launch, without roslaunch's red "died" line -->
+  <node pkg="turtlebot3_dqn" type="tb3_drl.py" name="tb3_drl" output="screen">
+    <param name="end_launch" value="true"/>
     <param name="model" value="$(arg model)"/>
     <param name="out" value="$(arg out)"/>
     <param name="goals" value="$(arg goals)"/>

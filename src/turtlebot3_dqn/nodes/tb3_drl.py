@@ -75,5 +75,13 @@ def main():
     return 0 if summary is not None else 1
 
 
+def _main_then_end_launch():
+    try:
+        return main()
+    finally:
+        from turtlebot3_dqn.rosutil import end_parent_launch
+        end_parent_launch()  # the infer launch files ask for it: the run is over, so is the launch
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(_main_then_end_launch())

@@ -36,6 +36,12 @@ def main(argv=None):
     if not master_online():
         print(_NO_MASTER.format(uri=rosgraph.get_master_uri()), file=sys.stderr)
         return 1
+    other = running_simulator(argv)
+    if other:
+        print(f"gazebo_sim: a simulator node {other} is already running on this master ({rosgraph.get_master_uri()}); "
+              "a second one would replace it. Use the running one (e.g. `simulator:=false` on the workspace's infer "
+              "launch files, or `rosrun turtlebot3_dqn tb3_drl.py ...`), or stop it first", file=sys.stderr)
+        return 1
     import rospy
     rospy.init_node("gazebo", argv=argv)
     try:
@@ -48,6 +54,27 @@ def main(argv=None):
     finally:
         node.close()
     return 0
+
+
+def running_simulator(argv=None, timeout=3.0):
+    """The name of a live node with this node's name (default /gazebo) on the master, or "" (a node registering
+    under a taken name makes the master shut the other one down: refuse before that)."""
+    import xmlrpc.client
+    import rosgraph
+    from rosgraph import names
+    argv = list(argv or [])
+    name = next((a.split(":=", 1)[1] for a in argv if a.startswith("__name:=")), "gazebo")
+    full = names.ns_join(names.get_ros_namespace(argv=argv), name)
+    old = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(timeout)
+    try:
+        uri = rosgraph.Master("/gazebo_sim_probe").lookupNode(full)
+        xmlrpc.client.ServerProxy(uri).getPid("/gazebo_sim_probe")  # alive, not a stale registration
+        return full
+    except Exception:  # noqa: BLE001 - unknown node, or its URI does not answer: nothing running
+        return ""
+    finally:
+        socket.setdefaulttimeout(old)
 
 
 def _low_latency_sockets():

@@ -126,7 +126,9 @@ def run_graph_node(kind: str) -> int:
                 if window.grab().save(tmp, "PNG"):
                     os.replace(tmp, snapshot)
             n = len(window.scores) if kind == "result" else window.count
-            rospy.loginfo("%s_graph: drew %d messages", kind, n)
+            # quiet by default (action_graph redraws about five times a second); with ~snapshot the line says
+            # which data the PNG holds
+            (rospy.loginfo if snapshot else rospy.logdebug)("%s_graph: drew %d messages", kind, n)
 
     timer = QtCore.QTimer()
     timer.timeout.connect(tick)

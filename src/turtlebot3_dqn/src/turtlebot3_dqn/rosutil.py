@@ -13,3 +13,27 @@ def require_master(node: str) -> None:
         print(f"{node}: no ROS master at {uri} (ROS_MASTER_URI); start one with `roscore` "
               f"(or use a launch file, which starts its own), then run this again", file=sys.stderr, flush=True)
         sys.exit(1)
+
+
+def end_parent_launch() -> bool:
+    """Shut down the roslaunch that started this node (SIGINT, as Ctrl-C would), when the launch file asked for it
+    with the private param `~end_launch`. A finished run then ends the whole launch cleanly; `required="true"`
+    would do the same but prints a red "REQUIRED process has died" line even after a clean finish."""
+    import signal
+    import rospy
+    try:
+        wanted = bool(rospy.get_param("~end_launch", False))
+        if rospy.has_param("~end_launch"):
+            rospy.delete_param("~end_launch")
+    except Exception:  # noqa: BLE001 - the master may be gone already
+        return False
+    ppid = os.getppid()
+    try:
+        with open(f"/proc/{ppid}/cmdline", "rb") as f:
+            parent = f.read().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return False
+    if not wanted or "roslaunch" not in parent:
+        return False
+    os.kill(ppid, signal.SIGINT)
+    return True
