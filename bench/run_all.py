@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""`make bench`: run every benchmark in bench/ (bench_*.py), print their figures and collect them in one file.
+"""`make bench`: run every benchmark in bench/ (bench_*.py), print their figures, judge them and collect them in one
+file.
 
 Each benchmark writes its own JSON (--out); this runner merges them into bench/results/all.json with the
-machine and the time of the run. Figures are ratios or rates measured side by side in one run, since the
-machine is shared and noisy."""
+machine (core count, CPU model) and the time of the run, prints PASS or FAIL per target of bench/targets.py and
+exits 1 when a target fails or a benchmark does not run. It is not a test: CI does not run it."""
 import datetime
 import json
 import os
@@ -13,13 +14,15 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from targets import judge, line, machine  # noqa: E402
 
 
 def main() -> int:
     results_dir = HERE / "results"
     results_dir.mkdir(exist_ok=True)
     merged = {"when": datetime.datetime.now().isoformat(timespec="seconds"), "machine": platform.platform(),
-              "cpus": os.cpu_count(), "benchmarks": {}}
+              "cpus": os.cpu_count(), **machine(), "benchmarks": {}}
     failed = []
     for script in sorted(HERE.glob("bench_*.py")):
         out = results_dir / f"{script.stem[len('bench_'):]}.json"
@@ -29,12 +32,17 @@ def main() -> int:
             failed.append(script.name)
             continue
         merged["benchmarks"][script.stem] = json.loads(out.read_text())
+    merged["verdicts"] = verdicts = judge(merged["benchmarks"])
     (results_dir / "all.json").write_text(json.dumps(merged, indent=2) + "\n")
-    print(f"figures written to {results_dir / 'all.json'}")
+    print(f"== targets (machine-dependent ones on {merged['cores']} cores, {merged['cpu_model']})")
+    for v in verdicts:
+        print(line(v))
+    bad = [v for v in verdicts if v["verdict"] != "PASS"]
+    print(f"{len(verdicts) - len(bad)} of {len(verdicts)} targets met; figures and verdicts in "
+          f"{results_dir / 'all.json'}")
     if failed:
-        print("failed: " + ", ".join(failed), file=sys.stderr)
-        return 1
-    return 0
+        print("benchmarks that failed to run: " + ", ".join(failed), file=sys.stderr)
+    return 1 if bad or failed else 0
 
 
 if __name__ == "__main__":
