@@ -92,3 +92,61 @@ def test_rviz_shows_robot_model_and_scan(tmp_path, display):  # noqa: F811
         if sim is not None:
             stop_process(sim)
         master.stop()
+
+
+TF_PROBE = r'''
+import json, sys, time, rospy
+from tf2_msgs.msg import TFMessage
+from geometry_msgs.msg import Twist
+from sensor_msgs.msg import JointState
+rospy.init_node("tf_probe", disable_signals=True)
+edges, pubs, joints = {}, {}, []
+def on_tf(msg, topic):
+    for t in msg.transforms:
+        edges.setdefault(t.child_frame_id, set()).add(t.header.frame_id)
+        pubs.setdefault(t.child_frame_id, set()).add(msg._connection_header["callerid"])
+rospy.Subscriber("/tf", TFMessage, on_tf, callback_args="/tf")
+rospy.Subscriber("/tf_static", TFMessage, on_tf, callback_args="/tf_static")
+rospy.Subscriber("/joint_states", JointState, lambda m: joints.append(list(m.position)))
+cmd = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
+deadline = time.monotonic() + 60
+while time.monotonic() < deadline and (len(joints) < 5 or "wheel_left_link" not in edges):
+    if cmd.get_num_connections():
+        cmd.publish(Twist(linear=__import__("geometry_msgs.msg").msg.Vector3(0.15, 0, 0)))
+    time.sleep(0.1)
+print(json.dumps({"edges": {k: sorted(v) for k, v in edges.items()}, "pubs": {k: sorted(v) for k, v in pubs.items()},
+                  "joints": joints[-2:]}))
+'''
+
+
+def test_tf_tree_from_the_urdf(tmp_path):
+    """robot_description:=true: one tf tree odom -> base_footprint -> base_link -> wheels, caster, imu, base_scan,
+    every frame with one parent and one broadcaster (base_scan from robot_state_publisher only), and the wheels
+    turning on /joint_states while the robot drives forward."""
+    import json
+    import sys
+    master = RosMaster().start()
+    sim = None
+    try:
+        sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", "turtlebot3_stage_1.launch", "lockstep:=true",
+                          "robot_description:=true"], master, log_name="sim_tf")
+        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        res = subprocess.run([sys.executable, "-c", TF_PROBE], env=master.env, capture_output=True, text=True,
+                             timeout=120)
+        assert res.returncode == 0, res.stderr[-2000:]
+        data = json.loads(res.stdout.strip().splitlines()[-1])
+        edges, pubs = data["edges"], data["pubs"]
+        want = {"base_footprint": "odom", "base_link": "base_footprint", "wheel_left_link": "base_link",
+                "wheel_right_link": "base_link", "caster_back_link": "base_link", "imu_link": "base_link",
+                "base_scan": "base_link"}
+        for child, parent in want.items():
+            assert edges.get(child) == [parent], (child, edges.get(child))
+        for child, who in pubs.items():
+            assert len(who) == 1, (child, who)
+        assert pubs["base_scan"] == ["/robot_state_publisher"] and pubs["base_footprint"] == ["/gazebo"]
+        (l0, r0), (l1, r1) = data["joints"]
+        assert l1 != l0 and r1 != r0  # forward: both wheels turn
+    finally:
+        if sim is not None:
+            stop_process(sim)
+        master.stop()
