@@ -5,7 +5,6 @@ The recipe records with wall-clock record times (`/use_sim_time:=/rosbag_wall_cl
 use_sim_time lookup at a parameter nobody sets): with sim time the recorder exits at the first reset, which sets
 sim time back to 0 ("Tried to insert a message with time less than ros::TIME_MIN"), as with Gazebo."""
 import subprocess
-import sys
 import time
 
 from rosharness import WORKSPACE, RosMaster, start_node, stop_process, wait_for_service
@@ -51,9 +50,8 @@ def test_rosbag_record_all_of_a_lockstep_run_imports_as_the_run_folder(tmp_path)
             assert time.monotonic() < deadline, f"no closed bag 60 s after SIGINT: {sorted(p.name for p in tmp_path.iterdir())}"
             time.sleep(0.2)
         out = tmp_path / "from_bag"
-        imp = subprocess.run([sys.executable, "-m", "tb3_eval_gui", "--import-bag", str(bag), str(out)],
-                             capture_output=True, text=True, timeout=120,
-                             env={"PYTHONPATH": str(WORKSPACE / "src" / "tb3_eval_gui" / "src"), "PATH": "/usr/bin:/bin"})
+        imp = subprocess.run(["rosrun", "tb3_eval_gui", "tb3_eval_gui", "--import-bag", str(bag), str(out)],
+                             capture_output=True, text=True, timeout=120, env=master.env)
         assert imp.returncode == 0, imp.stdout + imp.stderr
         assert (out / "episodes.txt").read_text() == (run / "episodes.txt").read_text()
         for ep in range(len(outcomes)):

@@ -6,7 +6,8 @@
 
 Private params / flags: model, goals (default: the workspace's goals.txt), out, stage (default: the model's),
 max_steps (500), reset_each_episode (false), bag (false; true writes <out>/run.bag, a string is a path),
-overwrite (false), label (default: the model's algorithm), timeout (s to wait for the simulator, 30).
+overwrite (false), label (default: the model's algorithm), timeout (s to wait for the simulator, 30),
+allow_world_mismatch (false: refuse a model whose stage's world is not the one the simulator announces).
 Topics: /tb3_drl/goal (geometry_msgs/PointStamped, frame_id "episode <n>"), /tb3_drl/result (std_msgs/String,
 one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched: run.json).
 """

@@ -355,7 +355,10 @@ class GazeboNode:
 
     def _publish_scan(self):
         ranges = self.sim.scan()  # always: the noise sequence must not depend on who listens
-        self._extras.publish(self._stamp)
+        try:
+            self._extras.publish(self._stamp)
+        except Exception as e:  # the extras must never cost a client its scan
+            self._rospy.logwarn_throttle(5.0, f"gazebo_sim: markers / joint states: {type(e).__name__}: {e}")
         if self.pub_scan.get_num_connections():
             self._scan.ranges = ranges.tolist()
             self.pub_scan.publish(self._scan)

@@ -130,6 +130,7 @@ def _check_stage_world(opts, announced, log):
     from .stages import get_stage
     try:
         stage = int(opts.get("stage") or read_checkpoint(Path(opts["model"]).expanduser())[0]["stage"])
+        read_checkpoint(Path(opts["model"]).expanduser(), stage=stage)  # a model that does not fit the stage first
         world = load_world(get_stage(stage).world)
     except (CheckpointError, WorldError, ValueError, KeyError, TypeError):
         return  # prepare_run reports these with the file named
