@@ -47,7 +47,8 @@ def test_rosbag_record_all_of_a_lockstep_run_imports_as_the_run_folder(tmp_path)
         bag = tmp_path / "all.bag"
         deadline = time.monotonic() + 60
         while not bag.is_file():
-            assert time.monotonic() < deadline, f"no closed bag 60 s after SIGINT: {sorted(p.name for p in tmp_path.iterdir())}"
+            assert time.monotonic() < deadline, \
+                f"no closed bag 60 s after SIGINT: {sorted(p.name for p in tmp_path.iterdir())}"
             time.sleep(0.2)
         out = tmp_path / "from_bag"
         imp = subprocess.run(["rosrun", "tb3_eval_gui", "tb3_eval_gui", "--import-bag", str(bag), str(out)],

@@ -14,7 +14,8 @@ MODEL = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / "stage_1_d3qn.pt"
 def test_paths_inside_the_workspace_are_recorded_relative(tmp_path):
     assert drl_run.recorded_path(WORKSPACE / "goals.txt") == "goals.txt"
     assert drl_run.recorded_path(tmp_path / "g.txt") == str((tmp_path / "g.txt").resolve())
-    cmd = f"{WORKSPACE}/devel/lib/turtlebot3_dqn/tb3_drl.py _model:={MODEL} _out:={tmp_path}/r --goals={WORKSPACE}/goals.txt"
+    cmd = (f"{WORKSPACE}/devel/lib/turtlebot3_dqn/tb3_drl.py _model:={MODEL} _out:={tmp_path}/r "
+           f"--goals={WORKSPACE}/goals.txt")
     assert drl_run.recorded_command(cmd) == (f"devel/lib/turtlebot3_dqn/tb3_drl.py "
                                              f"_model:=src/turtlebot3_dqn/save_model/stage_1_d3qn.pt "
                                              f"_out:={tmp_path}/r --goals=goals.txt")

@@ -2,7 +2,6 @@
 server (Xvfb), the simulator driven by `rostopic pub /cmd_vel`; the screenshot must show the scan (its flat green) and
 the robot model (its greys), which a frame taken before the simulator published anything does not. The shipped
 config is used with one change: no grid (its lines are grey too)."""
-import os
 import shutil
 import subprocess
 import time
@@ -46,7 +45,7 @@ def counts(img, box):
 
 def test_rviz_shows_robot_model_and_scan(tmp_path, display):  # noqa: F811
     master = RosMaster().start()
-    env = dict(master.env, DISPLAY=display)
+    env = dict(DISPLAY=display, QT_QPA_PLATFORM="xcb")  # the suite runs Qt offscreen; rviz needs the X server
     config = tmp_path / "no_grid.rviz"
     text = SHIPPED.read_text()
     assert "Name: Grid\n      Enabled: true" in text

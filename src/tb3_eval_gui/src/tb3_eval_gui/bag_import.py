@@ -12,11 +12,13 @@ Topics read (as published by tb3_drl.py and the simulator):
   else one step every `step_period` s of odom time (default 0.2 s, the scan period) plus the episode's last odom.
   Giving `step_period` always resamples.
 The first step of an episode is the first odom after its goal message. Messages are ordered by bag time.
-A bag of `rosbag record` (odom at every tick, /scan, the goal's header stamp = the sim time at its spawn) is read by
-header stamps instead: the episode's steps are the scan at the goal's spawn (the last one recorded before the goal
-message, with the goal's stamp) and every later scan up to the result, each paired with the odom of the same stamp
-(nearest in bag time) and to the last
-/gazebo/model_states recorded before it, so the record times need only be roughly ordered across topics (wall-clock recording).
+A bag of `rosbag record` (the simulator's topics at their own rates, recorded with wall-clock record times) is read
+by header stamps instead, because its record times are ordered only within a topic: an episode's steps are the run
+of /scan messages (in recorded order) whose stamps go from the goal message's stamp (the sim time at its spawn) to
+that plus the result's travel time; each step takes the robot pose and the tracked obstacle points from the
+`/gazebo/markers` message of the same stamp (`robot` and label namespaces), else the robot from the /odom of that
+stamp and the obstacles from the last /gazebo/model_states recorded before the scan. Goals and results are paired by
+episode number when the goal's frame_id carries it (`episode N`, as tb3_drl.py sends it).
 Obstacle label -> model: `world.tracked[i]` `model`/`offset` keys if present, else a model named like the label,
 else the stage 2/3 body `obstacle` with the cylinder offsets of the reference (obstacle_1..4).
 """
@@ -60,6 +62,7 @@ class _Goal:
     x: float
     y: float
     stamp: float | None = None
+    numbered: bool = False  # the number comes from frame_id "episode N" (not from seq)
 
 
 def _typestore(reader):
@@ -122,7 +125,7 @@ def _read(bag: Path):
                 data["scan"].append((t, _stamp(msg.header)))
             elif conn.topic == TOPIC_GOAL:
                 data["goals"].append(_Goal(t, _episode_number(msg.header), msg.point.x, msg.point.y,
-                                           _stamp(msg.header)))
+                                           _stamp(msg.header), bool(re.search(r"\d+\s*$", msg.header.frame_id or ""))))
             elif conn.topic == TOPIC_RESULT:
                 try:
                     data["results"].append((t, json.loads(msg.data)))
@@ -327,7 +330,7 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
         if not started:
             raise BagImportError(f"{bag}: a {TOPIC_RESULT} message at {rt} ns comes before any goal")
         goal = started[-1]
-        same = [g for g in goals if g.number is not None and g.number == res.get("episode")]
+        same = [g for g in goals if g.numbered and g.number == res.get("episode")]
         if same:  # by number: the goal and result topics need not be ordered against each other in bag time
             goal = same[-1]
         try:
