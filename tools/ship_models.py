@@ -5,7 +5,8 @@
 
 Candidates are the folder's `stage_N_<episode>.pt` checkpoints (every `--every` episodes, and the last). Each
 is driven greedily, in process, to `--val-goals` validation goals drawn by the stage's own respawn sampler with
-seed 1 (goals.txt, seed 0, is the test set and is never used to choose). The best (success, then fewer
+seed 1 (goals.txt, seed 0, is the test set and is never used to choose). Results are cached in the training folder (validation_cache.json, by checkpoint and goals digest), so a
+call on a training still running validates only the new checkpoints. The best (success, then fewer
 collisions, then the earlier episode) is shipped as save_model/stage_N_<algo>.{pt,json,csv,png}; its .json
 gains the selection record, training episodes and wall time.
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import json
 import re
 import shutil
@@ -72,9 +74,15 @@ def main(argv=None) -> int:
     goals.write_text(format_goals(generate_goals(a.val_goals, seed=1, world=a.stage),
                                   f"{a.val_goals} validation goals: stage-{a.stage} respawn sampler, seed 1"))
     results = []
+    cache_path = a.train_dir / "validation_cache.json"  # results of earlier calls, by checkpoint and goals digest
+    cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
+    goals_digest = hashlib.sha256(goals.read_bytes()).hexdigest()
     with tempfile.TemporaryDirectory() as work:
         for episode, pt in candidates(a.train_dir, a.stage, a.every):
-            r = validate(pt, goals, Path(work))
+            key = hashlib.sha256(pt.read_bytes()).hexdigest() + ":" + goals_digest
+            r = dict(cache[key]) if key in cache else validate(pt, goals, Path(work))
+            cache[key] = dict(r)
+            cache_path.write_text(json.dumps(cache, indent=1) + "\n")
             r["episode"] = episode
             results.append(r)
             print(f"episode {episode:5d}: validation success {100 * r['success']:5.1f} %, "

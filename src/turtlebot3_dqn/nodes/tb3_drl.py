@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
-"""tb3_drl.py: drive a trained model to every goal of a goals file and write a run folder (seed 000, 3.4).
+"""tb3_drl.py: drive a trained model to every goal of a goals file and write a run folder (as in [DQN-eval]).
 
     rosrun turtlebot3_dqn tb3_drl.py _model:=MODEL.pt _out:=runs/d3qn [_goals:=goals.txt] [_stage:=3]
     rosrun turtlebot3_dqn tb3_drl.py --model MODEL.pt --out runs/d3qn      (the same as flags)
 
 Private params / flags: model, goals (default: the workspace's goals.txt), out, stage (default: the model's),
 max_steps (500), reset_each_episode (false), bag (false; true writes <out>/run.bag, a string is a path),
-overwrite (false), label (default: the model's algorithm), timeout (s to wait for the simulator, 30).
+overwrite (false), label (default: the model's algorithm), timeout (s to wait for the simulator, 30),
+allow_world_mismatch (false: refuse a model whose stage's world is not the one the simulator announces).
 Topics: /tb3_drl/goal (geometry_msgs/PointStamped, frame_id "episode <n>"), /tb3_drl/result (std_msgs/String,
 one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched: run.json).
 """
@@ -35,6 +36,7 @@ PARAMS = {  # name: (type, default, help)
     "overwrite": (bool, False, "replace a run folder that holds a different run"),
     "label": (str, "", "name of the model in the evaluation (default: its algorithm)"),
     "timeout": (float, 30.0, "seconds to wait for the simulator's topics and services"),
+    "allow_world_mismatch": (bool, False, "run even when the simulator's world is not the model's stage's"),
 }
 
 
@@ -74,5 +76,13 @@ def main():
     return 0 if summary is not None else 1
 
 
+def _main_then_end_launch():
+    try:
+        return main()
+    finally:
+        from turtlebot3_dqn.rosutil import end_parent_launch
+        end_parent_launch()  # the infer launch files ask for it: the run is over, so is the launch
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(_main_then_end_launch())

@@ -36,6 +36,12 @@ def main(argv=None):
     if not master_online():
         print(_NO_MASTER.format(uri=rosgraph.get_master_uri()), file=sys.stderr)
         return 1
+    other = running_simulator(argv)
+    if other:
+        print(f"gazebo_sim: a simulator node {other} is already running on this master ({rosgraph.get_master_uri()}); "
+              "a second one would replace it. Use the running one (e.g. `simulator:=false` on the workspace's infer "
+              "launch files, or `rosrun turtlebot3_dqn tb3_drl.py ...`), or stop it first", file=sys.stderr)
+        return 1
     import rospy
     rospy.init_node("gazebo", argv=argv)
     try:
@@ -48,6 +54,27 @@ def main(argv=None):
     finally:
         node.close()
     return 0
+
+
+def running_simulator(argv=None, timeout=3.0):
+    """The name of a live node with this node's name (default /gazebo) on the master, or "" (a node registering
+    under a taken name makes the master shut the other one down: refuse before that)."""
+    import xmlrpc.client
+    import rosgraph
+    from rosgraph import names
+    argv = list(argv or [])
+    name = next((a.split(":=", 1)[1] for a in argv if a.startswith("__name:=")), "gazebo")
+    full = names.ns_join(names.get_ros_namespace(argv=argv), name)
+    old = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(timeout)
+    try:
+        uri = rosgraph.Master("/gazebo_sim_probe").lookupNode(full)
+        xmlrpc.client.ServerProxy(uri).getPid("/gazebo_sim_probe")  # alive, not a stale registration
+        return full
+    except Exception:  # noqa: BLE001 - unknown node, or its URI does not answer: nothing running
+        return ""
+    finally:
+        socket.setdefaulttimeout(old)
 
 
 def _low_latency_sockets():
@@ -156,7 +183,7 @@ class _FairLock:
 
 
 class GazeboNode:
-    def __init__(self, sim, lockstep=False, real_time_factor=1.0):
+    def __init__(self, sim, lockstep=False, real_time_factor=1.0, publish_scan_tf=True):
         import rospy
         from geometry_msgs.msg import Twist, Pose, TransformStamped
         from nav_msgs.msg import Odometry
@@ -201,7 +228,8 @@ class GazeboNode:
         scan_tf.transform.translation.x, scan_tf.transform.translation.y, scan_tf.transform.translation.z = mx, my, mz
         scan_tf.transform.rotation.w = 1.0
         self._tf_base = base
-        self._tf = TFMessage(transforms=[base, scan_tf])
+        # without the scan transform when robot_state_publisher publishes the URDF's (base_link -> base_scan)
+        self._tf = TFMessage(transforms=[base, scan_tf] if publish_scan_tf else [base])
         cfg = sim.lidar
         scan = LaserScan()
         scan.header.frame_id, scan.header.stamp = "base_scan", self._stamp
@@ -221,6 +249,8 @@ class GazeboNode:
             self.pub_scan = rospy.Publisher("scan", LaserScan, queue_size=None)
             self.pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=None)
             self.pub_states = rospy.Publisher("~model_states", ModelStates, queue_size=None)
+        from .ros_extras import Announcer
+        self._extras = Announcer(sim)  # /gazebo/world, /joint_states, /gazebo/markers
         self._subs = [
             rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=10, tcp_nodelay=True),
             rospy.Subscriber("~set_model_state", ModelState, self._on_set_model_state_topic, queue_size=10,
@@ -260,7 +290,8 @@ class GazeboNode:
                         noise_seeding=str(rospy.get_param("~noise_seeding", "fixed")))
         try:
             node = cls(sim, lockstep=bool(rospy.get_param("~lockstep", False)),
-                       real_time_factor=float(rospy.get_param("~real_time_factor", 1.0)))
+                       real_time_factor=float(rospy.get_param("~real_time_factor", 1.0)),
+                       publish_scan_tf=bool(rospy.get_param("~publish_scan_tf", True)))
         except Exception:
             sim.close()
             raise
@@ -326,6 +357,10 @@ class GazeboNode:
 
     def _publish_scan(self):
         ranges = self.sim.scan()  # always: the noise sequence must not depend on who listens
+        try:
+            self._extras.publish(self._stamp)
+        except Exception as e:  # the extras must never cost a client its scan
+            self._rospy.logwarn_throttle(5.0, f"gazebo_sim: markers / joint states: {type(e).__name__}: {e}")
         if self.pub_scan.get_num_connections():
             self._scan.ranges = ranges.tolist()
             self.pub_scan.publish(self._scan)

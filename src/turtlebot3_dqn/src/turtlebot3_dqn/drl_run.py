@@ -13,7 +13,8 @@ from .goals import GoalsFileError, load_goals
 from .run_folder import RunFolder, RunFolderError, now_iso, sha256_of
 from .stages import get_stage
 
-WORKSPACE_GOALS = Path(__file__).resolve().parents[4] / "goals.txt"
+WORKSPACE = Path(__file__).resolve().parents[4]
+WORKSPACE_GOALS = WORKSPACE / "goals.txt"
 PROJECT_VERSION = "0.1.0"
 
 
@@ -35,6 +36,29 @@ class PreparedRun:
 def default_goals(stage: int) -> Path:
     """goals.txt for stages 1-3, goals_stage_4.txt for the plaza (both at the workspace top level)."""
     return WORKSPACE_GOALS if stage != 4 else WORKSPACE_GOALS.with_name("goals_stage_4.txt")
+
+
+def recorded_path(path) -> str:
+    """How run.json records a path: relative to the workspace when it lies inside it (so committed run records
+    do not carry the machine's directories), absolute otherwise."""
+    p = Path(path).expanduser().resolve()
+    if (WORKSPACE / "goals.txt").is_file() and (WORKSPACE / "src").is_dir():
+        try:
+            return str(p.relative_to(WORKSPACE))
+        except ValueError:
+            pass
+    return str(p)
+
+
+def recorded_command(command: str) -> str:
+    """The command line with every absolute path inside the workspace made workspace-relative (also after
+    `_name:=` or `--name=`)."""
+    def one(word):
+        head, sep, tail = word.rpartition(":=") if ":=" in word else word.rpartition("=")
+        if tail.startswith("/") and recorded_path(tail) != str(Path(tail).resolve()):
+            return head + sep + recorded_path(tail)
+        return word
+    return " ".join(one(w) for w in command.split(" "))
 
 
 def software_versions() -> dict:
@@ -68,8 +92,27 @@ def world_half_extent(world) -> float:
     return min(faces) if faces else math.inf
 
 
-def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
-    """Load model and goals, check them against the stage, open (or resume) the run folder."""
+def check_world(stage: int, stage_world, announced: dict | None, allow_mismatch: bool) -> list[str]:
+    """Compare the world of the run's stage with the one the simulator announced (/gazebo/world). A mismatch is a
+    RunSetupError unless allowed, then a warning (returned). No announcement (an older simulator): a warning."""
+    if announced is None:
+        return [f"the simulator does not announce its world (/gazebo/world); assuming {stage_world.name}"]
+    same = announced.get("sha256") == sha256_of(stage_world.path) if Path(stage_world.path).is_file() else \
+        announced.get("name") == stage_world.name
+    if same:
+        return []
+    what = (f"the model is for stage {stage} (world {stage_world.name}, {recorded_path(stage_world.path)}) but the "
+            f"simulator runs world {announced.get('name')!r} ({announced.get('path')}, sha256 "
+            f"{str(announced.get('sha256'))[:12]}...)")
+    if not allow_mismatch:
+        raise RunSetupError(what + "; start the simulator with the stage's world, or set _allow_world_mismatch:=true "
+                                   "to run anyway (run.json then records the simulator's world)")
+    return ["world mismatch allowed: " + what]
+
+
+def prepare_run(opts: dict, settings: dict, command: str = "", announced_world: dict | None = None) -> PreparedRun:
+    """Load model and goals, check them against the stage, open (or resume) the run folder. `announced_world` is
+    the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded)."""
     from tb3_sim_bullet.world import WorldError, load_world
     if not opts.get("model"):
         raise RunSetupError("no model given: set _model:=PATH.pt (or --model PATH.pt)")
@@ -90,24 +133,31 @@ def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
     try:
         goals = load_goals(goals_path)
         world = load_world(get_stage(stage).world)
+        if announced_world and Path(announced_world.get("path", "")).is_file() and \
+                announced_world.get("sha256") == sha256_of(announced_world["path"]):
+            world = load_world(announced_world["path"])  # the simulator's own file: its obstacles and arena
     except (GoalsFileError, WorldError) as e:
         raise RunSetupError(str(e)) from None
     tracked = world.tracked_obstacles()
     pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
     run_meta = {
         "label": opts.get("label") or meta["algorithm"],
-        "model": {"path": str(pt.resolve()), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
+        "model": {"path": recorded_path(pt), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
                   "trained_stage": meta["stage"], "episode": meta.get("episode")},
         "stage": stage,
-        "goals": {"path": str(goals_path.resolve()), "sha256": sha256_of(goals_path), "count": len(goals)},
+        "goals": {"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)},
         "settings": dict(settings, max_steps=int(opts.get("max_steps", 500)),
                          reset_each_episode=bool(opts.get("reset_each_episode", False))),
         "software": software_versions(),
         "started": now_iso(),
         "obstacles": [label for label, _m, _o in tracked],
-        "world": world.geometry(),
-        "command": command,
+        "world": announced_world["geometry"] if announced_world else world.geometry(),
+        "command": recorded_command(command),
     }
+    if announced_world:
+        run_meta["world_file"] = {"name": announced_world.get("name"), "sha256": announced_world.get("sha256"),
+                                  "path": recorded_path(announced_world["path"]) if announced_world.get("path")
+                                  else None, "source": "simulator (/gazebo/world)"}
     try:
         folder = RunFolder(Path(opts["out"]).expanduser(), run_meta, overwrite=bool(opts.get("overwrite")))
     except RunFolderError as e:

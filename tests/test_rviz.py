@@ -1,0 +1,151 @@
+"""rviz as a ROS user starts it: `roslaunch tb3_sim_bullet turtlebot3_stage_2.launch lockstep:=true rviz:=true` on an X
+server (Xvfb), the simulator driven by `rostopic pub /cmd_vel`; the screenshot must show the scan (its flat green) and
+the robot model (its greys), which a frame taken before the simulator published anything does not. The shipped
+config is used with one change: no grid (its lines are grey too)."""
+import shutil
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from rosharness import WORKSPACE, RosMaster, start_node, stop_process, wait_for_service
+from test_eval_xvfb import display  # noqa: F401  (the Xvfb fixture)
+
+pytestmark = pytest.mark.skipif(not all(shutil.which(t) for t in ("Xvfb", "import", "xwininfo", "rviz")),
+                                reason="needs Xvfb, ImageMagick, xwininfo and rviz")
+BACKGROUND = np.array([48, 48, 48])  # the shipped config's background
+SHIPPED = WORKSPACE / "src" / "tb3_sim_bullet" / "rviz" / "turtlebot3_stage.rviz"
+
+
+def shoot(display, path):
+    subprocess.run(["import", "-display", display, "-window", "root", str(path)], check=True, timeout=60)
+    return np.asarray(Image.open(path).convert("RGB")).astype(int)
+
+
+def render_area(img):
+    """Bounding box of the background-coloured pixels: rviz's 3D view."""
+    bg = np.all(np.abs(img - BACKGROUND) <= 2, axis=2)
+    ys, xs = np.nonzero(bg.mean(axis=1) > 0.3)[0], np.nonzero(bg.mean(axis=0) > 0.3)[0]
+    assert len(xs) > 200 and len(ys) > 200, "no rviz 3D view (background colour) on the screen"
+    return ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
+
+
+def counts(img, box):
+    y0, y1, x0, x1 = box
+    view = img[y0:y1, x0:x1]
+    r, g, b = view[..., 0], view[..., 1], view[..., 2]
+    green = (g >= 200) & (g - r >= 60) & (g - b >= 60)  # the flat 0;255;0, as lit and blended by rviz
+    spread = view.max(axis=2) - view.min(axis=2)
+    level = view.mean(axis=2)
+    grey = (spread <= 12) & (np.abs(level - BACKGROUND[0]) > 12) & (level < 200)  # the URDF's greys, lit
+    return int(green.sum()), int(grey.sum())
+
+
+def test_rviz_shows_robot_model_and_scan(tmp_path, display):  # noqa: F811
+    master = RosMaster().start()
+    env = dict(DISPLAY=display, QT_QPA_PLATFORM="xcb")  # the suite runs Qt offscreen; rviz needs the X server
+    config = tmp_path / "no_grid.rviz"
+    text = SHIPPED.read_text()
+    assert "Name: Grid\n      Enabled: true" in text
+    config.write_text(text.replace("Name: Grid\n      Enabled: true", "Name: Grid\n      Enabled: false"))
+    sim = pub = None
+    try:
+        sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", "turtlebot3_stage_2.launch", "lockstep:=true",
+                          "rviz:=true", f"rviz_config:={config}"], master, log_name="sim_rviz", env=env)
+        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        deadline = time.monotonic() + 90
+        while "RViz" not in subprocess.run(["xwininfo", "-root", "-tree", "-display", display], capture_output=True,
+                                           text=True, timeout=10).stdout:
+            assert time.monotonic() < deadline, "no rviz window within 90 s"
+            assert sim.poll() is None
+            time.sleep(0.5)
+        # rviz subscribes after the simulator's start-up messages: until a command comes, it has no tf from odom
+        # and no scan, so its view holds nothing but the grid
+        box, before = None, None
+        deadline = time.monotonic() + 60
+        while box is None:
+            try:
+                before = shoot(display, tmp_path / "before.png")
+                box = render_area(before)
+            except AssertionError:
+                assert time.monotonic() < deadline, "rviz never drew its 3D view"
+                time.sleep(1)
+        green0, grey0 = counts(before, box)
+        assert green0 == 0 and grey0 < 100, f"before any message: {green0} scan pixels, {grey0} robot pixels"
+        pub = subprocess.Popen(["rostopic", "pub", "-r", "5", "/cmd_vel", "geometry_msgs/Twist", "{}"], env=master.env,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 90
+        while True:
+            after = shoot(display, tmp_path / "after.png")
+            green, grey = counts(after, box)
+            if green >= 30 and grey >= grey0 + 150:
+                break
+            assert time.monotonic() < deadline, (f"after 90 s of commands: {green} scan pixels, {grey} robot-grey "
+                                                 f"pixels (before: {grey0}); see {tmp_path}/after.png")
+            time.sleep(1)
+    finally:
+        if pub is not None:
+            stop_process(pub)
+        if sim is not None:
+            stop_process(sim)
+        master.stop()
+
+
+TF_PROBE = r'''
+import json, sys, time, rospy
+from tf2_msgs.msg import TFMessage
+from geometry_msgs.msg import Twist
+from sensor_msgs.msg import JointState
+rospy.init_node("tf_probe", disable_signals=True)
+edges, pubs, joints = {}, {}, []
+def on_tf(msg, topic):
+    for t in msg.transforms:
+        edges.setdefault(t.child_frame_id, set()).add(t.header.frame_id)
+        pubs.setdefault(t.child_frame_id, set()).add(msg._connection_header["callerid"])
+rospy.Subscriber("/tf", TFMessage, on_tf, callback_args="/tf")
+rospy.Subscriber("/tf_static", TFMessage, on_tf, callback_args="/tf_static")
+rospy.Subscriber("/joint_states", JointState, lambda m: joints.append(list(m.position)))
+cmd = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
+deadline = time.monotonic() + 60
+while time.monotonic() < deadline and (len(joints) < 5 or "wheel_left_link" not in edges):
+    if cmd.get_num_connections():
+        cmd.publish(Twist(linear=__import__("geometry_msgs.msg").msg.Vector3(0.15, 0, 0)))
+    time.sleep(0.1)
+print(json.dumps({"edges": {k: sorted(v) for k, v in edges.items()}, "pubs": {k: sorted(v) for k, v in pubs.items()},
+                  "joints": joints[-2:]}))
+'''
+
+
+def test_tf_tree_from_the_urdf(tmp_path):
+    """robot_description:=true: one tf tree odom -> base_footprint -> base_link -> wheels, caster, imu, base_scan,
+    every frame with one parent and one broadcaster (base_scan from robot_state_publisher only), and the wheels
+    turning on /joint_states while the robot drives forward."""
+    import json
+    import sys
+    master = RosMaster().start()
+    sim = None
+    try:
+        sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", "turtlebot3_stage_1.launch", "lockstep:=true",
+                          "robot_description:=true"], master, log_name="sim_tf")
+        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        res = subprocess.run([sys.executable, "-c", TF_PROBE], env=master.env, capture_output=True, text=True,
+                             timeout=120)
+        assert res.returncode == 0, res.stderr[-2000:]
+        data = json.loads(res.stdout.strip().splitlines()[-1])
+        edges, pubs = data["edges"], data["pubs"]
+        want = {"base_footprint": "odom", "base_link": "base_footprint", "wheel_left_link": "base_link",
+                "wheel_right_link": "base_link", "caster_back_link": "base_link", "imu_link": "base_link",
+                "base_scan": "base_link"}
+        for child, parent in want.items():
+            assert edges.get(child) == [parent], (child, edges.get(child))
+        for child, who in pubs.items():
+            assert len(who) == 1, (child, who)
+        assert pubs["base_scan"] == ["/robot_state_publisher"] and pubs["base_footprint"] == ["/gazebo"]
+        (l0, r0), (l1, r1) = data["joints"]
+        assert l1 != l0 and r1 != r0  # forward: both wheels turn
+    finally:
+        if sim is not None:
+            stop_process(sim)
+        master.stop()
