@@ -3,7 +3,8 @@
 
 Starts ROS masters of its own on free ports (never a user's), one stage-3 simulator in lockstep per lane (two
 lanes, one per core), runs `tb3_drl.py` for each shipped model (save_model/stage_3_<algo>.pt is seed 0,
-stage_3_<algo>_s<k>.pt seed k), stops what it started, writes the grouped report (the algorithms compared across
+stage_3_<algo>_s<k>.pt seed k) with every goal driven from the spawn point (so that a goal is the same drive for
+every model and the per-goal comparison pairs like with like; `--continue-from-goal` for [DQN-eval]'s protocol), stops what it started, writes the grouped report (the algorithms compared across
 seeds) and opens the comparison window when a display is available. `--goals N` uses the first N goals (the tests'
 fast variant). The output folder is the demo's own: it refuses a folder it did not make, and replaces only the
 runs, report and goals it wrote there before.
@@ -59,7 +60,7 @@ def run_model(cmd, master, log, timeout):
     return out
 
 
-def lane(index, jobs, stage, goals, out, lines, errors):
+def lane(index, jobs, stage, goals, out, lines, errors, extra):
     """One master + one lockstep simulator; runs its models one after the other."""
     master = RosMaster(home=str(out / f"ros_home_{index}")).start()
     sim = None
@@ -69,7 +70,7 @@ def lane(index, jobs, stage, goals, out, lines, errors):
             run_dir = out / "runs" / label
             t0 = time.monotonic()
             log = run_model(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={model}", f"_out:={run_dir}",
-                             f"_goals:={goals}", f"_label:={label}"], master, f"tb3_drl_{label}", timeout=900)
+                             f"_goals:={goals}", f"_label:={label}"] + extra, master, f"tb3_drl_{label}", timeout=900)
             summary = [l for l in log.splitlines() if l.startswith("summary:")]
             lines.append(f"demo: {label}: {summary[-1] if summary else '(no summary)'} "
                          f"(run took {time.monotonic() - t0:.1f} s of wall time)")
@@ -90,8 +91,12 @@ def main(argv=None) -> int:
     ap.add_argument("--models", default="d2qn,d3qn", help="algorithms to compare")
     ap.add_argument("--seeds", default="0,1,2", help="training seeds of each algorithm")
     ap.add_argument("--lanes", type=int, default=2, help="simulators run side by side (one per core)")
+    ap.add_argument("--continue-from-goal", action="store_true",
+                    help="start each goal where the last episode ended ([DQN-eval]'s protocol) instead of from the "
+                         "spawn point; the per-goal comparison then pairs drives from different start points")
     ap.add_argument("--no-window", action="store_true")
     a = ap.parse_args(argv)
+    extra = [] if a.continue_from_goal else ["_reset_each_episode:=true"]
     t_start = time.monotonic()
     algos = [m for m in a.models.split(",") if m]
     seeds = [int(s) for s in a.seeds.split(",") if s]
@@ -113,9 +118,11 @@ def main(argv=None) -> int:
     jobs = [(label(algo, seed), models[(algo, seed)]) for seed in seeds for algo in algos]
     n = max(1, min(a.lanes, len(jobs)))
     print(f"demo: {len(jobs)} runs of tb3_drl.py on stage {a.stage} ({len(algos)} algorithms x {len(seeds)} seeds), "
-          f"{n} lockstep simulators side by side, masters of their own")
+          f"{n} lockstep simulators side by side, masters of their own; "
+          + ("each goal from where the last ended" if a.continue_from_goal else
+             "each goal from the spawn point (the same drive for every model, so goals pair exactly)"))
     results, errors = [], []
-    threads = [threading.Thread(target=lane, args=(i, jobs[i::n], a.stage, goals, out, results, errors))
+    threads = [threading.Thread(target=lane, args=(i, jobs[i::n], a.stage, goals, out, results, errors, extra))
                for i in range(n)]
     for t in threads:
         t.start()
