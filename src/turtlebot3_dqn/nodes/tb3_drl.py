@@ -22,7 +22,7 @@ except ImportError:  # run from the source tree without sourcing: use the packag
     sys.path.insert(0, str(HERE.parents[2] / "tb3_sim_bullet" / "src"))
 
 from turtlebot3_dqn.drl_run import RunSetupError  # noqa: E402
-from turtlebot3_dqn.rosutil import require_master  # noqa: E402
+from turtlebot3_dqn.rosutil import require_master, running_node  # noqa: E402
 
 PARAMS = {  # name: (type, default, help)
     "model": (str, "", "checkpoint .pt (its .json beside it)"),
@@ -39,39 +39,81 @@ PARAMS = {  # name: (type, default, help)
 
 
 def _bool(text):
-    return str(text).lower() in ("1", "true", "yes", "on")
+    if isinstance(text, bool):
+        return text
+    t = str(text).lower()
+    if t in ("1", "true", "yes", "on"):
+        return True
+    if t in ("0", "false", "no", "off", ""):
+        return False
+    raise ValueError(f"{text!r} is not a boolean (true / false)")
+
+
+def _convert(name, typ, value, where):
+    """A param or flag value of the declared type, or a ValueError naming it."""
+    try:
+        return _bool(value) if typ is bool else typ(value)
+    except (TypeError, ValueError):
+        kind = {int: "an integer", float: "a number", bool: "true or false", str: "a string"}[typ]
+        raise ValueError(f"{where} {value!r} is not {kind}") from None
 
 
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog="tb3_drl.py", description=__doc__.split("\n")[0])
     for name, (typ, default, help_) in PARAMS.items():
-        ap.add_argument("--" + name, type=_bool if typ is bool else typ, default=None, help=f"{help_} (default {default!r})")
+        ap.add_argument("--" + name, type=str, default=None, help=f"{help_} (default {default!r})")
     return ap.parse_args(argv)
+
+
+def read_options(args, get_param, has_param, delete_param):
+    """Flags first, else private params; every private param of this node is deleted from the parameter server
+    before any is checked (a bad one must not stay behind and poison the next run on the same master)."""
+    raw = {}
+    for name in PARAMS:
+        if has_param("~" + name):
+            raw[name] = get_param("~" + name)
+            delete_param("~" + name)
+    opts = {}
+    for name, (typ, default, _) in PARAMS.items():
+        flag = getattr(args, name)
+        if flag is not None:
+            opts[name] = _convert(name, typ, flag, f"--{name}")
+        elif name in raw:
+            opts[name] = _convert(name, typ, raw[name], f"_{name}:=")
+        else:
+            opts[name] = default
+    return opts
 
 
 def main():
     import rospy
     args = parse_args(rospy.myargv(sys.argv)[1:])
     require_master("tb3_drl.py")
-    rospy.init_node("tb3_drl", disable_signals=True)
-    opts = {}
-    for name, (typ, default, _) in PARAMS.items():
-        flag = getattr(args, name)
-        value = flag if flag is not None else rospy.get_param("~" + name, default)
-        opts[name] = _bool(value) if typ is bool else typ(value)
-        if rospy.has_param("~" + name):  # `_name:=value` stays on the parameter server: do not leak into the next run
-            rospy.delete_param("~" + name)
+    name = rospy.names.resolve_name(rospy.names.get_mappings().get("__name", "tb3_drl"))
+    other = running_node(name if name.startswith("/") else "/" + name)
+    if other:  # a second node of the same name would shut the first one down in the middle of its run
+        print(f"tb3_drl.py: a node {name} ({other}) already runs on this master; two runs would share the "
+              f"simulator. Wait for it to finish (or stop it) and run this again", file=sys.stderr, flush=True)
+        return 2
+    try:
+        rospy.init_node("tb3_drl", disable_signals=True)
+    except rospy.exceptions.ROSException as e:
+        print(f"tb3_drl.py: {e}", file=sys.stderr, flush=True)
+        return 2
+    try:
+        opts = read_options(args, rospy.get_param, rospy.has_param, rospy.delete_param)
+    except ValueError as e:
+        print(f"tb3_drl.py: {e}", file=sys.stderr, flush=True)
+        return 2
     from turtlebot3_dqn.drl_ros import run_on_ros
     try:
-        summary = run_on_ros(opts, log=lambda m: print(m, flush=True), command=" ".join(sys.argv))
+        return run_on_ros(opts, log=lambda m: print(m, flush=True), command=" ".join(sys.argv))
     except RunSetupError as e:
         print(f"tb3_drl.py: {e}", file=sys.stderr, flush=True)
         return 2
-    except KeyboardInterrupt:
-        print("tb3_drl.py: interrupted; finished episodes are kept, run the same command again to resume",
-              file=sys.stderr, flush=True)
+    except KeyboardInterrupt:  # before the run loop took over the signals
+        print("tb3_drl.py: interrupted before the first episode", file=sys.stderr, flush=True)
         return 130
-    return 0 if summary is not None else 1
 
 
 if __name__ == "__main__":

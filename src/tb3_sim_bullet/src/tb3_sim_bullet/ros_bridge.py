@@ -222,7 +222,7 @@ class GazeboNode:
             self.pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=None)
             self.pub_states = rospy.Publisher("~model_states", ModelStates, queue_size=None)
         self._subs = [
-            rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=10, tcp_nodelay=True),
+            rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=None, tcp_nodelay=True),  # every command: one period each
             rospy.Subscriber("~set_model_state", ModelState, self._on_set_model_state_topic, queue_size=10,
                              tcp_nodelay=True),
         ]

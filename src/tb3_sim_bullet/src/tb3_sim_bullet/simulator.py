@@ -14,7 +14,7 @@ import pybullet as p
 from .bodies import create_body
 from .entity import Entity, ZERO_TWIST as _ZERO_TWIST
 from .clock import TICK, TICK_RATE, SCAN_PERIOD_TICKS
-from .contact import ContactMover
+from .contact import SLOP, ContactMover
 from .errors import SimError
 from .lidar import Lidar, LidarConfig
 from .robot import ROBOT_MODELS
@@ -27,6 +27,8 @@ from .world import load_world
 __all__ = ["Simulator", "SimError", "TICK", "SCAN_PERIOD_TICKS"]
 
 _WORLD_FRAMES = ("", "world", "map", "/map")
+MAX_POSITION = 1e3  # m: set_model_state beyond this is refused
+MAX_TWIST = 1e2     # m/s and rad/s
 
 
 class Simulator:
@@ -48,6 +50,7 @@ class Simulator:
             p.resetDebugVisualizerCamera(6.0, 0.0, -89.9, [0, 0, 0], physicsClientId=self._client)
         try:
             self._build(int(lidar_beams))
+            self._check_robot_free(self._x, self._y, self._yaw, "the robot's spawn pose")
         except Exception:
             self.close()
             raise
@@ -233,6 +236,22 @@ class Simulator:
         rpose, rtwist = ref
         return pose_compose(pose_inverse(rpose), pose), twist_to_frame(rpose, rtwist, twist)
 
+    def _check_sane(self, name, pose, twist):
+        """A pose beyond MAX_POSITION or a twist beyond MAX_TWIST is a mistake, not a request (it overflows the
+        motion maths and the lidar); refused with the values."""
+        if max(abs(v) for v in pose[:3]) > MAX_POSITION:
+            raise SimError(f"set_model_state: position ({pose[0]:g}, {pose[1]:g}, {pose[2]:g}) of {name!r} is "
+                           f"more than {MAX_POSITION:g} m from the origin")
+        if max(abs(v) for v in twist) > MAX_TWIST:
+            raise SimError(f"set_model_state: twist {tuple(float(f'{v:g}') for v in twist)} of {name!r} exceeds "
+                           f"{MAX_TWIST:g} m/s or rad/s")
+
+    def _check_robot_free(self, x, y, yaw, what):
+        self._flush()
+        d = self._mover.distance(x, y, yaw, self._colliders)
+        if d < -SLOP:
+            raise SimError(f"{what} ({x:.3f}, {y:.3f}) puts the robot {-d * 1000:.0f} mm inside an obstacle or wall")
+
     def set_model_state(self, name, pose, twist=_ZERO_TWIST, reference_frame=""):
         """Teleport a model and give it a twist; a twist keeps a non-static model moving (kinematically) until it
         is changed or the world is reset. For the robot only the planar pose is used (the diff drive owns its speed)."""
@@ -248,7 +267,9 @@ class Simulator:
         if ref is not None:
             pose = pose_compose(ref[0], pose)
             twist = twist_from_frame(ref[0], twist)
+        self._check_sane(name, pose, twist)
         if name == self.robot_name:
+            self._check_robot_free(pose[0], pose[1], yaw_from_quat(pose[3:7]), "set_model_state: pose")
             self._x, self._y, self._yaw = pose[0], pose[1], yaw_from_quat(pose[3:7])
             self._twist = (0.0, 0.0, 0.0)
             for m in self._colliders:

@@ -93,6 +93,8 @@ def load_world(name_or_path):
             text = f.read()
     except OSError as e:
         raise WorldError(f"{path}: cannot read world file: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise WorldError(f"{path}: not a UTF-8 text file (byte {e.start}); a world file is YAML") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:

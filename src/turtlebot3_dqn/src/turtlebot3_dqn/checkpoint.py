@@ -93,6 +93,9 @@ def save_checkpoint(agent: Agent, path, stage: int, episode: int, training_comma
         tmp_js = None
     except OSError as exc:
         raise CheckpointError(f"cannot write checkpoint {pt}: {exc.strerror or exc}") from None
+    except RuntimeError as exc:  # torch's zip writer reports a short write (full disk, ulimit -f) this way
+        raise CheckpointError(f"cannot write checkpoint {pt}: the write was cut short (a full disk or a file-size "
+                              f"limit, ulimit -f?): {' '.join(str(exc).split())}") from None
     finally:
         for tmp in (tmp_pt, tmp_js):
             if tmp and os.path.exists(tmp):
@@ -119,6 +122,14 @@ def read_checkpoint(path, stage=None, algorithm: str | None = None):
         raise CheckpointError(f"{js}: unknown algorithm {meta['algorithm']!r}; known: {', '.join(ALGORITHMS)}")
     if algorithm is not None and algorithm != meta["algorithm"]:
         raise CheckpointError(f"{js}: checkpoint is {meta['algorithm']!r}, asked for {algorithm!r}")
+    try:
+        own = get_stage(meta["stage"]).state_size
+    except (ValueError, TypeError, KeyError):
+        raise CheckpointError(f"{js}: stage {meta['stage']!r} is not a stage (1-4)") from None
+    if meta["state_size"] != own:
+        raise CheckpointError(f"{js}: stage {meta['stage']} contradicts state_size {meta['state_size']} (stage "
+                              f"{meta['stage']} states have {own} values); the metadata does not describe the "
+                              f"weights")
     if meta["action_size"] != ACTION_SIZE:
         raise CheckpointError(f"{js}: action_size {meta['action_size']} but the environment has {ACTION_SIZE} actions")
     if stage is not None:

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import json
-import signal
+import os
 import time
 from pathlib import Path
 
@@ -12,10 +12,12 @@ from gazebo_msgs.srv import GetModelState
 from geometry_msgs.msg import PointStamped
 from std_msgs.msg import String
 
-from .drl_run import RunSetupError, arena_warnings, prepare_run
+from .drl_run import RunSetupError, arena_warnings, prepare_run, stopped_line, write_error
 from .environment import RosBackend, SimulatorTimeout
+from .guard import Interrupted, Interrupts
 from .inference import GoalRunner, StageObserver, tracked_positions
 from .respawnGoal import Respawn, RespawnError
+from .run_folder import BAG_NAME, RunFolderError
 from .state_reward import yaw_from_quaternion
 
 GOAL_TOPIC, RESULT_TOPIC, INFO_TOPIC = "/tb3_drl/goal", "/tb3_drl/result", "/tb3_drl/run_info"
@@ -23,14 +25,19 @@ GOAL_TOPIC, RESULT_TOPIC, INFO_TOPIC = "/tb3_drl/goal", "/tb3_drl/result", "/tb3
 
 class BagRecorder:
     """Writes what the evaluation needs into a ROS 1 bag: per step /odom and /gazebo/model_states, and the
-    run's /tb3_drl/* messages. Raw rospy serialisation with the classes' own definitions and md5sums."""
+    run's /tb3_drl/* messages. Raw rospy serialisation with the classes' own definitions and md5sums.
 
-    def __init__(self, path: Path):
+    A bag file cannot be appended to in place: with `append`, the new bag is written beside it (`<bag>.tmp`), the
+    old one's messages copied in first, and it replaces the old one only on close, so an interrupted resume
+    leaves the old bag as it was."""
+
+    def __init__(self, path: Path, append: bool = False):
         from rosbags.rosbag1 import Writer
         from nav_msgs.msg import Odometry
         self.path = Path(path)
-        self.path.unlink(missing_ok=True)  # a bag cannot be appended to; it holds the latest (resumed) part
-        self.writer = Writer(self.path)
+        self.tmp = self.path.with_name(self.path.name + ".tmp")
+        self.tmp.unlink(missing_ok=True)  # left by an interrupted resume: the bag itself is intact
+        self.writer = Writer(self.tmp)
         self.writer.open()
         self.conns = {}
         self._t = 0
@@ -39,6 +46,18 @@ class BagRecorder:
             pkg, name = cls._type.split("/")
             self.conns[topic] = self.writer.add_connection(topic, f"{pkg}/msg/{name}", msgdef=cls._full_text,
                                                            md5sum=cls._md5sum, callerid="/tb3_drl")
+        self.copied = self._copy(self.path) if append and self.path.exists() else 0
+
+    def _copy(self, old: Path) -> int:
+        from rosbags.rosbag1 import Reader
+        n = 0
+        with Reader(old) as reader:
+            for conn, t, raw in reader.messages():
+                if conn.topic in self.conns:
+                    self.writer.write(self.conns[conn.topic], t, raw)
+                    self._t = max(self._t, t)
+                    n += 1
+        return n
 
     def write(self, topic: str, msg) -> None:
         """Record time is wall time (strictly increasing, as `rosbag record` does): sim time goes back to 0 at
@@ -51,6 +70,43 @@ class BagRecorder:
 
     def close(self) -> None:
         self.writer.close()
+        os.replace(self.tmp, self.path)
+
+
+def bag_plan(bag_opt, folder, total: int, log):
+    """(path, append) of the bag to write, or None; refuses (RunSetupError) a path that holds another file, a
+    missing directory, and a bag that would hold no episode. Records which episodes the bag holds in run.json."""
+    text = str(bag_opt or "").strip()
+    if text.lower() in ("", "false", "0", "no", "off"):
+        return None
+    own = folder.path / BAG_NAME
+    path = own if text.lower() in ("true", "1", "yes", "on") else Path(text).expanduser()
+    recorded = folder.meta.get("bag") or {}
+    is_own = path.resolve() in (own.resolve(), Path(recorded.get("path", own)).resolve())
+    if not path.parent.is_dir():
+        raise RunSetupError(f"bag {path}: directory {path.parent} does not exist; nothing was recorded")
+    if path.exists() and not is_own:
+        raise RunSetupError(f"bag {path} already exists and is not this run's bag; nothing was changed: give a "
+                            f"path that does not exist yet (or {own})")
+    done = len(folder.done)
+    if done >= total:
+        if path.exists():
+            log(f"bag: the run is complete; its bag {path} is kept as it is")
+            return None
+        raise RunSetupError(f"{folder.path} holds a complete run ({total} episodes) recorded without a bag; a bag "
+                            f"now would hold no episode. Nothing was changed: run with overwrite to record the run "
+                            f"again with a bag, or use a new out folder")
+    append = path.exists() and done > 0
+    if append:
+        first = int(recorded.get("first_episode", 0))
+        log(f"bag: appending episodes {done}..{total - 1} to {path} (it holds episodes {first}..{done - 1})")
+    else:
+        first = done
+        if done:
+            log(f"bag: {path} records episodes {done}..{total - 1} only; episodes 0..{done - 1} were run "
+                f"without a bag (run with overwrite for a bag of the whole run)")
+    folder.meta["bag"] = {"path": str(path.resolve()), "first_episode": first}
+    return path, append
 
 
 class RosModelPoses:
@@ -83,8 +139,12 @@ def simulator_settings() -> dict:
             "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24))}
 
 
-def run_on_ros(opts: dict, log=print, command: str = ""):
+def run_on_ros(opts: dict, log=print, command: str = "") -> int:
+    """The whole tb3_drl run; returns the exit code (0 done, 130 / 143 stopped by SIGINT / SIGTERM, 1 shut
+    down by ROS). Setup problems and faults are RunSetupError (one line; the finished episodes are kept)."""
     timeout = float(opts.get("timeout", 30.0))
+    if not timeout > 0:
+        raise RunSetupError(f"timeout {timeout} must be > 0 (seconds to wait for the simulator)")
     try:
         rospy.wait_for_service("/gazebo/reset_simulation", timeout=timeout)
     except rospy.ROSException:
@@ -92,68 +152,90 @@ def run_on_ros(opts: dict, log=print, command: str = ""):
                             f"(start one, e.g. roslaunch tb3_sim_bullet turtlebot3_stage_3.launch)") from None
     settings = simulator_settings()
     prep = prepare_run(opts, settings, command)
+    reason = []
+    rospy.core.add_preshutdown_hook(reason.append)
+    try:
+        with Interrupts() as intr:
+            return _run(prep, opts, settings, timeout, intr, log, reason)
+    except Interrupted:
+        log(stopped_line("tb3_drl.py", intr.name, prep.folder, len(prep.goals)))
+        return intr.exit_code
+    except RunFolderError as e:
+        raise RunSetupError(str(e)) from None
+    except OSError as e:
+        raise RunSetupError(write_error(e, prep.folder)) from None
+    finally:
+        prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
+
+
+def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
     for w in arena_warnings(prep.goals, prep.world):
         log("warning: " + w)
     if prep.folder.done and not settings["lockstep"]:
         log("warning: resuming in real-time mode: the finished episodes are replayed, which only reproduces "
             "them in lockstep")
+    plan = bag_plan(opts.get("bag"), prep.folder, len(prep.goals), log)
+    if plan is None and len(prep.folder.done) == len(prep.goals):
+        log(f"the run in {prep.folder.path} is complete ({len(prep.goals)} episodes); nothing to do")
+        return 0
+    prep.folder.write_meta()
     pub_goal = rospy.Publisher(GOAL_TOPIC, PointStamped, queue_size=10)
     pub_result = rospy.Publisher(RESULT_TOPIC, String, queue_size=10)
     pub_info = rospy.Publisher(INFO_TOPIC, String, queue_size=1, latch=True)
     info = String(data=json.dumps(prep.folder.meta, sort_keys=True))
     pub_info.publish(info)
     bag = None
-    if opts.get("bag") and str(opts["bag"]).lower() not in ("false", "0", "no"):
-        path = prep.folder.path / "run.bag" if str(opts["bag"]).lower() in ("true", "1", "yes") else Path(opts["bag"])
-        bag = BagRecorder(path)
-        bag.write(INFO_TOPIC, info)
+    if plan is not None:
+        bag = BagRecorder(*plan)
+        if not bag.copied:
+            bag.write(INFO_TOPIC, info)
     try:
-        respawn = Respawn(prep.stage, timeout=timeout, quiet_period=0.02)
-        backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
-        poses = RosModelPoses(timeout)
-    except (RespawnError, SimulatorTimeout, rospy.ROSException) as e:
-        raise RunSetupError(f"simulator not answering: {e}") from None
+        try:
+            respawn = Respawn(prep.stage, timeout=timeout, quiet_period=0.02)
+            backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
+            poses = RosModelPoses(timeout)
+        except (RespawnError, SimulatorTimeout, rospy.ROSException) as e:
+            raise RunSetupError(f"simulator not answering: {e}") from None
 
-    obstacles = lambda _pose, _t: tracked_positions(prep.tracked, poses.pose)  # noqa: E731
-    if bag is not None:
-        obstacles = _recording(obstacles, poses, bag)
-
-    def on_goal(ep, x, y, t):
-        msg = PointStamped()
-        msg.header.stamp = rospy.Time.from_sec(t)
-        msg.header.frame_id = f"episode {ep}"
-        msg.point.x, msg.point.y = x, y
-        pub_goal.publish(msg)
+        obstacles = lambda _pose, _t: tracked_positions(prep.tracked, poses.pose)  # noqa: E731
         if bag is not None:
-            bag.write(GOAL_TOPIC, msg)
+            obstacles = _recording(obstacles, poses, bag)
 
-    def on_result(r):
-        msg = String(data=json.dumps({"episode": r.episode, "goal_x": r.goal_x, "goal_y": r.goal_y,
-                                      "travel_time": round(r.travel_time, 3), "succeeded": r.succeeded,
-                                      "outcome": r.outcome}))
-        pub_result.publish(msg)
-        if bag is not None:
-            bag.write(RESULT_TOPIC, msg)
+        def on_goal(ep, x, y, t):
+            msg = PointStamped()
+            msg.header.stamp = rospy.Time.from_sec(t)
+            msg.header.frame_id = f"episode {ep}"
+            msg.point.x, msg.point.y = x, y
+            pub_goal.publish(msg)
+            if bag is not None:
+                bag.write(GOAL_TOPIC, msg)
 
-    stop = {"flag": False}
-    signal.signal(signal.SIGTERM, lambda *_: stop.update(flag=True))
-    runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action, obstacles,
-                        prep.folder, max_steps=int(opts.get("max_steps", 500)),
-                        reset_each_episode=bool(opts.get("reset_each_episode")), log=log, on_goal=on_goal,
-                        on_result=on_result, stop_requested=lambda: stop["flag"] or rospy.is_shutdown())
-    finished = False
-    try:
-        summary = runner.run(prep.goals)
-        finished = len(prep.folder.done) == len(prep.goals)
-        return summary
-    except (SimulatorTimeout, RespawnError) as e:
-        raise RunSetupError(f"{e}; the simulator stopped answering after {len(prep.folder.done)} finished episodes "
-                            f"(kept in {prep.folder.path}/episodes.txt; run again to resume)") from None
+        def on_result(r):
+            msg = String(data=json.dumps({"episode": r.episode, "goal_x": r.goal_x, "goal_y": r.goal_y,
+                                          "travel_time": round(r.travel_time, 3), "succeeded": r.succeeded,
+                                          "outcome": r.outcome}))
+            pub_result.publish(msg)
+            if bag is not None:
+                bag.write(RESULT_TOPIC, msg)
+
+        runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action,
+                            obstacles, prep.folder, max_steps=int(opts.get("max_steps", 500)),
+                            reset_each_episode=bool(opts.get("reset_each_episode")), log=log, on_goal=on_goal,
+                            on_result=on_result, stop_requested=rospy.is_shutdown, deferred=intr.deferred)
+        try:
+            runner.run(prep.goals)
+        except (SimulatorTimeout, RespawnError) as e:
+            raise RunSetupError(f"{e}; stopped after {len(prep.folder.done)} finished episodes (kept in "
+                                f"{prep.folder.path}/episodes.txt; run again to resume)") from None
     finally:
-        prep.folder.close(finished=finished)
         if bag is not None:
             bag.close()
         log(f"run folder: {prep.folder.path}" + (f" (bag {bag.path})" if bag is not None else ""))
+    if len(prep.folder.done) < len(prep.goals):
+        log(f"tb3_drl.py: ROS shut this node down ({'; '.join(map(str, reason)) or 'no reason given'}) after "
+            f"{len(prep.folder.done)} of {len(prep.goals)} episodes; run again to resume")
+        return 1
+    return 0
 
 
 def _recording(obstacles, poses, bag):

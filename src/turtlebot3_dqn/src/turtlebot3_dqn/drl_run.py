@@ -68,9 +68,21 @@ def world_half_extent(world) -> float:
     return min(faces) if faces else math.inf
 
 
+def check_options(opts: dict) -> None:
+    """The values a run cannot work with, refused by name before anything is opened."""
+    stage = opts.get("stage") or 0
+    if stage and not 1 <= int(stage) <= 4:
+        raise RunSetupError(f"stage {stage} does not exist: stage must be 1, 2, 3 or 4 (or 0 / unset: the model's)")
+    if int(opts.get("max_steps", 500)) < 1:
+        raise RunSetupError(f"max_steps {opts['max_steps']} must be >= 1 (steps of 0.2 s before a timeout)")
+    if "timeout" in opts and not float(opts["timeout"]) > 0:
+        raise RunSetupError(f"timeout {opts['timeout']} must be > 0 (seconds to wait for the simulator)")
+
+
 def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
     """Load model and goals, check them against the stage, open (or resume) the run folder."""
     from tb3_sim_bullet.world import WorldError, load_world
+    check_options(opts)
     if not opts.get("model"):
         raise RunSetupError("no model given: set _model:=PATH.pt (or --model PATH.pt)")
     if not opts.get("out"):
@@ -109,7 +121,22 @@ def prepare_run(opts: dict, settings: dict, command: str = "") -> PreparedRun:
         "command": command,
     }
     try:
-        folder = RunFolder(Path(opts["out"]).expanduser(), run_meta, overwrite=bool(opts.get("overwrite")))
+        folder = RunFolder(Path(opts["out"]).expanduser(), run_meta, overwrite=bool(opts.get("overwrite")),
+                           keep=(goals_path, pt, pt.with_suffix(".json")))
     except RunFolderError as e:
         raise RunSetupError(str(e)) from None
+    if folder.removed:
+        print(f"overwrite: deleted the earlier run's {len(folder.removed)} files in {folder.path}", flush=True)
     return PreparedRun(agent, meta, stage, goals, folder, tracked, world)
+
+
+def stopped_line(prog: str, signame: str, folder, total: int) -> str:
+    """What an interrupted run says on its way out (exit 130 / 143)."""
+    return (f"{prog}: stopped by {signame} after {len(folder.done)} of {total} episodes; they are kept in "
+            f"{folder.path}; run the same command again to resume")
+
+
+def write_error(exc: OSError, folder) -> str:
+    """A failed write of the run folder (full disk, read-only, quota) as one line."""
+    return (f"cannot write to run folder {folder.path}: {exc.strerror or exc}; the {len(folder.done)} finished "
+            f"episodes are kept (run again to resume once it is writable)")

@@ -7,6 +7,8 @@
   (by header.stamp and by arrival count), with the `/odom` pose whose stamp matches the scan's; after
   `scan_timeout` s without one it raises `SimulatorTimeout("no /scan from the simulator for N s")` instead of the
   reference's silent retry loop;
+- integrity: a `/cmd_vel` message from another node, or `/scan` from two nodes (a second simulator), raises
+  `SimulatorConflict` at the next observation instead of recording data the run did not produce;
 - the goal marker goes through `respawnGoal.Respawn` (spawn/delete services, waits on /gazebo/model_states).
 """
 from __future__ import annotations
@@ -32,6 +34,10 @@ class SimulatorTimeout(RuntimeError):
     pass
 
 
+class SimulatorConflict(SimulatorTimeout):
+    """Another node commands the robot, or a second simulator publishes: the run's data would be wrong."""
+
+
 def _stamp(msg) -> float:
     return msg.header.stamp.to_sec()
 
@@ -53,9 +59,16 @@ class RosBackend:
         self.pub_cmd_vel = rospy.Publisher("cmd_vel", Twist, queue_size=5)
         self.sub_scan = rospy.Subscriber("scan", LaserScan, self._on_scan, queue_size=20)
         self.sub_odom = rospy.Subscriber("odom", Odometry, self._on_odom, queue_size=100)
+        self._conflict = None  # why the data can no longer be trusted (see SimulatorConflict)
+        self._scan_sources = set()
+        self._me = rospy.get_caller_id()
         self._wait_service("gazebo/reset_simulation")
         self.reset_proxy = rospy.ServiceProxy("gazebo/reset_simulation", Empty)
         self._wait_cmd_subscriber()
+        # watching /cmd_vel for other publishers; created after the simulator's subscription is connected,
+        # since this node's own subscription counts as a connection of the publisher too
+        self.sub_cmd_watch = rospy.Subscriber("cmd_vel", Twist, self._on_cmd_seen, queue_size=100)
+        self._wait_connected()
 
     # ---- connections
     def _wait_service(self, name: str) -> None:
@@ -73,8 +86,34 @@ class RosBackend:
                 raise SimulatorTimeout(f"nobody subscribes to /cmd_vel after {self.service_timeout:.0f} s")
             time.sleep(0.01)
 
+    def _wait_connected(self) -> None:
+        """The simulator publishes only to subscribers connected at that moment: an /odom or /scan connection
+        still being set up when the first reset publishes would lose that observation (the cause of the old
+        "no /odom for 2 s" flake on a loaded machine), so wait until both are connected."""
+        deadline = time.monotonic() + self.service_timeout
+        while self.sub_scan.get_num_connections() == 0 or self.sub_odom.get_num_connections() == 0:
+            if time.monotonic() > deadline or rospy.is_shutdown():
+                missing = [t for t, sub in (("/scan", self.sub_scan), ("/odom", self.sub_odom))
+                           if sub.get_num_connections() == 0]
+                raise SimulatorTimeout(f"no publisher of {' and '.join(missing)} connected after "
+                                       f"{self.service_timeout:.0f} s; is the simulator running?")
+            time.sleep(0.01)
+
     # ---- callbacks
+    def _on_cmd_seen(self, msg) -> None:
+        caller = msg._connection_header.get("callerid", "?")
+        if caller != self._me and self._conflict is None:
+            self._conflict = (f"another node ({caller}) publishes /cmd_vel: its commands move the robot too, so "
+                              f"this run's data would be wrong; stop that node and run again")
+
     def _on_scan(self, msg) -> None:
+        caller = msg._connection_header.get("callerid", "?")
+        if caller not in self._scan_sources:
+            self._scan_sources.add(caller)
+            if len(self._scan_sources) > 1 and self._conflict is None:
+                self._conflict = (f"/scan comes from {len(self._scan_sources)} nodes "
+                                  f"({', '.join(sorted(self._scan_sources))}): a second simulator runs on this "
+                                  f"master, so this run's data would be wrong; stop one of them and run again")
         with self._cond:
             self._scan_count += 1
             self._scan = (self._scan_count, _stamp(msg), msg)
@@ -138,7 +177,12 @@ class RosBackend:
             newer = True
         return None, False
 
+    def check(self) -> None:
+        if self._conflict:
+            raise SimulatorConflict(self._conflict)
+
     def wait_observation(self):
+        self.check()
         deadline = time.monotonic() + self.scan_timeout
         with self._cond:
             while self._scan is None or not self._fresh(self._scan):
@@ -150,15 +194,16 @@ class RosBackend:
                 self._cond.wait(min(remaining, 0.1))
             _, stamp, msg = self._scan
             # the odom of the scan's tick is published before the scan, but on another connection
-            odom_deadline = time.monotonic() + min(self.scan_timeout, 2.0)
+            odom_deadline = time.monotonic() + self.scan_timeout
             pose, exact = self._pose_at(stamp)
             while not exact and time.monotonic() < odom_deadline and not rospy.is_shutdown():
                 self._cond.wait(0.05)
                 pose, exact = self._pose_at(stamp)
             if pose is None:
-                raise SimulatorTimeout(f"no /odom from the simulator for {min(self.scan_timeout, 2.0):.0f} s")
+                raise SimulatorTimeout(f"no /odom from the simulator for {self.scan_timeout:.0f} s")
             self._last_stamp = stamp
             self._after_count = self._scan[0]
+        self.check()
         if msg.range_min > 0:
             self.range_min = float(msg.range_min)
         return msg.ranges, pose, stamp

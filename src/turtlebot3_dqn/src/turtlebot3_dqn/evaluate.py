@@ -10,9 +10,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .drl_run import RunSetupError, prepare_run
+from .drl_run import RunSetupError, arena_warnings, prepare_run, stopped_line, write_error
+from .guard import Interrupted, Interrupts
 from .inference import GoalRunner, StageObserver, tracked_positions
 from .inprocess import InProcessBackend
+from .run_folder import RunFolderError
 from .stages import get_stage
 from .state_reward import yaw_from_quaternion
 
@@ -24,20 +26,34 @@ def in_process_obstacles(sim, tracked):
     return lambda _robot_pose, _t: tracked_positions(tracked, pose)
 
 
-def run(opts: dict, seed: int = 0, log=print, command: str = ""):
+def run(opts: dict, seed: int = 0, log=print, command: str = "") -> int:
+    """The run; returns the exit code (0 done, 130 / 143 stopped by SIGINT / SIGTERM); RunSetupError otherwise."""
     settings = {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed, "lidar_beams": 24}
     prep = prepare_run(opts, settings, command)
-    backend = InProcessBackend(get_stage(prep.stage).world, seed=seed)
+    backend = None
     try:
-        runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action,
-                            in_process_obstacles(backend.sim, prep.tracked), prep.folder,
-                            max_steps=int(opts.get("max_steps", 500)),
-                            reset_each_episode=bool(opts.get("reset_each_episode")), log=log)
-        summary = runner.run(prep.goals)
-        prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
-        return summary
+        with Interrupts() as intr:
+            for w in arena_warnings(prep.goals, prep.world):
+                log("warning: " + w)
+            backend = InProcessBackend(get_stage(prep.stage).world, seed=seed)
+            runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action,
+                                in_process_obstacles(backend.sim, prep.tracked), prep.folder,
+                                max_steps=int(opts.get("max_steps", 500)),
+                                reset_each_episode=bool(opts.get("reset_each_episode")), log=log,
+                                deferred=intr.deferred)
+            runner.run(prep.goals)
+        return 0
+    except Interrupted:
+        log(stopped_line("evaluate", intr.name, prep.folder, len(prep.goals)))
+        return intr.exit_code
+    except RunFolderError as e:
+        raise RunSetupError(str(e)) from None
+    except OSError as e:
+        raise RunSetupError(write_error(e, prep.folder)) from None
     finally:
-        backend.close()
+        prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
+        if backend is not None:
+            backend.close()
 
 
 def main(argv=None) -> int:
@@ -55,14 +71,14 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     opts = {k: getattr(a, k) for k in ("model", "out", "goals", "stage", "max_steps", "reset_each_episode",
                                         "overwrite", "label")}
-    log = (lambda m: print(m, flush=True) if m.startswith("summary") else None) if a.quiet else \
+    log = (lambda m: print(m, flush=True) if m.startswith(("summary", "warning", "evaluate")) else None) if a.quiet else \
         (lambda m: print(m, flush=True))
     try:
-        run(opts, a.seed, log, "python -m turtlebot3_dqn.evaluate " + " ".join(sys.argv[1:] if argv is None else argv))
+        return run(opts, a.seed, log,
+                   "python -m turtlebot3_dqn.evaluate " + " ".join(sys.argv[1:] if argv is None else argv))
     except RunSetupError as e:
         print(f"evaluate: {e}", file=sys.stderr)
         return 2
-    return 0
 
 
 if __name__ == "__main__":

@@ -117,9 +117,11 @@ def load_goals(path) -> list[tuple[float, float]]:
     """Parse a goals file: `x y` a line (whitespace separated), `#` starts a comment, blank lines skipped."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise GoalsFileError(f"{path}: cannot read goals file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise GoalsFileError(f"{path}: not a UTF-8 text file (byte {exc.start}); a goals file is `x y` a line") from None
     goals = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         content = line.split("#", 1)[0].strip()

@@ -9,13 +9,14 @@ always, with `reset_each_episode`) the simulation is reset.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from . import state_reward as sr
-from .run_folder import EpisodeResult, RunFolder
+from .run_folder import EpisodeResult, RunFolder, RunFolderError
 from .stages import action_to_twist, get_stage
 
 
@@ -88,10 +89,12 @@ class GoalRunner:
 
     def __init__(self, backend, stage_env, policy, obstacles, folder: RunFolder, max_steps: int = 500,
                  reset_each_episode: bool = False, log: Callable[[str], None] = print,
-                 on_goal=None, on_result=None, stop_requested: Callable[[], bool] = lambda: False):
+                 on_goal=None, on_result=None, stop_requested: Callable[[], bool] = lambda: False,
+                 deferred=contextlib.nullcontext):
         self.backend, self.env, self.policy, self.obstacles = backend, stage_env, policy, obstacles
         self.folder, self.max_steps, self.reset_each_episode = folder, max_steps, reset_each_episode
         self.log, self.on_goal, self.on_result, self.stop_requested = log, on_goal, on_result, stop_requested
+        self.deferred = deferred  # a signal must not tear an episode's files: see guard.Interrupts
 
     def run(self, goals: Sequence[tuple[float, float]]) -> Summary:
         t_wall = time.monotonic()
@@ -115,7 +118,7 @@ class GoalRunner:
         for ep, goal in enumerate(goals):
             result, obs = self._episode(ep, goal, obs, write=False)
             if result.line() != self.folder.done[ep].line():
-                raise RuntimeError(
+                raise RunFolderError(
                     f"resume: episode {ep} does not reproduce ({result.line()!r} now, "
                     f"{self.folder.done[ep].line()!r} in {self.folder.path}/episodes.txt); "
                     f"resume needs lockstep mode and a freshly reset simulator, or start with overwrite")
@@ -157,9 +160,10 @@ class GoalRunner:
                 steps.discard()
             raise
         if write:
-            self.folder.finish_episode(result, steps)
-            if self.on_result:
-                self.on_result(result)
+            with self.deferred():
+                self.folder.finish_episode(result, steps)
+                if self.on_result:
+                    self.on_result(result)
         if outcome != "goal" or self.reset_each_episode:
             obs = self._reset()
         return result, obs

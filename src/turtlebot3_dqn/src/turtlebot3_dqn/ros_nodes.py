@@ -37,26 +37,35 @@ def train_node(stage: int) -> int:
     from .checkpoint import CheckpointError
     from .environment import Env, SimulatorTimeout
     from .respawnGoal import RespawnError
-    from .train_loop import TrainConfig, make_agent, train
+    from .train_loop import TrainConfig, TrainingFault, make_agent, train
 
-    rospy.init_node(f"turtlebot3_dqn_stage_{stage}")
-    algorithm = rospy.get_param("~algorithm", "dqn")
-    default_dir = os.path.join(os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
-                               f"stage_{stage}_{algorithm}")
-    params = {
-        "algorithm": algorithm,
-        "episodes": int(rospy.get_param("~episodes", 3000)),
-        "seed": int(rospy.get_param("~seed", 0)),
-        "save_dir": rospy.get_param("~save_dir", "") or default_dir,
-        "save_every": int(rospy.get_param("~save_every", 10)),
-        "resume": rospy.get_param("~resume", "") or "",
-        "stop_at_success": float(rospy.get_param("~stop_at_success", -1.0)),
-    }
-    scan_timeout = float(rospy.get_param("~scan_timeout", 10.0))
+    # signals are the training loop's (guard.Interrupts): Ctrl-C saves the last finished episode at once, even
+    # while a service call to a simulator that is shutting down blocks
+    rospy.init_node(f"turtlebot3_dqn_stage_{stage}", disable_signals=True)
+    try:
+        algorithm = str(rospy.get_param("~algorithm", "dqn"))
+        default_dir = os.path.join(os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
+                                   f"stage_{stage}_{algorithm}")
+        params = {"algorithm": algorithm}
+        for name, typ, default in (("episodes", int, 3000), ("seed", int, 0), ("save_dir", str, ""),
+                                   ("save_every", int, 10), ("resume", str, ""), ("stop_at_success", float, -1.0),
+                                   ("overwrite", bool, False)):
+            value = rospy.get_param("~" + name, default)
+            try:
+                params[name] = _typed(value, typ)
+            except ValueError:
+                raise ValueError(f"_{name}:={value!r} is not {'an integer' if typ is int else 'a ' + typ.__name__}")
+        params["save_dir"] = params["save_dir"] or default_dir
+        scan_timeout = _typed(rospy.get_param("~scan_timeout", 10.0), float)
+        if not scan_timeout > 0:
+            raise ValueError(f"_scan_timeout:={scan_timeout} must be > 0")
+    except ValueError as exc:
+        rospy.logfatal("%s", exc)
+        return 2
     cfg = TrainConfig(stage=stage, algorithm=params["algorithm"], episodes=params["episodes"], seed=params["seed"],
                       save_dir=params["save_dir"], save_every=params["save_every"], resume=params["resume"] or None,
                       stop_at_success=params["stop_at_success"] if params["stop_at_success"] >= 0 else None,
-                      command=_training_command(stage, params))
+                      overwrite=params["overwrite"], command=_training_command(stage, params))
     pub_result = rospy.Publisher("result", Float32MultiArray, queue_size=5)
     pub_get_action = rospy.Publisher("get_action", Float32MultiArray, queue_size=5)
 
@@ -73,12 +82,29 @@ def train_node(stage: int) -> int:
                       cfg.episodes, cfg.save_dir)
         result = train(env, agent, cfg, first, log=rospy.loginfo, on_step=on_step, on_episode=on_episode,
                        should_stop=rospy.is_shutdown)
-    except (CheckpointError, ValueError, SimulatorTimeout, RespawnError) as exc:
+    except (CheckpointError, ValueError, SimulatorTimeout, RespawnError, TrainingFault) as exc:
         rospy.logfatal("%s", exc)
         return 1
+    except KeyboardInterrupt:  # before the loop took over the signals (connecting to the simulator)
+        rospy.logfatal("interrupted before the first episode; nothing was written")
+        return 130
     rospy.loginfo("%s: episodes %d..%d, log %s", result.stopped, result.first_episode, result.last_episode,
                   result.csv_path)
-    return 0
+    if result.signum:
+        rospy.logwarn("stopped by %s after episode %d; checkpoint saved, resume with _resume:=%s",
+                      "SIGINT" if result.signum == 2 else "SIGTERM", result.last_episode,
+                      os.path.join(cfg.save_dir, f"stage_{stage}_latest.pt"))
+    return result.exit_code
+
+
+def _typed(value, typ):
+    if typ is bool:
+        if isinstance(value, bool):
+            return value
+        if str(value).lower() in ("true", "1", "yes", "false", "0", "no", ""):
+            return str(value).lower() in ("true", "1", "yes")
+        raise ValueError(value)
+    return typ(value)
 
 
 class _LatestStates:

@@ -11,14 +11,24 @@ import datetime as _dt
 import hashlib
 import json
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
+
+from .guard import FolderLock, GuardError, describe, foreign_files, remove_owned
 
 FORMAT = "tb3_run/1"
 EPISODES_HEADER = "# episode goal_x goal_y travel_time succeeded outcome"
 OUTCOMES = ("goal", "collision", "timeout")
 # run.json keys that must match for a resume to continue an existing run
 IDENTITY_KEYS = ("stage", "model.sha256", "goals.sha256", "settings")
+BAG_NAME = "run.bag"
+_OWNED = re.compile(r"(episodes\.txt|run\.json(\.tmp)?|\d+\.txt(\.part)?|\.write_test|run\.bag(\.tmp)?)")
+
+
+def owns_run_file(name: str) -> bool:
+    """The names a run folder's writer creates (and `overwrite` may delete); everything else is the user's."""
+    return bool(_OWNED.fullmatch(name))
 
 
 class RunFolderError(RuntimeError):
@@ -108,16 +118,33 @@ class StepWriter:
 class RunFolder:
     """A run folder opened for writing; `done` holds the episodes already finished (for resume)."""
 
-    def __init__(self, path: str | Path, meta: dict, overwrite: bool = False):
+    def __init__(self, path: str | Path, meta: dict, overwrite: bool = False, keep=()):
+        """Open `path` for this run: resume it if it holds the same run, start it if it is empty or new.
+
+        Refused (RunFolderError, nothing touched): a folder another process writes (lock), a run with other
+        settings, files but no run.json. `overwrite` deletes only the run format's files (owns_run_file), never
+        the paths in `keep` (the goals file and model in use) nor anything else."""
         self.path = Path(path)
         self.meta = dict(meta, format=FORMAT)
+        self.removed: list[str] = []
+        self._episodes = None
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             probe = self.path / ".write_test"
             probe.write_text("")
             probe.unlink()
+            self.lock = FolderLock(self.path, "run folder", meta.get("command") or None)
+        except GuardError as e:
+            raise RunFolderError(str(e)) from None
         except OSError as e:
             raise RunFolderError(f"cannot write to run folder {self.path}: {e.strerror or e}") from None
+        try:
+            self._open(overwrite, keep)
+        except BaseException:
+            self.lock.release()
+            raise
+
+    def _open(self, overwrite: bool, keep) -> None:
         self.done: list[EpisodeResult] = []
         run_json = self.path / "run.json"
         episodes = self.path / "episodes.txt"
@@ -127,20 +154,33 @@ class RunFolder:
             self.done = read_episodes(episodes) if episodes.exists() else []
             self.meta["started"] = self._old.get("started", self.meta.get("started"))
             self.meta["resumed"] = self._old.get("resumed", 0) + 1
+            if "bag" in self._old:
+                self.meta["bag"] = self._old["bag"]
         elif overwrite:
-            for f in list(self.path.glob("*.txt")) + list(self.path.glob("*.txt.part")) + [run_json]:
-                f.unlink(missing_ok=True)
-        for part in self.path.glob("*.txt.part"):
-            part.unlink()  # a step file of an episode that never finished
-        # step files beyond the last finished episode are stale (e.g. killed between rename and append)
-        for f in self.path.glob("*.txt"):
-            if f.stem.isdigit() and int(f.stem) >= len(self.done):
-                f.unlink()
-        self.meta["finished"] = None
-        self._write_meta()
-        if not episodes.exists() or not self.done:
-            episodes.write_text(EPISODES_HEADER + "\n")
-        self._episodes = open(episodes, "a")
+            self.removed = remove_owned(self.path, owns_run_file, keep)
+        else:
+            present = foreign_files(self.path, lambda _n: False)
+            if present:
+                ours = [n for n in present if owns_run_file(n)]
+                what = (f"run files ({describe(ours)}) but no run.json, so they cannot be checked or resumed"
+                        if ours else f"files that are not a run ({describe(present)})")
+                raise RunFolderError(f"{self.path} holds {what}; nothing was changed: use a new or empty out "
+                                     f"folder, or overwrite (~overwrite:=true / --overwrite), which deletes only "
+                                     f"the run's own files (episodes.txt, <n>.txt, run.json, run.bag)")
+        try:
+            for part in self.path.glob("*.txt.part"):
+                part.unlink()  # a step file of an episode that never finished
+            # step files beyond the last finished episode are stale (e.g. killed between rename and append)
+            for f in self.path.glob("*.txt"):
+                if f.stem.isdigit() and int(f.stem) >= len(self.done):
+                    f.unlink()
+            self.meta["finished"] = None
+            self._write_meta()
+            if not episodes.exists() or not self.done:
+                episodes.write_text(EPISODES_HEADER + "\n")
+            self._episodes = open(episodes, "a")
+        except OSError as e:
+            raise RunFolderError(f"cannot write to run folder {self.path}: {e.strerror or e}") from None
 
     def _check_same_run(self, run_json: Path) -> None:
         try:
@@ -153,6 +193,9 @@ class RunFolder:
             details = "; ".join(f"{k}: existing {_get(self._old, k)!r} vs now {_get(self.meta, k)!r}" for k in diffs)
             raise RunFolderError(f"{self.path} holds a run with different settings ({details}); "
                                  f"use another out folder or set overwrite (~overwrite:=true / --overwrite)")
+
+    def write_meta(self) -> None:
+        self._write_meta()
 
     def _write_meta(self) -> None:
         tmp = self.path / "run.json.tmp"
@@ -170,10 +213,14 @@ class RunFolder:
         self.done.append(result)
 
     def close(self, finished: bool) -> None:
-        self._episodes.close()
-        if finished:
-            self.meta["finished"] = now_iso()
-            self._write_meta()
+        try:
+            if self._episodes is not None:
+                self._episodes.close()
+            if finished:
+                self.meta["finished"] = now_iso()
+                self._write_meta()
+        finally:
+            self.lock.release()
 
 
 def _drop_torn_last_line(path: Path) -> None:

@@ -11,11 +11,12 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+from pathlib import Path
 
 from .agent import ALGORITHMS, AgentConfig
 from .checkpoint import CheckpointError
 from .stages import STAGES
-from .train_loop import TrainConfig, make_agent, train
+from .train_loop import TrainConfig, TrainingFault, check_config, make_agent, train
 
 
 def parse_args(argv=None):
@@ -32,7 +33,9 @@ def parse_args(argv=None):
     p.add_argument("--success-window", type=int, default=100)
     p.add_argument("--plateau", type=int, metavar="N",
                    help="stop when that goal rate has not improved by 0.01 for N episodes (the success plateau)")
-    p.add_argument("--lidar-beams", type=int, default=24)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a training already in --save-dir (deletes only its training.csv and checkpoints)")
+    p.add_argument("--lidar-beams", type=int, default=24, help="must be 24: the stages' states hold 24 beams")
     p.add_argument("--extra-terminal-rows", action="store_true",
                    help="reproduce the reference's extra s'->[r]*5 training rows for terminal samples")
     p.add_argument("--quiet", action="store_true", help="no progress line per episode")
@@ -45,9 +48,15 @@ def main(argv=None) -> int:
     cfg = TrainConfig(stage=args.stage, algorithm=args.algo, episodes=args.episodes, seed=args.seed,
                       save_dir=args.save_dir, save_every=args.save_every, resume=args.resume,
                       stop_at_success=args.stop_at_success, success_window=args.success_window, plateau=args.plateau, command=command,
-                      agent=AgentConfig(extra_terminal_rows=args.extra_terminal_rows))
+                      overwrite=args.overwrite, agent=AgentConfig(extra_terminal_rows=args.extra_terminal_rows))
+    if args.lidar_beams != 24:
+        print(f"error: --lidar-beams {args.lidar_beams}: the stages' states hold 24 beams (the reference LDS "
+              f"sampling); other counts would not fit the network", file=sys.stderr)
+        return 2
     try:
+        check_config(cfg)
         agent, first = make_agent(cfg)
+        check_config(cfg, first)
     except (CheckpointError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -59,12 +68,18 @@ def main(argv=None) -> int:
     except CheckpointError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except TrainingFault as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     finally:
         env.backend.close()
     print(f"{result.stopped}: episodes {result.first_episode}..{result.last_episode}, {result.env_steps} steps in "
           f"{result.wall_seconds:.1f} s ({result.env_steps / max(result.wall_seconds, 1e-9):.0f} steps/s); "
           f"log {result.csv_path}", flush=True)
-    return 0
+    if result.signum:
+        print(f"stopped by {'SIGINT' if result.signum == 2 else 'SIGTERM'} after episode {result.last_episode}; "
+              f"resume with --resume {Path(cfg.save_dir) / f'stage_{cfg.stage}_latest.pt'}", file=sys.stderr)
+    return result.exit_code
 
 
 if __name__ == "__main__":

@@ -10,13 +10,20 @@ epsilon decay, one CSV row, one progress line, a checkpoint every `save_every` e
 Files in `save_dir`: `training.csv` (columns CSV_COLUMNS), `stage_<N>_<episode>.{pt,json}` and
 `stage_<N>_latest.{pt,json}` (see checkpoint.py). Episodes are numbered from 1; a resumed run continues at the
 checkpoint's episode + 1 and keeps the CSV rows before it.
+
+A save dir that already holds a training is refused unless the run resumes (`resume`) or replaces it
+(`overwrite`, which deletes only those files); the dir is locked while a training writes it (guard.FolderLock).
+SIGINT / SIGTERM stop at once and save the last finished episode (`TrainResult.signum`); a failed write (full disk,
+file-size limit) or a lost simulator ends with the last complete state on disk and `TrainingFault` (one line).
 """
 from __future__ import annotations
 
 import csv
 import io
 import os
+import re
 import tempfile
+import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -25,8 +32,10 @@ from pathlib import Path
 import numpy as np
 
 from .agent import Agent, AgentConfig, check_algorithm
-from .checkpoint import CheckpointError, check_writable, load_checkpoint, save_checkpoint
+from .checkpoint import CheckpointError, check_writable, checkpoint_paths, load_checkpoint, save_checkpoint
 from .env_core import Shutdown
+from .guard import FolderLock, GuardError, describe, remove_owned
+from .guard import Interrupts
 from .stages import get_stage
 
 CSV_NAME = "training.csv"
@@ -47,7 +56,68 @@ class TrainConfig:
     success_window: int = 100
     plateau: int | None = None  # stop when, after epsilon decayed, the windowed goal rate has not beaten its best by 0.01 for this many episodes
     command: str = ""  # recorded in every checkpoint
+    overwrite: bool = False  # replace a training already in save_dir (its own files only)
     agent: AgentConfig = field(default_factory=AgentConfig)
+
+
+class TrainingFault(RuntimeError):
+    """Training stopped by a fault (write error, lost simulator); the message says what was kept."""
+
+
+_OWNED = re.compile(r"training\.csv|\.training\.csv\..*\.tmp|stage_\d+_(\d+|latest)\.(pt|json)|"
+                    r"\.stage_\d+_(\d+|latest)\.(pt|json)\..*\.tmp|\.probe-.*")
+
+
+def owns_training_file(name: str) -> bool:
+    """The names a training writes in its save dir (and `overwrite` may delete); anything else is the user's."""
+    return bool(_OWNED.fullmatch(name))
+
+
+def check_config(cfg: TrainConfig, first_episode: int = 1) -> None:
+    """Values the loop cannot work with, refused by flag name before any file is touched (ValueError)."""
+    if cfg.episodes < first_episode:
+        raise ValueError(f"--episodes {cfg.episodes}: nothing to train" + (
+            f" (the checkpoint is at episode {first_episode - 1}; --episodes is the number of the last episode)"
+            if first_episode > 1 else "; it must be >= 1 (the number of the last episode)"))
+    if cfg.save_every < 0:
+        raise ValueError(f"--save-every {cfg.save_every} must be >= 0 (0: only after the last episode)")
+    if cfg.success_window < 1:
+        raise ValueError(f"--success-window {cfg.success_window} must be >= 1")
+    if cfg.plateau is not None and cfg.plateau < 1:
+        raise ValueError(f"--plateau {cfg.plateau} must be >= 1")
+    if cfg.stop_at_success is not None and not 0.0 <= cfg.stop_at_success <= 1.0:
+        raise ValueError(f"--stop-at-success {cfg.stop_at_success} must be a rate between 0 and 1")
+
+
+def open_save_dir(cfg: TrainConfig) -> tuple[Path, FolderLock]:
+    """Lock the save dir and check it may be written: a training already there needs resume or overwrite."""
+    save_dir = check_writable(cfg.save_dir)
+    try:
+        lock = FolderLock(save_dir, "save dir", cfg.command or None)
+    except GuardError as e:
+        raise CheckpointError(str(e)) from None
+    ours = sorted(p.name for p in save_dir.iterdir() if owns_training_file(p.name) and not p.name.startswith("."))
+    if ours and not cfg.resume and not cfg.overwrite:
+        lock.release()
+        rows = _count_rows(save_dir / CSV_NAME)
+        latest = save_dir / f"stage_{cfg.stage}_latest.pt"
+        hint = f"continue it with --resume {latest}, " if latest.exists() else ""
+        raise CheckpointError(f"save dir {save_dir} holds a training ({describe(ours)}"
+                              + (f"; training.csv has {rows} rows" if rows else "") + f"); nothing was changed: "
+                              f"{hint}replace it with --overwrite (deletes only those files), or use another "
+                              f"--save-dir")
+    if cfg.overwrite:
+        keep = checkpoint_paths(cfg.resume) if cfg.resume else ()
+        remove_owned(save_dir, owns_training_file, keep)
+    return save_dir, lock
+
+
+def _count_rows(path: Path) -> int:
+    try:
+        with open(path, newline="") as f:
+            return max(0, sum(1 for _ in f) - 1)
+    except OSError:
+        return 0
 
 
 @dataclass
@@ -56,10 +126,15 @@ class TrainResult:
     last_episode: int
     checkpoints: list
     csv_path: Path
-    stopped: str  # "done", "success", "interrupted"
+    stopped: str  # "done", "success", "plateau", "interrupted"
     global_step: int
     wall_seconds: float
     env_steps: int
+    signum: int | None = None  # the signal that interrupted the run
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum if self.signum else 0
 
 
 def checkpoint_name(save_dir, stage: int, episode) -> Path:
@@ -106,8 +181,35 @@ def _open_csv(path: Path, first_episode: int):
     with os.fdopen(fd, "w") as f:
         f.write(buf.getvalue())
     os.replace(tmp, path)
-    f = open(path, "a", newline="")
-    return f, csv.DictWriter(f, CSV_COLUMNS, lineterminator="\n")
+    return CsvLog(path)
+
+
+class CsvLog:
+    """training.csv opened for appending whole rows: a row that cannot be written completely (full disk, file-size
+    limit) is cut off again, so the file always ends with a complete row."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self._f = open(path, "ab", buffering=0)
+
+    def writerow(self, row: dict) -> None:
+        buf = io.StringIO()
+        csv.DictWriter(buf, CSV_COLUMNS, extrasaction="ignore", lineterminator="\n").writerow(row)
+        data = buf.getvalue().encode()
+        end = self._f.seek(0, os.SEEK_END)
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[self._f.write(view):]
+        except OSError as exc:
+            try:
+                os.ftruncate(self._f.fileno(), end)
+            except OSError:
+                pass
+            raise TrainingFault(f"cannot write {self.path}: {exc.strerror or exc}") from None
+
+    def close(self) -> None:
+        self._f.close()
 
 
 def run_episode(env, agent: Agent, stage, on_step=None):
@@ -144,13 +246,36 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     if agent.state_size != stage.state_size:
         raise CheckpointError(f"agent state size {agent.state_size} does not match stage {stage.number} "
                               f"({stage.state_size})")
-    save_dir = check_writable(cfg.save_dir)
+    try:
+        check_config(cfg, first_episode)
+    except ValueError as e:
+        raise CheckpointError(str(e)) from None
+    save_dir, lock = open_save_dir(cfg)
+    signals = Interrupts() if threading.current_thread() is threading.main_thread() else None
+    try:
+        if signals is None:
+            return _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_episode, should_stop,
+                          None)
+        with signals:
+            return _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_episode, should_stop,
+                          signals)
+    finally:
+        lock.release()
+
+
+def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_episode, should_stop, signals):
+    import contextlib
+    deferred = signals.deferred if signals is not None else contextlib.nullcontext
     csv_path = save_dir / CSV_NAME
-    csv_file, writer = _open_csv(csv_path, first_episode)
+    try:
+        csv_log = _open_csv(csv_path, first_episode)
+    except OSError as exc:
+        raise CheckpointError(f"cannot write {csv_path}: {exc.strerror or exc}") from None
     window = deque(maxlen=cfg.success_window)
     checkpoints, stopped, episode_done = [], "done", first_episode - 1
     t_start, env_steps = time.monotonic(), 0
     best_rate, best_at = -1.0, first_episode
+    fault = None
 
     def save(episode):
         for name in (episode, "latest"):
@@ -167,25 +292,25 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
             t0 = time.monotonic()
             epsilon = agent.epsilon
             row = run_episode(env, agent, stage, on_step)
-            agent.end_episode()
-            wall = time.monotonic() - t0
-            env_steps += row["steps"]
-            episode_done = e
-            row.update(episode=e, epsilon=round(epsilon, 6), wall_seconds=round(wall, 3),
-                       score=round(row["score"], 4), max_q=round(row["max_q"], 4),
-                       sim_seconds=round(row["sim_seconds"], 3))
-            writer.writerow(row)
-            csv_file.flush()
-            window.append((row["goals"], 1))
-            rate = success_rate(window)
-            if on_episode:
-                on_episode(row["score"], row["max_q"])
-            log(f"ep {e}/{cfg.episodes} score {row['score']:.2f} max_q {row['max_q']:.2f} goals {row['goals']} "
-                f"{row['outcome']} steps {row['steps']} eps {epsilon:.3f} sim {row['sim_seconds']:.1f}s "
-                f"wall {wall:.1f}s ({row['steps'] / max(wall, 1e-9):.0f} steps/s) goal_rate {rate:.2f} "
-                f"memory {len(agent.memory)} global_step {agent.global_step}")
-            if cfg.save_every and e % cfg.save_every == 0:
-                save(e)
+            with deferred():  # the episode's row, counters and checkpoint are written whole or not at all
+                agent.end_episode()
+                wall = time.monotonic() - t0
+                env_steps += row["steps"]
+                row.update(episode=e, epsilon=round(epsilon, 6), wall_seconds=round(wall, 3),
+                           score=round(row["score"], 4), max_q=round(row["max_q"], 4),
+                           sim_seconds=round(row["sim_seconds"], 3))
+                csv_log.writerow(row)
+                episode_done = e
+                window.append((row["goals"], 1))
+                rate = success_rate(window)
+                if on_episode:
+                    on_episode(row["score"], row["max_q"])
+                log(f"ep {e}/{cfg.episodes} score {row['score']:.2f} max_q {row['max_q']:.2f} goals {row['goals']} "
+                    f"{row['outcome']} steps {row['steps']} eps {epsilon:.3f} sim {row['sim_seconds']:.1f}s "
+                    f"wall {wall:.1f}s ({row['steps'] / max(wall, 1e-9):.0f} steps/s) goal_rate {rate:.2f} "
+                    f"memory {len(agent.memory)} global_step {agent.global_step}")
+                if cfg.save_every and e % cfg.save_every == 0:
+                    save(e)
             if (cfg.stop_at_success is not None and len(window) == window.maxlen
                     and rate >= cfg.stop_at_success):
                 log(f"goal rate {rate:.3f} over the last {len(window)} episodes >= {cfg.stop_at_success}; stopping")
@@ -201,12 +326,28 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     except (KeyboardInterrupt, Shutdown):
         stopped = "interrupted"
         log(f"interrupted during episode {episode_done + 1}; saving episode {episode_done}")
+    except Exception as exc:  # a write error, a lost simulator or master: keep what is finished, then report
+        stopped, fault = "failed", exc
     finally:
-        csv_file.close()
+        csv_log.close()
     if episode_done >= first_episode and (not checkpoints or checkpoints[-1] != checkpoint_name(
             save_dir, stage.number, episode_done)):
-        save(episode_done)
+        try:
+            with deferred():
+                save(episode_done)
+        except CheckpointError as exc:
+            if fault is None:
+                fault = exc
+    if fault is not None:
+        kept = (f"the last complete state is episode {_episode_of(checkpoints[-1])} ({checkpoints[-1]}.pt; "
+                f"resuming from it drops the later rows of {csv_path})" if checkpoints else
+                f"no checkpoint could be written; {csv_path} holds the finished episodes")
+        raise TrainingFault(f"{' '.join(str(fault).split())}; stopped after episode {episode_done}; {kept}") from None
     if checkpoints:
         log(f"checkpoint {checkpoints[-1]}.pt")
     return TrainResult(first_episode, episode_done, checkpoints, csv_path, stopped, agent.global_step,
-                       time.monotonic() - t_start, env_steps)
+                       time.monotonic() - t_start, env_steps, signals.signum if signals is not None else None)
+
+
+def _episode_of(stem) -> str:
+    return str(stem).rsplit("_", 1)[-1]
