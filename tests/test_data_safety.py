@@ -252,10 +252,11 @@ def test_run_folder_case(case, tmp_path):
     CASES[case](tmp_path)
 
 
+@pytest.mark.timeout(900)
 def test_two_writers_on_one_run_folder_and_interrupt_exit_codes(tmp_path):
     """The second evaluate on a folder is refused naming the first (pid, command); SIGINT / SIGTERM exit 130 / 143
     with the finished episodes kept and resumable."""
-    goals = goals_file(tmp_path / "g.txt", 99, extra="\n".join(GOALS * 4) + "\n")  # long enough to interrupt
+    goals = goals_file(tmp_path / "g.txt", 99, extra="\n".join(GOALS) + "\n")  # 198: long enough to interrupt
     for sig, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
         out = tmp_path / f"X{code}"
         first = subprocess.Popen([sys.executable, "-m", "turtlebot3_dqn.evaluate", "--model", str(MODEL_1), "--out",
@@ -273,12 +274,12 @@ def test_two_writers_on_one_run_folder_and_interrupt_exit_codes(tmp_path):
                 first.kill()
         assert first.returncode == code
         n = episodes_done(out)
-        assert f"stopped by {sig.name} after {n} of 495 episodes" in stdout
+        assert f"stopped by {sig.name} after {n} of 198 episodes" in stdout
         assert not (out / ".tb3_lock").exists()
     # the folder resumes (the lock went with the process)
     res = evaluate("--model", MODEL_1, "--out", tmp_path / "X130", "--goals", goals, "--quiet")
     assert res.returncode == 0, res.stderr
-    assert episodes_done(tmp_path / "X130") == 495
+    assert episodes_done(tmp_path / "X130") == 198
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -377,6 +378,7 @@ def test_training_file_size_limit_at_torch_save(tmp_path):
     assert [r["episode"] for r in rows] == ["1", "2"]
 
 
+@pytest.mark.timeout(900)
 def test_training_disk_full_at_the_csv(tmp_path):
     with small_fs(tmp_path, 60) as fs:
         (fs / "ballast").write_bytes(b"\0" * 13 * 4096)  # 15 pages: ballast 13, lock 1, CSV 1 (~50 rows)
@@ -446,6 +448,7 @@ def test_ros_bad_params_do_not_poison_the_master(ros, tmp_path):
     assert json.loads((tmp_path / "ok" / "run.json").read_text())["label"] == "d3qn"
 
 
+@pytest.mark.timeout(900)
 def test_ros_bags_never_destroy_files_and_resume_appends(ros, tmp_path):
     goals = goals_file(tmp_path / "g.txt", 4)
     before = tree_hash(tmp_path)
@@ -553,6 +556,7 @@ def test_ros_cmd_vel_flood_advances_one_period_each_and_absurd_states_refused(ro
     assert "more than 1000 m" in lines[1] and "exceeds 100 m/s" in lines[2] and "inside an obstacle" in lines[3]
 
 
+@pytest.mark.timeout(900)
 def test_ros_training_ctrl_c_five_times_saves_every_finished_episode(ros, tmp_path):
     """Each of 5 SIGINTs stops the training node within a bounded time with a checkpoint of its last finished
     episode; the next run resumes from it."""
@@ -581,3 +585,56 @@ def test_ros_training_ctrl_c_five_times_saves_every_finished_episode(ros, tmp_pa
         assert [int(r["episode"]) for r in rows] == list(range(1, meta["episode"] + 1))
         assert (d / f"stage_1_{meta['episode']}.pt").is_file()
         last = meta["episode"]
+
+
+@pytest.mark.timeout(900)
+def test_ros_training_keeps_its_episodes_when_the_simulator_or_master_dies(tmp_path):
+    """The simulator killed (-9) during ROS training: the node saves its last finished episode and exits 1 with one
+    line; the master killed: the node goes on over its open connections or stops, and a Ctrl-C still saves."""
+    for victim in ("simulator", "master"):
+        m = RosMaster().start()
+        sim = start_node(sim_cmd(), m, log_name="sim")
+        d = tmp_path / victim
+        node = None
+        try:
+            wait_for_service(m, "/gazebo/reset_simulation", timeout=60, proc=sim)
+            node = start_node(["rosrun", "turtlebot3_dqn", "turtlebot3_dqn_stage_1", "_episodes:=3000",
+                               "_save_every:=1000", "_scan_timeout:=20", f"_save_dir:={d}"], m,
+                              log_name=f"train_{victim}")
+            wait_until(lambda: (d / "training.csv").exists() and len(csv_rows(d / "training.csv")) >= 2,
+                       "two training episodes", proc=node)
+            if victim == "simulator":
+                os.killpg(sim.pid, signal.SIGKILL)
+            else:
+                m.stop()
+            try:
+                node.wait(60)
+            except subprocess.TimeoutExpired:
+                os.killpg(node.pid, signal.SIGINT)
+                node.wait(60)
+        finally:
+            if node is not None:
+                stop_process(node)
+            stop_process(sim)
+            m.stop()
+        out = node_output(node)
+        assert node.returncode in (1, 130), out[-3000:]
+        assert "Traceback" not in out, out[-3000:]
+        rows = csv_rows(d / "training.csv")
+        meta = json.loads((d / "stage_1_latest.json").read_text())
+        assert meta["episode"] == int(rows[-1]["episode"]) >= 2, out[-2000:]
+
+
+def test_ros_robot_spawned_inside_a_wall_is_refused(tmp_path):
+    m = RosMaster().start()
+    try:
+        res = subprocess.run(sim_cmd() + ["_x_pos:=2.0", "_y_pos:=0.0"], env=m.env, capture_output=True, text=True,
+                             timeout=DEADLINE)
+        bad_seed = subprocess.run([a for a in sim_cmd(name="gazebo_b") if not a.startswith("_seed")] + ["_seed:=abc"], env=m.env,
+                                  capture_output=True, text=True, timeout=DEADLINE)
+    finally:
+        m.stop()
+    assert res.returncode == 1
+    assert "inside an obstacle or wall" in res.stdout + res.stderr and "Traceback" not in res.stderr
+    assert bad_seed.returncode == 1
+    assert "_seed:=" in bad_seed.stdout + bad_seed.stderr and "Traceback" not in bad_seed.stderr

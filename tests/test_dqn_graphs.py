@@ -62,7 +62,7 @@ def test_graph_node_starts_and_draws_offscreen(nodes, rospy_node, tmp_path, node
     proc = nodes.start(["rosrun", "turtlebot3_dqn", node, f"_snapshot:={snap}"], env={"QT_QPA_PLATFORM": "offscreen"},
                        log_name=node)
     pub = rospy_node.Publisher(topic, Float32MultiArray, queue_size=10)
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 90  # a loaded 2-core machine: starting Qt + rospy can take tens of seconds
     while pub.get_num_connections() == 0:
         assert proc.poll() is None, node_output(proc)
         assert time.monotonic() < deadline, f"{node} did not subscribe to {topic}:\n{node_output(proc)}"

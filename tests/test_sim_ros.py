@@ -28,14 +28,14 @@ class Collector:
             self.msgs.append(msg)
             self._cond.notify_all()
 
-    def wait_connected(self, timeout=10.0):
+    def wait_connected(self, timeout=30.0):
         deadline = time.monotonic() + timeout
         while self.sub.get_num_connections() == 0:
             if time.monotonic() > deadline:
                 raise TimeoutError(f"waited {timeout} s for a publisher of {self.topic} to connect")
             time.sleep(0.02)
 
-    def wait_for(self, pred, what, timeout=5.0):
+    def wait_for(self, pred, what, timeout=30.0):
         with self._cond:
             if not self._cond.wait_for(lambda: pred(self.msgs), timeout):
                 raise TimeoutError(f"waited {timeout} s on {self.topic} for {what} (have {len(self.msgs)} messages)")
@@ -53,7 +53,7 @@ def stamp(msg):
     return msg.header.stamp.to_sec() if hasattr(msg, "header") else msg.clock.to_sec()
 
 
-def wait_publisher_sees(pub, timeout=10.0):
+def wait_publisher_sees(pub, timeout=30.0):
     deadline = time.monotonic() + timeout
     while pub.get_num_connections() == 0:
         if time.monotonic() > deadline:

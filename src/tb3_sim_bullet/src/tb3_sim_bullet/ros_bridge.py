@@ -50,6 +50,16 @@ def main(argv=None):
     return 0
 
 
+def _param(name, typ, default):
+    """A private param converted to `typ`, or a ValueError naming it (`_seed:=abc` is not an integer)."""
+    import rospy
+    value = rospy.get_param("~" + name, default)
+    try:
+        return typ(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"_{name}:={value!r} is not {'an integer' if typ is int else 'a number'}") from None
+
+
 def _low_latency_sockets():
     """Publish with TCP_NODELAY on every connection, not only for subscribers that ask for it.
 
@@ -254,12 +264,12 @@ class GazeboNode:
         model = rospy.get_param("~model", "burger")
         if model != world.robot.model:
             rospy.logwarn(f"gazebo_sim: robot model {model!r} is not simulated; using {world.robot.model!r}")
-        sim = Simulator(world, seed=int(rospy.get_param("~seed", 0)),
-                        lidar_beams=int(rospy.get_param("~lidar_beams", 24)), gui=bool(rospy.get_param("~gui", False)),
+        sim = Simulator(world, seed=_param("seed", int, 0), lidar_beams=_param("lidar_beams", int, 24),
+                        gui=bool(rospy.get_param("~gui", False)),
                         scripted_motion=bool(rospy.get_param("~scripted_motion", True)))
         try:
             node = cls(sim, lockstep=bool(rospy.get_param("~lockstep", False)),
-                       real_time_factor=float(rospy.get_param("~real_time_factor", 1.0)))
+                       real_time_factor=_param("real_time_factor", float, 1.0))
         except Exception:
             sim.close()
             raise

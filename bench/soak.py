@@ -1,0 +1,120 @@
+#!/usr/bin/env python3
+"""Soak: memory over 1,000 goals of in-process inference and 1,000 in-process training episodes.
+
+    python bench/soak.py [--goals 1000] [--episodes 1000] [--out bench/results/soak.json]
+
+RSS (VmRSS of /proc/self/status) is sampled every `--every` goals / episodes. Inference: growth from the first
+sample (after the warm-up of the first block) to the last. Training: the same, minus the growth of the replay
+buffer's own arrays (it keeps every transition, by design, up to 1e6), so what is printed is the memory that should
+not be there. Flat means: inference growth < 5 MB, training growth beyond the buffer < 20 MB. Not a test (it takes
+minutes); not run by `make bench` (bench_*.py only).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+for pkg in ("turtlebot3_dqn", "tb3_sim_bullet"):
+    sys.path.insert(0, str(ROOT / "src" / pkg / "src"))
+
+MODEL = ROOT / "src" / "turtlebot3_dqn" / "save_model" / "stage_1_d3qn.pt"
+INFER_LIMIT_MB, TRAIN_LIMIT_MB = 5.0, 20.0
+
+
+def rss_mb() -> float:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    raise RuntimeError("no VmRSS in /proc/self/status")
+
+
+def buffer_mb(memory) -> float:
+    return sum(a.nbytes for a in (memory.states, memory.next_states, memory.actions, memory.rewards,
+                                  memory.dones)) / 2**20
+
+
+def soak_inference(n_goals: int, every: int) -> dict:
+    from turtlebot3_dqn import evaluate
+    from turtlebot3_dqn.goals import load_goals
+    base = load_goals(ROOT / "goals.txt")
+    samples = []
+    with tempfile.TemporaryDirectory() as tmp:
+        goals = Path(tmp) / "goals.txt"
+        goals.write_text("".join(f"{x} {y}\n" for x, y in (base * (n_goals // len(base) + 1))[:n_goals]))
+        count = {"n": 0}
+
+        def log(msg):
+            if msg.startswith("["):
+                count["n"] += 1
+                if count["n"] % every == 0:
+                    samples.append((count["n"], round(rss_mb(), 2)))
+        t = time.monotonic()
+        rc = evaluate.run({"model": str(MODEL), "out": str(Path(tmp) / "run"), "goals": str(goals)}, log=log)
+        wall = time.monotonic() - t
+    growth = samples[-1][1] - samples[0][1] if len(samples) > 1 else 0.0
+    return {"goals": n_goals, "exit_code": rc, "wall_seconds": round(wall, 1), "rss_mb": samples,
+            "growth_mb": round(growth, 2), "limit_mb": INFER_LIMIT_MB, "flat": growth < INFER_LIMIT_MB}
+
+
+def soak_training(n_episodes: int, every: int) -> dict:
+    import torch
+    torch.set_num_threads(1)
+    from turtlebot3_dqn.inprocess import make_env
+    from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
+    samples = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = TrainConfig(stage=1, algorithm="d3qn", episodes=n_episodes, seed=0, save_dir=tmp, save_every=0)
+        agent, first = make_agent(cfg)
+        env = make_env(1, seed=0)
+
+        def on_episode(_score, _q):
+            e = len(samples_seen) + 1
+            samples_seen.append(e)
+            if e % every == 0:
+                samples.append((e, round(rss_mb(), 2), round(buffer_mb(agent.memory), 2), len(agent.memory)))
+        samples_seen = []
+        t = time.monotonic()
+        try:
+            train(env, agent, cfg, first, log=lambda m: None, on_episode=on_episode)
+        finally:
+            env.backend.close()
+        wall = time.monotonic() - t
+    (e0, r0, b0, _), (e1, r1, b1, n1) = samples[0], samples[-1]
+    beyond = (r1 - r0) - (b1 - b0)
+    return {"episodes": n_episodes, "wall_seconds": round(wall, 1),
+            "samples": [{"episode": e, "rss_mb": r, "buffer_mb": b, "transitions": n} for e, r, b, n in samples],
+            "rss_growth_mb": round(r1 - r0, 2), "buffer_growth_mb": round(b1 - b0, 2),
+            "growth_beyond_buffer_mb": round(beyond, 2), "limit_mb": TRAIN_LIMIT_MB, "flat": beyond < TRAIN_LIMIT_MB}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--goals", type=int, default=1000)
+    ap.add_argument("--episodes", type=int, default=1000)
+    ap.add_argument("--every", type=int, default=100)
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "soak.json"))
+    a = ap.parse_args()
+    res = {"when": time.strftime("%Y-%m-%dT%H:%M:%S"), "cpus": os.cpu_count()}
+    res["inference"] = inf = soak_inference(a.goals, a.every)
+    print(f"inference: {inf['goals']} goals in {inf['wall_seconds']} s, RSS {inf['rss_mb'][0][1]} -> "
+          f"{inf['rss_mb'][-1][1]} MB from goal {inf['rss_mb'][0][0]} on: growth {inf['growth_mb']} MB "
+          f"({'flat' if inf['flat'] else 'NOT flat'}, limit {INFER_LIMIT_MB} MB)", flush=True)
+    res["training"] = tr = soak_training(a.episodes, a.every)
+    print(f"training: {tr['episodes']} episodes in {tr['wall_seconds']} s, RSS growth {tr['rss_growth_mb']} MB, "
+          f"replay buffer growth {tr['buffer_growth_mb']} MB ({tr['samples'][-1]['transitions']} transitions): "
+          f"growth beyond the buffer {tr['growth_beyond_buffer_mb']} MB "
+          f"({'flat' if tr['flat'] else 'NOT flat'}, limit {TRAIN_LIMIT_MB} MB)", flush=True)
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(json.dumps(res, indent=2) + "\n")
+    print(f"figures written to {a.out}")
+    return 0 if inf["flat"] and tr["flat"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
