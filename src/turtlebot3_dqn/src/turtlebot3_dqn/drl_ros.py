@@ -15,7 +15,7 @@ from std_msgs.msg import String
 from .drl_run import RunSetupError, arena_warnings, prepare_run, stopped_line, write_error
 from .environment import RosBackend, SimulatorTimeout
 from .guard import Interrupted, Interrupts
-from .inference import GoalRunner, StageObserver, tracked_positions
+from .inference import GoalRunner, StageObserver, summarize, tracked_positions
 from .respawnGoal import Respawn, RespawnError
 from .run_folder import BAG_NAME, RunFolderError
 from .state_reward import yaw_from_quaternion
@@ -177,6 +177,7 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
     plan = bag_plan(opts.get("bag"), prep.folder, len(prep.goals), log)
     if plan is None and len(prep.folder.done) == len(prep.goals):
         log(f"the run in {prep.folder.path} is complete ({len(prep.goals)} episodes); nothing to do")
+        log("summary: " + summarize(prep.folder.done).line())
         return 0
     prep.folder.write_meta()
     pub_goal = rospy.Publisher(GOAL_TOPIC, PointStamped, queue_size=10)
