@@ -324,7 +324,7 @@ def test_training_overwrite_deletes_only_its_own_files(trained, tmp_path):
     assert not (d / "stage_1_3.pt").exists()  # the replaced training's checkpoints are gone, not mixed in
 
 
-def _check_consistent(d, rc, stderr):
+def _check_consistent(d):
     """After a stop: whole CSV rows only, and stage_1_latest (if any) at an episode the CSV holds."""
     data = (d / "training.csv").read_bytes()
     assert data.endswith(b"\n")
@@ -357,7 +357,7 @@ def test_training_interrupts_exit_130_143_and_save_the_last_episode(tmp_path):
                 proc.kill()
         assert proc.returncode == code, err
         assert f"stopped by {sig.name} after episode" in err and "Traceback" not in err
-        rows = _check_consistent(d, proc.returncode, err)
+        rows = _check_consistent(d)
         assert json.loads((d / "stage_1_latest.json").read_text())["episode"] == int(rows[-1]["episode"])
 
 
@@ -374,23 +374,22 @@ def test_training_file_size_limit_at_torch_save(tmp_path):
     assert res.returncode == 1, res.stderr
     one_line_error(res, "cannot write checkpoint", "file-size limit", "no checkpoint could be written")
     assert_kept(keep, d)
-    rows = _check_consistent(d, res.returncode, res.stderr)
+    rows = _check_consistent(d)
     assert [r["episode"] for r in rows] == ["1", "2"]
 
 
-@pytest.mark.timeout(900)
+@pytest.mark.timeout(1200)
 def test_training_disk_full_at_the_csv(tmp_path):
     with small_fs(tmp_path, 60) as fs:
         (fs / "ballast").write_bytes(b"\0" * 13 * 4096)  # 15 pages: ballast 13, lock 1, CSV 1 (~50 rows)
         keep = tree_hash(fs)
-        d = fs / "run"
-        res = train("--stage", "1", "--episodes", "3000", "--save-dir", fs, "--save-every", "0")
-        assert res.returncode in (1, 2), res.stderr
-        one_line_error(res, "No space left on device")
+        # about 50 episodes until the CSV's page is full: tens of seconds, minutes on a loaded machine
+        res = train("--stage", "1", "--episodes", "3000", "--save-dir", fs, "--save-every", "0", timeout=1100)
+        assert res.returncode == 1, res.stderr
+        one_line_error(res, f"cannot write {fs / 'training.csv'}: No space left on device", "stopped after episode")
         assert_kept(keep, fs)
-        if (fs / "training.csv").exists():
-            _check_consistent(fs, res.returncode, res.stderr)
-        del d
+        rows = _check_consistent(fs)  # whole rows only: the row that did not fit was cut off again
+        assert len(rows) >= 10
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -618,8 +617,10 @@ def test_ros_training_keeps_its_episodes_when_the_simulator_or_master_dies(tmp_p
             stop_process(sim)
             m.stop()
         out = node_output(node)
-        assert node.returncode in (1, 130), out[-3000:]
+        assert node.returncode in ((1,) if victim == "simulator" else (1, 130)), out[-3000:]
         assert "Traceback" not in out, out[-3000:]
+        if node.returncode == 1:
+            assert "the last complete state is episode" in out, out[-3000:]
         rows = csv_rows(d / "training.csv")
         meta = json.loads((d / "stage_1_latest.json").read_text())
         assert meta["episode"] == int(rows[-1]["episode"]) >= 2, out[-2000:]

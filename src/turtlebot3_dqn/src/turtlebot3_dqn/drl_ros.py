@@ -46,6 +46,7 @@ class BagRecorder:
             pkg, name = cls._type.split("/")
             self.conns[topic] = self.writer.add_connection(topic, f"{pkg}/msg/{name}", msgdef=cls._full_text,
                                                            md5sum=cls._md5sum, callerid="/tb3_drl")
+        self.last_episode = -1  # of the results copied from the old bag
         self.copied = self._copy(self.path) if append and self.path.exists() else 0
 
     def _copy(self, old: Path) -> int:
@@ -57,6 +58,8 @@ class BagRecorder:
                     self.writer.write(self.conns[conn.topic], t, raw)
                     self._t = max(self._t, t)
                     n += 1
+                    if conn.topic == RESULT_TOPIC:
+                        self.last_episode = max(self.last_episode, json.loads(raw[4:].decode())["episode"])
         return n
 
     def write(self, topic: str, msg) -> None:
@@ -190,6 +193,9 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
         bag = BagRecorder(*plan)
         if not bag.copied:
             bag.write(INFO_TOPIC, info)
+        elif bag.last_episode != len(prep.folder.done) - 1:  # e.g. a kill -9 lost the bag of a later session
+            log(f"warning: bag {bag.path} holds episodes up to {bag.last_episode}; episodes "
+                f"{bag.last_episode + 1}..{len(prep.folder.done) - 1} of the run folder are not in it")
     try:
         try:
             respawn = Respawn(prep.stage, timeout=timeout, quiet_period=0.02)

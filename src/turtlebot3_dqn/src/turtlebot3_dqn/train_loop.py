@@ -18,6 +18,7 @@ file-size limit) or a lost simulator ends with the last complete state on disk a
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import os
@@ -34,8 +35,7 @@ import numpy as np
 from .agent import Agent, AgentConfig, check_algorithm
 from .checkpoint import CheckpointError, check_writable, checkpoint_paths, load_checkpoint, save_checkpoint
 from .env_core import Shutdown
-from .guard import FolderLock, GuardError, describe, remove_owned
-from .guard import Interrupts
+from .guard import FolderLock, GuardError, Interrupts, describe, remove_owned
 from .stages import get_stage
 
 CSV_NAME = "training.csv"
@@ -264,7 +264,6 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
 
 
 def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_episode, should_stop, signals):
-    import contextlib
     deferred = signals.deferred if signals is not None else contextlib.nullcontext
     csv_path = save_dir / CSV_NAME
     try:
