@@ -153,7 +153,11 @@ class TestLockstep:
         self.scan.clear()
         self.odom.clear()
         self.srv["reset"]()
-        return self.scan.wait_for(lambda m: len(m) >= 1, "the scan published at once after reset_simulation")[0]
+        # a scan of the period before the reset may still be in flight: the reset's own is the one stamped 0, and
+        # once it is here no older one can come (one connection keeps its order), so scans are counted from it
+        msgs = self.scan.wait_for(lambda m: any(stamp(s) == 0.0 for s in m),
+                                  "the scan stamped 0 published at once after reset_simulation")
+        return next(s for s in msgs if stamp(s) == 0.0)
 
     def test_one_scan_period_per_cmd_vel(self):
         first = self.reset_and_first_scan()
