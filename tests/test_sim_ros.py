@@ -278,15 +278,15 @@ class TestLockstep:
         states = Collector(self.rospy, "/gazebo/model_states", ModelStates)
         states.wait_connected()
         self.reset_and_first_scan()
+        # the reset publishes one model_states message of its own, on a connection of its own: let it arrive first
+        states.wait_for(lambda m: len(m) >= 1, "the model_states message of the reset")
         states.clear()
         self.send(0.0)
-        # the reset's own message (obstacle_1 still at x = 2.0) may arrive after the clear, on its own connection
-        period = lambda m: [s for s in m if s.pose[2].position.x < 2.0 - 1e-9]  # noqa: E731
-        msgs = period(states.wait_for(lambda m: len(period(m)) >= 6, "six model_states messages in one period"))
+        msgs = states.wait_for(lambda m: len(m) >= 6, "six model_states messages in one period")
         assert msgs[-1].name == ["ground_plane", "turtlebot3_plaza", "obstacle_1", "obstacle_2", "turtlebot3_burger"]
         assert msgs[-1].pose[2].position.x == pytest.approx(2.0 - 2 * 0.005)  # two loop steps in 0.2 s
         time.sleep(0.3)
-        assert len(period(states.msgs)) == 6
+        assert len(states.msgs) == 6
         states.clear()  # lockstep: a spawn is announced at once, without a command
         assert self.srv["spawn"]("goal", GOAL_SDF, "", pose_msg(0.5, 0.5), "").success
         msgs = states.wait_for(lambda m: len(m) >= 1, "model_states announcing the spawned goal")
