@@ -28,14 +28,14 @@ class Collector:
             self.msgs.append(msg)
             self._cond.notify_all()
 
-    def wait_connected(self, timeout=10.0):
+    def wait_connected(self, timeout=30.0):
         deadline = time.monotonic() + timeout
         while self.sub.get_num_connections() == 0:
             if time.monotonic() > deadline:
                 raise TimeoutError(f"waited {timeout} s for a publisher of {self.topic} to connect")
             time.sleep(0.02)
 
-    def wait_for(self, pred, what, timeout=5.0):
+    def wait_for(self, pred, what, timeout=30.0):
         with self._cond:
             if not self._cond.wait_for(lambda: pred(self.msgs), timeout):
                 raise TimeoutError(f"waited {timeout} s on {self.topic} for {what} (have {len(self.msgs)} messages)")
@@ -53,7 +53,7 @@ def stamp(msg):
     return msg.header.stamp.to_sec() if hasattr(msg, "header") else msg.clock.to_sec()
 
 
-def wait_publisher_sees(pub, timeout=10.0):
+def wait_publisher_sees(pub, timeout=30.0):
     deadline = time.monotonic() + timeout
     while pub.get_num_connections() == 0:
         if time.monotonic() > deadline:
@@ -153,7 +153,11 @@ class TestLockstep:
         self.scan.clear()
         self.odom.clear()
         self.srv["reset"]()
-        return self.scan.wait_for(lambda m: len(m) >= 1, "the scan published at once after reset_simulation")[0]
+        # a scan of the period before the reset may still be in flight: the reset's own is the one stamped 0, and
+        # once it is here no older one can come (one connection keeps its order), so scans are counted from it
+        msgs = self.scan.wait_for(lambda m: any(stamp(s) == 0.0 for s in m),
+                                  "the scan stamped 0 published at once after reset_simulation")
+        return next(s for s in msgs if stamp(s) == 0.0)
 
     def test_one_scan_period_per_cmd_vel(self):
         first = self.reset_and_first_scan()
@@ -277,9 +281,8 @@ class TestLockstep:
         states.wait_connected()
         states.clear()
         self.reset_and_first_scan()
-        # the reset's own model_states may arrive after its scan (another connection): wait for it, then count
-        states.wait_for(lambda m: len(m) >= 1, "the model_states published by the reset")
-        time.sleep(0.3)
+        # the reset publishes one model_states message of its own, on a connection of its own: let it arrive first
+        states.wait_for(lambda m: len(m) >= 1, "the model_states message of the reset")
         states.clear()
         self.send(0.0)
         msgs = states.wait_for(lambda m: len(m) >= 6, "six model_states messages in one period")

@@ -77,6 +77,16 @@ def running_simulator(argv=None, timeout=3.0):
         socket.setdefaulttimeout(old)
 
 
+def _param(name, typ, default):
+    """A private param converted to `typ`, or a ValueError naming it (`_seed:=abc` is not an integer)."""
+    import rospy
+    value = rospy.get_param("~" + name, default)
+    try:
+        return typ(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"_{name}:={value!r} is not {'an integer' if typ is int else 'a number'}") from None
+
+
 def _low_latency_sockets():
     """Publish with TCP_NODELAY on every connection, not only for subscribers that ask for it.
 
@@ -252,7 +262,7 @@ class GazeboNode:
         from .ros_extras import Announcer
         self._extras = Announcer(sim)  # /gazebo/world, /joint_states, /gazebo/markers
         self._subs = [
-            rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=10, tcp_nodelay=True),
+            rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=None, tcp_nodelay=True),  # every command: one period each
             rospy.Subscriber("~set_model_state", ModelState, self._on_set_model_state_topic, queue_size=10,
                              tcp_nodelay=True),
         ]
@@ -284,13 +294,13 @@ class GazeboNode:
         model = rospy.get_param("~model", "burger")
         if model != world.robot.model:
             rospy.logwarn(f"gazebo_sim: robot model {model!r} is not simulated; using {world.robot.model!r}")
-        sim = Simulator(world, seed=int(rospy.get_param("~seed", 0)),
-                        lidar_beams=int(rospy.get_param("~lidar_beams", 24)), gui=bool(rospy.get_param("~gui", False)),
+        sim = Simulator(world, seed=_param("seed", int, 0), lidar_beams=_param("lidar_beams", int, 24),
+                        gui=bool(rospy.get_param("~gui", False)),
                         scripted_motion=bool(rospy.get_param("~scripted_motion", True)),
                         noise_seeding=str(rospy.get_param("~noise_seeding", "fixed")))
         try:
             node = cls(sim, lockstep=bool(rospy.get_param("~lockstep", False)),
-                       real_time_factor=float(rospy.get_param("~real_time_factor", 1.0)),
+                       real_time_factor=_param("real_time_factor", float, 1.0),
                        publish_scan_tf=bool(rospy.get_param("~publish_scan_tf", True)))
         except Exception:
             sim.close()
