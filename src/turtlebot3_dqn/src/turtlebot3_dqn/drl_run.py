@@ -155,7 +155,7 @@ def prepare_run(opts: dict, settings: dict, command: str = "", announced_world: 
     run_meta = {
         "label": opts.get("label") or meta["algorithm"],
         "model": {"path": recorded_path(pt), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
-                  "trained_stage": meta["stage"], "episode": meta.get("episode")},
+                  "trained_stage": meta["stage"], "episode": meta.get("episode"), "seed": meta.get("seed")},
         "stage": stage,
         "goals": {"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)},
         "settings": dict(settings, max_steps=int(opts.get("max_steps", 500)),
