@@ -11,7 +11,7 @@ from rosharness import WORKSPACE, RosMaster, start_node, stop_process, wait_for_
 
 RECIPE = ["rosbag", "record", "-a", "/use_sim_time:=/rosbag_wall_clock"]
 MODEL = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / "stage_3_d3qn.pt"
-GOALS = "0.5 0.5\n-1.0 1.0\n1.0 -1.0\n0.2 0.9\n"  # stage 3, seed 0: a goal, then collisions (resets)
+GOALS = "0.5 0.5\n-1.0 1.0\n1.0 -1.0\n0.2 0.9\n"  # stage 3; every episode starts with a reset (below)
 
 
 def subscribed(master, node_prefix, topics):
@@ -36,11 +36,14 @@ def test_rosbag_record_all_of_a_lockstep_run_imports_as_the_run_folder(tmp_path)
         (tmp_path / "goals.txt").write_text(GOALS)
         run = tmp_path / "run"
         res = subprocess.run(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={MODEL}", f"_out:={run}",
-                              f"_goals:={tmp_path / 'goals.txt'}"], env=master.env, capture_output=True, text=True,
+                              f"_goals:={tmp_path / 'goals.txt'}", "_reset_each_episode:=true"], env=master.env, capture_output=True, text=True,
                              timeout=300)
         assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
         outcomes = [ln.split()[-1] for ln in (run / "episodes.txt").read_text().splitlines()[1:]]
-        assert "goal" in outcomes and outcomes.count("collision") >= 2, outcomes  # resets happened
+        assert len(outcomes) == 4 and "goal" in outcomes, outcomes
+        for ep in range(4):  # each episode began with reset_simulation: sim time back to 0
+            first = (run / f"{ep}.txt").read_text().splitlines()[1]
+            assert float(first.split()[-1]) == 0.0, (ep, first)
         assert rec.poll() is None, "rosbag record died during the run"
         stop_process(rec)  # SIGINT: the recorder closes the bag (its C++ child may finish after the wrapper)
         rec = None
