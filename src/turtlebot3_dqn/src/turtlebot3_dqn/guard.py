@@ -131,6 +131,13 @@ class Interrupts:
             return
         raise Interrupted(signum)
 
+    def check(self):
+        """Raise Interrupted if a signal came and no deferred block is open. Called at every step by the loops: a
+        signal's exception can be lost (raised while the main thread runs code that swallows it), its flag cannot."""
+        if self.signum is not None and not self._depth:
+            self._pending = False
+            raise Interrupted(self.signum)
+
     @contextlib.contextmanager
     def deferred(self):
         """A block a signal must not tear (a CSV row, a checkpoint): the signal takes effect after it."""

@@ -275,6 +275,12 @@ def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_epi
     t_start, env_steps = time.monotonic(), 0
     best_rate, best_at = -1.0, first_episode
     fault = None
+    step_hook = on_step
+    if signals is not None:
+        def step_hook(action, score, reward):
+            signals.check()  # a signal whose exception was lost still stops the run within one step
+            if on_step:
+                on_step(action, score, reward)
 
     def save(episode):
         for name in (episode, "latest"):
@@ -288,9 +294,11 @@ def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_epi
             if should_stop and should_stop():
                 stopped = "interrupted"
                 break
+            if signals is not None:
+                signals.check()
             t0 = time.monotonic()
             epsilon = agent.epsilon
-            row = run_episode(env, agent, stage, on_step)
+            row = run_episode(env, agent, stage, step_hook)
             with deferred():  # the episode's row, counters and checkpoint are written whole or not at all
                 agent.end_episode()
                 wall = time.monotonic() - t0
