@@ -38,8 +38,7 @@ def core_rate(seconds):
 
 
 def realtime_rate(mover_argv, seconds):
-    import rospy
-    from gazebo_msgs.srv import GetModelState
+    import subprocess
     from rosproc import RosMaster, start_node, stop_process, wait_for_service, node_output
     master = RosMaster().start()
     sim = start_node(["rosrun", "tb3_sim_bullet", "gazebo_sim", "_world:=stage_3", "_real_time_factor:=1.0"],
@@ -53,7 +52,6 @@ def realtime_rate(mover_argv, seconds):
             if time.monotonic() > deadline:
                 raise TimeoutError("waited 60 s for the mover to take the group over")
             time.sleep(0.1)
-        import subprocess
         probe = subprocess.run([sys.executable, __file__, "--probe", str(seconds)], env=master.env,
                                capture_output=True, text=True, timeout=seconds * 5 + 60)
         if probe.returncode != 0:

@@ -12,12 +12,11 @@ from gazebo_msgs.srv import GetModelState
 from geometry_msgs.msg import PointStamped
 from std_msgs.msg import String
 
-from .drl_run import RunSetupError, arena_warnings, prepare_run, stopped_line, write_error
+from .drl_run import RunSetupError, arena_warnings, prepare_run, run_guarded
 from .environment import RosBackend, SimulatorTimeout
-from .guard import Interrupted, Interrupts
 from .inference import GoalRunner, StageObserver, summarize, tracked_positions
 from .respawnGoal import Respawn, RespawnError
-from .run_folder import BAG_NAME, RunFolderError
+from .run_folder import BAG_NAME
 from .state_reward import yaw_from_quaternion
 
 GOAL_TOPIC, RESULT_TOPIC, INFO_TOPIC = "/tb3_drl/goal", "/tb3_drl/result", "/tb3_drl/run_info"
@@ -214,18 +213,7 @@ def run_on_ros(opts: dict, log=print, command: str = "") -> int:
     prep = prepare_run(opts, settings, command, announced_world=announced)
     reason = []
     rospy.core.add_preshutdown_hook(reason.append)
-    try:
-        with Interrupts() as intr:
-            return _run(prep, opts, settings, timeout, intr, log, reason)
-    except Interrupted:
-        log(stopped_line("tb3_drl.py", intr.name, prep.folder, len(prep.goals)))
-        return intr.exit_code
-    except RunFolderError as e:
-        raise RunSetupError(str(e)) from None
-    except OSError as e:
-        raise RunSetupError(write_error(e, prep.folder)) from None
-    finally:
-        prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
+    return run_guarded(prep, "tb3_drl.py", log, lambda intr: _run(prep, opts, settings, timeout, intr, log, reason))
 
 
 def _run(prep, opts, settings, timeout, intr, log, reason) -> int:

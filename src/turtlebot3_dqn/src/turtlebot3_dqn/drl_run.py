@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .checkpoint import CheckpointError, load_checkpoint
 from .goals import GoalsFileError, load_goals
+from .guard import Interrupted, Interrupts
 from .run_folder import RunFolder, RunFolderError, now_iso, sha256_of
 from .stages import get_stage
 
@@ -184,6 +185,25 @@ def stopped_line(prog: str, signame: str, folder, total: int) -> str:
     """What an interrupted run says on its way out (exit 130 / 143)."""
     return (f"{prog}: stopped by {signame} after {len(folder.done)} of {total} episodes; they are kept in "
             f"{folder.path}; run the same command again to resume")
+
+
+def run_guarded(prep: PreparedRun, prog: str, log, body) -> int:
+    """`body(interrupts)` with SIGINT / SIGTERM, write errors and the run folder's closing handled as every front end
+    (tb3_drl.py, evaluate) needs: returns body's exit code, or 130 / 143 after saying how far the run got; a folder
+    or write problem becomes a one-line RunSetupError; the folder is closed (finished or not) in every case."""
+    intr = Interrupts()
+    try:
+        with intr:
+            return body(intr)
+    except Interrupted:
+        log(stopped_line(prog, intr.name, prep.folder, len(prep.goals)))
+        return intr.exit_code
+    except RunFolderError as e:
+        raise RunSetupError(str(e)) from None
+    except OSError as e:
+        raise RunSetupError(write_error(e, prep.folder)) from None
+    finally:
+        prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
 
 
 def write_error(exc: OSError, folder) -> str:

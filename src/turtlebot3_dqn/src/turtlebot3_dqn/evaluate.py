@@ -10,11 +10,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .drl_run import RunSetupError, arena_warnings, prepare_run, stopped_line, write_error
-from .guard import Interrupted, Interrupts
+from .drl_run import RunSetupError, arena_warnings, prepare_run, run_guarded
 from .inference import GoalRunner, StageObserver, tracked_positions
 from .inprocess import InProcessBackend
-from .run_folder import RunFolderError
 from .stages import get_stage
 from .state_reward import yaw_from_quaternion
 
@@ -31,27 +29,22 @@ def run(opts: dict, seed: int = 0, log=print, command: str = "") -> int:
     settings = {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed, "lidar_beams": 24}
     prep = prepare_run(opts, settings, command)
     backend = None
-    try:
-        with Interrupts() as intr:
-            for w in arena_warnings(prep.goals, prep.world):
-                log("warning: " + w)
-            backend = InProcessBackend(get_stage(prep.stage).world, seed=seed)
-            runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action,
-                                in_process_obstacles(backend.sim, prep.tracked), prep.folder,
-                                max_steps=int(opts.get("max_steps", 500)),
-                                reset_each_episode=bool(opts.get("reset_each_episode")), log=log,
-                                deferred=intr.deferred)
-            runner.run(prep.goals)
+
+    def body(intr):
+        nonlocal backend
+        for w in arena_warnings(prep.goals, prep.world):
+            log("warning: " + w)
+        backend = InProcessBackend(get_stage(prep.stage).world, seed=seed)
+        runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action,
+                            in_process_obstacles(backend.sim, prep.tracked), prep.folder,
+                            max_steps=int(opts.get("max_steps", 500)),
+                            reset_each_episode=bool(opts.get("reset_each_episode")), log=log,
+                            deferred=intr.deferred)
+        runner.run(prep.goals)
         return 0
-    except Interrupted:
-        log(stopped_line("evaluate", intr.name, prep.folder, len(prep.goals)))
-        return intr.exit_code
-    except RunFolderError as e:
-        raise RunSetupError(str(e)) from None
-    except OSError as e:
-        raise RunSetupError(write_error(e, prep.folder)) from None
+    try:
+        return run_guarded(prep, "evaluate", log, body)
     finally:
-        prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
         if backend is not None:
             backend.close()
 
