@@ -4,10 +4,11 @@
     rosrun turtlebot3_dqn tb3_drl.py _model:=MODEL.pt _out:=runs/d3qn [_goals:=goals.txt] [_stage:=3]
     rosrun turtlebot3_dqn tb3_drl.py --model MODEL.pt --out runs/d3qn      (the same as flags)
 
-Private params / flags: model, goals (default: the workspace's goals.txt), out, stage (default: the model's),
-max_steps (500), reset_each_episode (false), bag (false; true writes <out>/run.bag, a string is a path),
-overwrite (false), label (default: the model's algorithm), timeout (s to wait for the simulator, 30),
-allow_world_mismatch (false: refuse a model whose stage's world is not the one the simulator announces).
+Private params / flags (turtlebot3_dqn.options.RunOptions; `--help` lists them): model, out, goals (default: the
+task's test goals), preset or stage (default: the task the model was trained on), max_steps (0: the task's step
+limit), reset_each_episode, bag (true writes <out>/run.bag, a string is a path), overwrite, label, timeout (s to
+wait for the simulator, 30), allow_world_mismatch (false: refuse a run whose task's world is not the one the
+simulator announces).
 Topics: /tb3_drl/goal (geometry_msgs/PointStamped, frame_id "episode <n>"), /tb3_drl/result (std_msgs/String,
 one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched: run.json).
 """
@@ -23,68 +24,30 @@ except ImportError:  # run from the source tree without sourcing: use the packag
     sys.path.insert(0, str(HERE.parents[2] / "tb3_sim_bullet" / "src"))
 
 from turtlebot3_dqn.drl_run import RunSetupError  # noqa: E402
+from turtlebot3_dqn.options import RunOptions  # noqa: E402
 from turtlebot3_dqn.rosutil import require_master, running_node  # noqa: E402
-
-PARAMS = {  # name: (type, default, help)
-    "model": (str, "", "checkpoint .pt (its .json beside it)"),
-    "goals": (str, "", "goals file; default: the workspace's goals.txt"),
-    "out": (str, "", "run folder to write (created; resumed if it holds the same run)"),
-    "stage": (int, 0, "stage 1-4; default: the model's stage"),
-    "max_steps": (int, 500, "steps before a timeout (the reference's 500)"),
-    "reset_each_episode": (bool, False, "reset the simulation before every goal, not only after a failure"),
-    "bag": (str, "", "also write a ROS 1 bag: 'true' for <out>/run.bag, or a path"),
-    "overwrite": (bool, False, "replace a run folder that holds a different run"),
-    "label": (str, "", "name of the model in the evaluation (default: its algorithm)"),
-    "timeout": (float, 30.0, "seconds to wait for the simulator's topics and services"),
-    "allow_world_mismatch": (bool, False, "run even when the simulator's world is not the model's stage's"),
-}
-
-
-def _bool(text):
-    if isinstance(text, bool):
-        return text
-    t = str(text).lower()
-    if t in ("1", "true", "yes", "on"):
-        return True
-    if t in ("0", "false", "no", "off", ""):
-        return False
-    raise ValueError(f"{text!r} is not a boolean (true / false)")
-
-
-def _convert(name, typ, value, where):
-    """A param or flag value of the declared type, or a ValueError naming it."""
-    try:
-        return _bool(value) if typ is bool else typ(value)
-    except (TypeError, ValueError):
-        kind = {int: "an integer", float: "a number", bool: "true or false", str: "a string"}[typ]
-        raise ValueError(f"{where} {value!r} is not {kind}") from None
-
 
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog="tb3_drl.py", description=__doc__.split("\n")[0])
-    for name, (typ, default, help_) in PARAMS.items():
-        ap.add_argument("--" + name, type=str, default=None, help=f"{help_} (default {default!r})")
+    for name, _typ, default, help_ in RunOptions.specs():
+        ap.add_argument("--" + name, "--" + name.replace("_", "-"), dest=name, type=str, default=None,
+                        help=f"{help_} (default {default!r})")
     return ap.parse_args(argv)
 
 
-def read_options(args, get_param, has_param, delete_param):
+def read_options(args, get_param, has_param, delete_param) -> RunOptions:
     """Flags first, else private params; every private param of this node is deleted from the parameter server
     before any is checked (a bad one must not stay behind and poison the next run on the same master)."""
-    raw = {}
-    for name in PARAMS:
+    raw, where = {}, {}
+    for name, *_ in RunOptions.specs():
         if has_param("~" + name):
-            raw[name] = get_param("~" + name)
+            raw[name], where[name] = get_param("~" + name), f"_{name}:="
             delete_param("~" + name)
-    opts = {}
-    for name, (typ, default, _) in PARAMS.items():
+    for name, *_ in RunOptions.specs():
         flag = getattr(args, name)
         if flag is not None:
-            opts[name] = _convert(name, typ, flag, f"--{name}")
-        elif name in raw:
-            opts[name] = _convert(name, typ, raw[name], f"_{name}:=")
-        else:
-            opts[name] = default
-    return opts
+            raw[name], where[name] = flag, f"--{name}"
+    return RunOptions.from_mapping(raw, where=lambda n: where.get(n, n))
 
 
 def main():

@@ -1,4 +1,8 @@
-"""DQN agents in PyTorch: the reference `dqn`, Double DQN `d2qn` (seed 000 Eq. 8b) and dueling double `d3qn` (Eq. 10).
+"""DQN agents in PyTorch: the reference `dqn`, Double DQN `d2qn` (seed 000 Eq. 8b), dueling double `d3qn` (Eq. 10)
+and `dueling_dqn` (the dueling network with the plain DQN target, seed 004).
+
+The network, optimiser and learning settings come from the task preset (task.Network, task.Learning); the
+reference's values, which the reference presets hold, are these:
 
 Network (reference 6.1): Dense 64 ReLU -> Dense 64 ReLU -> Dropout 0.2 -> Dense 5 (linear), lecun_uniform weights,
 zero biases; `d3qn` replaces the last layer by a value head V (1) and an advantage head A (5) on the same trunk,
@@ -25,34 +29,18 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 from torch import nn
 
 from .replay import ReplayBuffer
+from .task import Network, Optimizer, load_task
 
-ALGORITHMS = ("dqn", "d2qn", "d3qn")
-
-
-@dataclass
-class AgentConfig:
-    """Reference section 6.2 hyper-parameters."""
-    hidden: tuple = (64, 64)
-    dropout: float = 0.2
-    learning_rate: float = 0.00025
-    rms_alpha: float = 0.9  # Keras' rho
-    rms_eps: float = 1e-6
-    discount: float = 0.99
-    epsilon: float = 1.0
-    epsilon_decay: float = 0.99
-    epsilon_min: float = 0.05
-    batch_size: int = 64
-    train_start: int = 64
-    memory_size: int = 1_000_000
-    target_update: int = 2000  # global steps during which the online net evaluates s'
-    extra_terminal_rows: bool = False  # reference quirk 10, off by default
+# algorithm: (target rule, head). "double": the online net chooses a', the evaluator values it (Eq. 8b).
+ALGORITHMS = {"dqn": ("max", "plain"), "d2qn": ("double", "plain"), "d3qn": ("double", "dueling"),
+              "dueling_dqn": ("max", "dueling")}
+ACTIVATIONS = {"relu": nn.ReLU, "elu": nn.ELU}
 
 
 def check_algorithm(name: str) -> str:
@@ -68,22 +56,40 @@ def lecun_uniform_(layer: nn.Linear) -> None:
     nn.init.zeros_(layer.bias)
 
 
-class QNetwork(nn.Module):
-    """MLP trunk (Dense-ReLU per hidden layer, then Dropout) with a plain or a dueling head."""
+def _mlp(width: int, hidden, activation) -> tuple[list, int]:
+    layers = []
+    for h in hidden:
+        layers += [nn.Linear(width, h), activation()]
+        width = h
+    return layers, width
 
-    def __init__(self, state_size: int, action_size: int = 5, hidden=(64, 64), dropout: float = 0.2,
+
+def _head(width: int, hidden, out: int, activation) -> nn.Module:
+    """A linear output layer, after hidden layers if any (a bare Linear keeps the reference's parameter names)."""
+    if not hidden:
+        return nn.Linear(width, out)
+    layers, width = _mlp(width, hidden, activation)
+    return nn.Sequential(*layers, nn.Linear(width, out))
+
+
+class QNetwork(nn.Module):
+    """MLP trunk (Dense-activation per hidden layer, then Dropout) with a plain or a dueling head (task.Network)."""
+
+    def __init__(self, state_size: int, action_size: int = 5, network: Network | None = None,
                  dueling: bool = False):
         super().__init__()
-        layers, width = [], state_size
-        for h in hidden:
-            layers += [nn.Linear(width, h), nn.ReLU()]
-            width = h
-        layers.append(nn.Dropout(dropout))
+        net = network or Network()
+        act = ACTIVATIONS[net.activation]
+        trunk = tuple(net.dueling.trunk) if dueling and net.dueling.trunk is not None else tuple(net.hidden)
+        layers, width = _mlp(state_size, trunk, act)
+        if net.dropout:
+            layers.append(nn.Dropout(net.dropout))
         self.trunk = nn.Sequential(*layers)
         self.dueling = dueling
+        self.aggregation = net.dueling.aggregation
         if dueling:
-            self.value = nn.Linear(width, 1)
-            self.advantage = nn.Linear(width, action_size)
+            self.value = _head(width, net.dueling.value, 1, act)
+            self.advantage = _head(width, net.dueling.advantage, action_size, act)
         else:
             self.head = nn.Linear(width, action_size)
         for m in self.modules():
@@ -94,12 +100,22 @@ class QNetwork(nn.Module):
         h = self.trunk(x)
         if self.dueling:
             a = self.advantage(h)
+            if self.aggregation == "sum":
+                return self.value(h) + a  # seed 004 Eq. 5
             return self.value(h) + a - a.mean(dim=1, keepdim=True)  # Eq. 10
         return self.head(h)
 
 
-def build_network(algorithm: str, state_size: int, action_size: int = 5, hidden=(64, 64), dropout=0.2) -> QNetwork:
-    return QNetwork(state_size, action_size, tuple(hidden), dropout, dueling=check_algorithm(algorithm) == "d3qn")
+def build_network(algorithm: str, state_size: int, action_size: int = 5, network: Network | None = None) -> QNetwork:
+    return QNetwork(state_size, action_size, network, dueling=ALGORITHMS[check_algorithm(algorithm)][1] == "dueling")
+
+
+def make_optimizer(params, spec: Optimizer) -> torch.optim.Optimizer:
+    if spec.name == "rmsprop":
+        return torch.optim.RMSprop(params, lr=spec.lr, alpha=spec.alpha, eps=spec.eps)
+    if spec.name == "adam":
+        return torch.optim.Adam(params, lr=spec.lr, betas=tuple(spec.betas), eps=spec.eps)
+    return torch.optim.SGD(params, lr=spec.lr, momentum=spec.momentum)
 
 
 @torch.no_grad()
@@ -119,7 +135,7 @@ def training_batch(online: nn.Module, evaluator: nn.Module, batch, algorithm: st
     q_both = online(torch.cat([s, s2]))  # one pass over s and s' (the online net needs both, except dqn w/ target)
     q, q_next_online = q_both[:n], q_both[n:]
     q_next = q_next_online if evaluator is online else evaluator(s2)
-    if algorithm == "dqn":
+    if ALGORITHMS[algorithm][0] == "max":
         next_value = q_next.max(dim=1).values
     else:
         best = q_next_online.argmax(dim=1, keepdim=True)  # Eq. 8b: the online net chooses, the evaluator values
@@ -163,33 +179,32 @@ def reference_targets(predict_online, predict_eval, batch, algorithm: str = "dqn
 
 
 class Agent:
-    """Epsilon-greedy training and greedy inference for one of ALGORITHMS.
+    """Epsilon-greedy training and greedy inference for one of ALGORITHMS on a task (network and learning settings).
 
     Training: `act(state)` (epsilon-greedy), `remember(...)`, `train_step()` once per env step, `end_episode()`
-    (target copy, epsilon decay). Inference: `greedy_action(state)` (eval mode: no dropout, no randomness)."""
+    (target copy every task.learning.target.copy_every_episodes episodes, epsilon decay). Inference:
+    `greedy_action(state)` (eval mode: no dropout, no randomness)."""
 
-    def __init__(self, state_size: int, action_size: int = 5, algorithm: str = "d3qn", seed: int = 0,
-                 config: AgentConfig | None = None, threads: int | None = 1):
+    def __init__(self, task="stage_1", algorithm: str = "d3qn", seed: int = 0, threads: int | None = 1):
         if threads:
             torch.set_num_threads(threads)
+        self.task = load_task(task)
         self.algorithm = check_algorithm(algorithm)
-        self.state_size, self.action_size = int(state_size), int(action_size)
-        self.config = config or AgentConfig()
+        self.state_size, self.action_size = self.task.state_size, self.task.action_size
+        self.config = c = self.task.learning
         self.seed = seed
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed)
-        c = self.config
-        self.online = build_network(algorithm, state_size, action_size, c.hidden, c.dropout)
+        self.online = build_network(algorithm, self.state_size, self.action_size, self.task.network)
         self.target = copy.deepcopy(self.online)
         self.target.eval()
-        self.optimizer = torch.optim.RMSprop(self.online.parameters(), lr=c.learning_rate, alpha=c.rms_alpha,
-                                             eps=c.rms_eps)
-        self.memory = ReplayBuffer(state_size, c.memory_size)
-        self.epsilon = c.epsilon
+        self.optimizer = make_optimizer(self.online.parameters(), c.optimizer)
+        self.memory = ReplayBuffer(self.state_size, c.memory_size)
+        self.epsilon = c.epsilon.start
         self.global_step = 0
-        self.q_value = np.zeros(action_size)  # Q row of the last act() call
+        self.episodes_done = 0
+        self.q_value = np.zeros(self.action_size)  # Q row of the last act() call
         self.last_loss = None
-
     # ---- acting
     @torch.no_grad()
     def q_values(self, state) -> np.ndarray:
@@ -220,7 +235,7 @@ class Agent:
         if len(self.memory) < max(c.train_start, c.batch_size):
             return None
         batch = self.memory.sample(c.batch_size, self.rng)
-        evaluator = self.target if self.global_step > c.target_update else self.online
+        evaluator = self.target if self.global_step > c.target.online_until_step else self.online
         x, y = training_batch(self.online, evaluator, batch, self.algorithm, c.discount, c.extra_terminal_rows)
         self.online.train()
         order = torch.randperm(len(x)) if len(x) > c.batch_size else torch.arange(len(x))
@@ -238,18 +253,16 @@ class Agent:
         self.target.load_state_dict(self.online.state_dict())
 
     def decay_epsilon(self) -> None:
-        if self.epsilon > self.config.epsilon_min:
-            self.epsilon *= self.config.epsilon_decay
+        if self.epsilon > self.config.epsilon.min:
+            self.epsilon *= self.config.epsilon.decay
 
     def end_episode(self) -> None:
-        """Reference: copy online -> target when an episode ends, then decay epsilon."""
-        self.update_target()
+        """Reference: copy online -> target when an episode ends (every Nth with copy_every_episodes), then decay
+        epsilon."""
+        self.episodes_done += 1
+        if self.episodes_done % self.config.target.copy_every_episodes == 0:
+            self.update_target()
         self.decay_epsilon()
-
-    def config_dict(self) -> dict:
-        d = asdict(self.config)
-        d["hidden"] = list(d["hidden"])
-        return d
 
     # reference method names
     getAction = act

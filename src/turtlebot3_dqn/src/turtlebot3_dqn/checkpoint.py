@@ -15,11 +15,11 @@ from pathlib import Path
 
 import torch
 
-from .agent import ALGORITHMS, Agent, AgentConfig, build_network
-from .stages import ACTION_SIZE, get_stage
+from .agent import ALGORITHMS, Agent, build_network
+from .task import TaskError, load_task, reference_task, task_from_dict
 
-FORMAT = "turtlebot3_dqn/1"
-REQUIRED = ("algorithm", "stage", "state_size", "action_size", "hidden", "dropout", "epsilon", "episode")
+FORMAT = "turtlebot3_dqn/2"  # /2 adds `task` (the resolved preset); /1 files map to their stage's reference preset
+REQUIRED = ("algorithm", "state_size", "action_size", "epsilon", "episode")
 
 
 class CheckpointError(Exception):
@@ -61,24 +61,24 @@ def _atomic_write(path: Path, write) -> str:
     return tmp
 
 
-def save_checkpoint(agent: Agent, path, stage: int, episode: int, training_command: str = "", extra=None) -> Path:
-    """Write `<path>.pt` + `<path>.json` atomically; returns the .pt path."""
+def save_checkpoint(agent: Agent, path, episode: int, training_command: str = "", extra=None) -> Path:
+    """Write `<path>.pt` + `<path>.json` atomically; returns the .pt path. The .json holds the resolved task."""
     pt, js = checkpoint_paths(path)
+    task = agent.task
     meta = {
         "format": FORMAT,
         "algorithm": agent.algorithm,
-        "stage": int(stage),
+        "preset": task.name,
+        "stage": task.stage,
         "state_size": agent.state_size,
         "action_size": agent.action_size,
-        "hidden": list(agent.config.hidden),
-        "dropout": agent.config.dropout,
         "epsilon": float(agent.epsilon),
         "episode": int(episode),
         "global_step": int(agent.global_step),
         "seed": agent.seed,
         "training_command": training_command,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "agent_config": agent.config_dict(),
+        "task": task.to_dict(),
     }
     if extra:
         meta.update(extra)
@@ -103,8 +103,24 @@ def save_checkpoint(agent: Agent, path, stage: int, episode: int, training_comma
     return pt
 
 
-def read_checkpoint(path, stage=None, algorithm: str | None = None):
-    """(meta, state_dict) of a checkpoint, checked against `stage` (state size) and `algorithm` when given."""
+def checkpoint_task(meta: dict, where):
+    """The task a checkpoint was trained on: its recorded `task`, or for a file made before presets (format /1,
+    no `task`) the reference preset of its stage."""
+    if "task" in meta:
+        try:
+            return task_from_dict(meta["task"], f"{where}: task")
+        except TaskError as e:
+            raise CheckpointError(str(e)) from None
+    try:
+        return reference_task(meta["stage"])
+    except (TaskError, ValueError, TypeError, KeyError):
+        raise CheckpointError(f"{where}: no task recorded and stage {meta.get('stage')!r} is not a reference stage "
+                              f"(1-4)") from None
+
+
+def read_checkpoint(path, task=None, algorithm: str | None = None):
+    """(meta, state_dict, task) of a checkpoint, checked against `task` (a preset name or Task: the state and action
+    sizes must fit) and `algorithm` when given."""
     pt, js = checkpoint_paths(path)
     for f in (pt, js):
         if not f.is_file():
@@ -122,48 +138,46 @@ def read_checkpoint(path, stage=None, algorithm: str | None = None):
         raise CheckpointError(f"{js}: unknown algorithm {meta['algorithm']!r}; known: {', '.join(ALGORITHMS)}")
     if algorithm is not None and algorithm != meta["algorithm"]:
         raise CheckpointError(f"{js}: checkpoint is {meta['algorithm']!r}, asked for {algorithm!r}")
-    try:
-        own = get_stage(meta["stage"]).state_size
-    except (ValueError, TypeError, KeyError):
-        raise CheckpointError(f"{js}: stage {meta['stage']!r} is not a stage (1-4)") from None
-    if meta["state_size"] != own:
-        raise CheckpointError(f"{js}: stage {meta['stage']} contradicts state_size {meta['state_size']} (stage "
-                              f"{meta['stage']} states have {own} values); the metadata does not describe the "
-                              f"weights")
-    if meta["action_size"] != ACTION_SIZE:
-        raise CheckpointError(f"{js}: action_size {meta['action_size']} but the environment has {ACTION_SIZE} actions")
-    if stage is not None:
-        expected = get_stage(stage).state_size
-        if meta["state_size"] != expected:
-            raise CheckpointError(f"{js}: state_size {meta['state_size']} (made on stage {meta['stage']}) does not "
-                                  f"match stage {int(stage)}, whose state has {expected} values")
+    own = checkpoint_task(meta, js)
+    if (meta["state_size"], meta["action_size"]) != (own.state_size, own.action_size):
+        raise CheckpointError(f"{js}: task {own.name} contradicts state_size {meta['state_size']} / action_size "
+                              f"{meta['action_size']} (its states have {own.state_size} values, {own.action_size} "
+                              f"actions); the metadata does not describe the weights")
+    if task is not None:
+        try:
+            want = load_task(task)
+        except TaskError as e:
+            raise CheckpointError(str(e)) from None
+        if (want.state_size, want.action_size) != (own.state_size, own.action_size):
+            raise CheckpointError(f"{js}: made on task {own.name} ({own.state_size} state values, "
+                                  f"{own.action_size} actions), which does not fit task {want.name} "
+                                  f"({want.state_size} state values, {want.action_size} actions)")
     try:
         state_dict = torch.load(pt, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for truncated / foreign files
         raise CheckpointError(f"corrupt checkpoint weights {pt}: {exc}") from None
     if not isinstance(state_dict, dict):
         raise CheckpointError(f"corrupt checkpoint weights {pt}: not a state_dict")
-    net = build_network(meta["algorithm"], meta["state_size"], meta["action_size"], meta["hidden"], meta["dropout"])
+    net = build_network(meta["algorithm"], own.state_size, own.action_size, own.network)
     try:
         net.load_state_dict(state_dict)
     except RuntimeError as exc:
-        raise CheckpointError(f"{pt} does not fit a {meta['algorithm']} network of state size "
-                              f"{meta['state_size']}: {' '.join(str(exc).split())}") from None
-    return meta, state_dict
+        raise CheckpointError(f"{pt} does not fit the {meta['algorithm']} network of task {own.name}: "
+                              f"{' '.join(str(exc).split())}") from None
+    return meta, state_dict, own
 
 
-def load_checkpoint(path, stage=None, algorithm: str | None = None, seed: int | None = None,
-                    config: AgentConfig | None = None):
-    """An Agent carrying the checkpoint's weights (online and target), epsilon and global_step; and its metadata.
+def load_checkpoint(path, task=None, algorithm: str | None = None, seed: int | None = None):
+    """(agent, meta): an Agent on the checkpoint's own task carrying its weights (online and target), epsilon,
+    global_step and episode count. `task`, when given, must fit the checkpoint (see read_checkpoint); the agent
+    keeps the recorded task, so a model always runs with the task it was trained on.
 
     For inference call `agent.greedy_action(state)` (eval mode, no dropout, no exploration)."""
-    meta, state_dict = read_checkpoint(path, stage, algorithm)
-    if config is None:
-        config = AgentConfig(hidden=tuple(meta["hidden"]), dropout=meta["dropout"])
-    agent = Agent(meta["state_size"], meta["action_size"], meta["algorithm"],
-                  seed=meta.get("seed", 0) if seed is None else seed, config=config)
+    meta, state_dict, own = read_checkpoint(path, task, algorithm)
+    agent = Agent(own, meta["algorithm"], seed=meta.get("seed", 0) if seed is None else seed)
     agent.online.load_state_dict(state_dict)
     agent.update_target()
     agent.epsilon = float(meta["epsilon"])
     agent.global_step = int(meta.get("global_step", 0))
+    agent.episodes_done = int(meta["episode"])
     return agent, meta

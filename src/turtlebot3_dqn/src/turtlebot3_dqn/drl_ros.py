@@ -12,9 +12,10 @@ from gazebo_msgs.srv import GetModelState
 from geometry_msgs.msg import PointStamped
 from std_msgs.msg import String
 
-from .drl_run import RunSetupError, arena_warnings, prepare_run, run_guarded
+from .drl_run import RunSetupError, arena_warnings, goal_env, prepare_run, run_guarded
 from .environment import RosBackend, SimulatorTimeout
-from .inference import GoalRunner, StageObserver, summarize, tracked_positions
+from .inference import GoalRunner, summarize, tracked_positions
+from .options import RunOptions
 from .respawnGoal import Respawn, RespawnError
 from .run_folder import BAG_NAME
 from .state_reward import yaw_from_quaternion
@@ -180,28 +181,25 @@ def announced_world(timeout: float):
         return None
 
 
-def _check_stage_world(opts, announced, log):
-    """Refuse a model whose stage's world is not the one running (unless allow_world_mismatch)."""
+def _check_task_world(opts: RunOptions, announced, log):
+    """Refuse a run whose task's world is not the one running (unless allow_world_mismatch)."""
     from tb3_sim_bullet.world import WorldError, load_world
     from .checkpoint import CheckpointError, read_checkpoint
-    from .drl_run import check_world
-    from .stages import get_stage
+    from .drl_run import check_world, run_task
     try:
-        stage = int(opts.get("stage") or read_checkpoint(Path(opts["model"]).expanduser())[0]["stage"])
-        read_checkpoint(Path(opts["model"]).expanduser(), stage=stage)  # a model that does not fit the stage first
-        world = load_world(get_stage(stage).world)
-    except (CheckpointError, WorldError, ValueError, KeyError, TypeError):
+        _meta, _sd, model_task = read_checkpoint(Path(opts.model).expanduser(), task=opts.task_name or None)
+        task = run_task(opts, model_task)
+        world = load_world(task.world)
+    except (CheckpointError, RunSetupError, WorldError, ValueError, KeyError, TypeError):
         return  # prepare_run reports these with the file named
-    for w in check_world(stage, world, announced, bool(opts.get("allow_world_mismatch"))):
+    for w in check_world(task, world, announced, opts.allow_world_mismatch):
         log("warning: " + w)
 
 
-def run_on_ros(opts: dict, log=print, command: str = "") -> int:
+def run_on_ros(opts: RunOptions, log=print, command: str = "") -> int:
     """The whole tb3_drl run; returns the exit code (0 done, 130 / 143 stopped by SIGINT / SIGTERM, 1 shut
     down by ROS). Setup problems and faults are RunSetupError (one line; the finished episodes are kept)."""
-    timeout = float(opts.get("timeout", 30.0))
-    if not timeout > 0:
-        raise RunSetupError(f"timeout {timeout} must be > 0 (seconds to wait for the simulator)")
+    timeout = opts.timeout
     try:
         rospy.wait_for_service("/gazebo/reset_simulation", timeout=timeout)
     except rospy.ROSException:
@@ -209,7 +207,7 @@ def run_on_ros(opts: dict, log=print, command: str = "") -> int:
                             f"(start one, e.g. roslaunch tb3_sim_bullet turtlebot3_stage_3.launch)") from None
     settings = simulator_settings()
     announced = announced_world(min(timeout, 5.0))
-    _check_stage_world(opts, announced, log)
+    _check_task_world(opts, announced, log)
     prep = prepare_run(opts, settings, command, announced_world=announced)
     reason = []
     rospy.core.add_preshutdown_hook(reason.append)
@@ -217,12 +215,16 @@ def run_on_ros(opts: dict, log=print, command: str = "") -> int:
 
 
 def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
+    if settings["lidar_beams"] != prep.task.lidar.beams:
+        raise RunSetupError(f"the simulator's lidar has {settings['lidar_beams']} beams but task {prep.task.name} "
+                            f"states hold {prep.task.lidar.beams}; start the simulator with "
+                            f"lidar_beams:={prep.task.lidar.beams}")
     for w in arena_warnings(prep.goals, prep.world):
         log("warning: " + w)
     if prep.folder.done and not settings["lockstep"]:
         log("warning: resuming in real-time mode: the finished episodes are replayed, which only reproduces "
             "them in lockstep")
-    plan = bag_plan(opts.get("bag"), prep.folder, len(prep.goals), log)
+    plan = bag_plan(opts.bag, prep.folder, len(prep.goals), log)
     if plan is None and len(prep.folder.done) == len(prep.goals):
         log(f"the run in {prep.folder.path} is complete ({len(prep.goals)} episodes); nothing to do")
         log("summary: " + summarize(prep.folder.done).line())
@@ -244,7 +246,7 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
                 f"{bag.last_episode + 1}..{len(prep.folder.done) - 1} of the run folder are not in it")
     try:
         try:
-            respawn = Respawn(prep.stage, timeout=timeout, quiet_period=0.02)
+            respawn = Respawn(timeout=timeout, quiet_period=0.02)
             backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
             poses = RosModelPoses(timeout)
         except (RespawnError, SimulatorTimeout, rospy.ROSException) as e:
@@ -271,9 +273,9 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
             if bag is not None:
                 bag.write(RESULT_TOPIC, msg)
 
-        runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action,
-                            obstacles, prep.folder, max_steps=int(opts.get("max_steps", 500)),
-                            reset_each_episode=bool(opts.get("reset_each_episode")), log=log, on_goal=on_goal,
+        env = goal_env(prep, backend, backend.range_min)
+        runner = GoalRunner(env, prep.agent.greedy_action, obstacles, prep.folder,
+                            reset_each_episode=opts.reset_each_episode, log=log, on_goal=on_goal,
                             on_result=on_result, stop_requested=rospy.is_shutdown, deferred=intr.deferred)
         try:
             runner.run(prep.goals)

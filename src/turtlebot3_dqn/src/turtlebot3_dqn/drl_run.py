@@ -11,8 +11,9 @@ from pathlib import Path
 from .checkpoint import CheckpointError, load_checkpoint
 from .goals import GoalsFileError, load_goals
 from .guard import Interrupted, Interrupts
+from .options import OptionError, RunOptions
 from .run_folder import RunFolder, RunFolderError, now_iso, sha256_of
-from .stages import get_stage
+from .task import Task, TaskError, load_task
 
 WORKSPACE = Path(__file__).resolve().parents[4]
 WORKSPACE_GOALS = WORKSPACE / "goals.txt"
@@ -27,16 +28,30 @@ class RunSetupError(RuntimeError):
 class PreparedRun:
     agent: object
     model_meta: dict
-    stage: int
+    task: Task  # what the run drives: the model's task (or the preset asked for), with the run's step limit
     goals: list
     folder: RunFolder
     tracked: list  # World.tracked_obstacles()
     world: object
+    options: RunOptions
 
 
-def default_goals(stage: int) -> Path:
-    """goals.txt for stages 1-3, goals_stage_4.txt for the plaza (both at the workspace top level)."""
-    return WORKSPACE_GOALS if stage != 4 else WORKSPACE_GOALS.with_name("goals_stage_4.txt")
+def default_goals(task: Task) -> Path:
+    """The task's test goals (goals.test_file, relative to the workspace): goals.txt, or goals_stage_4.txt."""
+    return WORKSPACE / task.goals.test_file
+
+
+def run_task(opts: RunOptions, model_task: Task) -> Task:
+    """The task of a run: the preset asked for (it must fit the model; checked by load_checkpoint) or the model's
+    own, with the run's max_steps when one is given."""
+    import dataclasses
+    try:
+        task = load_task(opts.task_name) if opts.task_name else model_task
+    except TaskError as e:
+        raise RunSetupError(str(e)) from None
+    if opts.max_steps:
+        task = dataclasses.replace(task, termination=dataclasses.replace(task.termination, max_steps=opts.max_steps))
+    return task
 
 
 def recorded_path(path) -> str:
@@ -93,8 +108,8 @@ def world_half_extent(world) -> float:
     return min(faces) if faces else math.inf
 
 
-def check_world(stage: int, stage_world, announced: dict | None, allow_mismatch: bool) -> list[str]:
-    """Compare the world of the run's stage with the one the simulator announced (/gazebo/world). A mismatch is a
+def check_world(task: Task, stage_world, announced: dict | None, allow_mismatch: bool) -> list[str]:
+    """Compare the world of the run's task with the one the simulator announced (/gazebo/world). A mismatch is a
     RunSetupError unless allowed, then a warning (returned). No announcement (an older simulator): a warning."""
     if announced is None:
         return [f"the simulator does not announce its world (/gazebo/world); assuming {stage_world.name}"]
@@ -102,50 +117,38 @@ def check_world(stage: int, stage_world, announced: dict | None, allow_mismatch:
         announced.get("name") == stage_world.name
     if same:
         return []
-    what = (f"the model is for stage {stage} (world {stage_world.name}, {recorded_path(stage_world.path)}) but the "
+    what = (f"the run's task {task.name} is for world {stage_world.name} ({recorded_path(stage_world.path)}) but the "
             f"simulator runs world {announced.get('name')!r} ({announced.get('path')}, sha256 "
             f"{str(announced.get('sha256'))[:12]}...)")
     if not allow_mismatch:
-        raise RunSetupError(what + "; start the simulator with the stage's world, or set _allow_world_mismatch:=true "
+        raise RunSetupError(what + "; start the simulator with the task's world, or set _allow_world_mismatch:=true "
                                    "to run anyway (run.json then records the simulator's world)")
     return ["world mismatch allowed: " + what]
 
 
-def check_options(opts: dict) -> None:
-    """The values a run cannot work with, refused by name before anything is opened."""
-    stage = opts.get("stage") or 0
-    if stage and not 1 <= int(stage) <= 4:
-        raise RunSetupError(f"stage {stage} does not exist: stage must be 1, 2, 3 or 4 (or 0 / unset: the model's)")
-    if int(opts.get("max_steps", 500)) < 1:
-        raise RunSetupError(f"max_steps {opts['max_steps']} must be >= 1 (steps of 0.2 s before a timeout)")
-    if "timeout" in opts and not float(opts["timeout"]) > 0:
-        raise RunSetupError(f"timeout {opts['timeout']} must be > 0 (seconds to wait for the simulator)")
-
-
-def prepare_run(opts: dict, settings: dict, command: str = "", announced_world: dict | None = None) -> PreparedRun:
-    """Load model and goals, check them against the stage, open (or resume) the run folder. `announced_world` is
-    the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded)."""
+def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None) -> PreparedRun:
+    """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
+    the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
+    obstacles tracked are that world's."""
     from tb3_sim_bullet.world import WorldError, load_world
-    check_options(opts)
-    if not opts.get("model"):
-        raise RunSetupError("no model given: set _model:=PATH.pt (or --model PATH.pt)")
-    if not opts.get("out"):
-        raise RunSetupError("no run folder given: set _out:=FOLDER (or --out FOLDER)")
-    model = Path(opts["model"]).expanduser()
     try:
-        probe_stage = opts.get("stage") or None
-        agent, meta = load_checkpoint(model, stage=probe_stage)
+        opts.check()
+    except OptionError as e:
+        raise RunSetupError(str(e)) from None
+    if not opts.model:
+        raise RunSetupError("no model given: set _model:=PATH.pt (or --model PATH.pt)")
+    if not opts.out:
+        raise RunSetupError("no run folder given: set _out:=FOLDER (or --out FOLDER)")
+    model = Path(opts.model).expanduser()
+    try:
+        agent, meta = load_checkpoint(model, task=opts.task_name or None)
     except CheckpointError as e:
         raise RunSetupError(str(e)) from None
-    stage = int(opts.get("stage") or meta["stage"])
-    try:
-        get_stage(stage)
-    except ValueError as e:
-        raise RunSetupError(str(e)) from None
-    goals_path = Path(opts.get("goals") or default_goals(stage)).expanduser()
+    task = run_task(opts, agent.task)
+    goals_path = Path(opts.goals).expanduser() if opts.goals else default_goals(task)
     try:
         goals = load_goals(goals_path)
-        world = load_world(get_stage(stage).world)
+        world = load_world(task.world)
         if announced_world and Path(announced_world.get("path", "")).is_file() and \
                 announced_world.get("sha256") == sha256_of(announced_world["path"]):
             world = load_world(announced_world["path"])  # the simulator's own file: its obstacles and arena
@@ -154,17 +157,19 @@ def prepare_run(opts: dict, settings: dict, command: str = "", announced_world: 
     tracked = world.tracked_obstacles()
     pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
     run_meta = {
-        "label": opts.get("label") or meta["algorithm"],
+        "label": opts.label or meta["algorithm"],
         "model": {"path": recorded_path(pt), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
-                  "trained_stage": meta["stage"], "episode": meta.get("episode"), "seed": meta.get("seed")},
-        "stage": stage,
+                  "trained_preset": agent.task.name, "trained_stage": agent.task.stage,
+                  "episode": meta.get("episode"), "seed": meta.get("seed")},
+        "stage": task.stage,
         "goals": {"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)},
-        "settings": dict(settings, max_steps=int(opts.get("max_steps", 500)),
-                         reset_each_episode=bool(opts.get("reset_each_episode", False))),
+        "settings": dict({"lidar_beams": task.lidar.beams}, **settings, preset=task.name, max_steps=task.termination.max_steps,
+                         reset_each_episode=opts.reset_each_episode),
         "software": software_versions(),
         "started": now_iso(),
         "obstacles": [label for label, _m, _o in tracked],
         "world": announced_world["geometry"] if announced_world else world.geometry(),
+        "task": task.to_dict(),
         "command": recorded_command(command),
     }
     if announced_world:
@@ -172,13 +177,19 @@ def prepare_run(opts: dict, settings: dict, command: str = "", announced_world: 
                                   "path": recorded_path(announced_world["path"]) if announced_world.get("path")
                                   else None, "source": "simulator (/gazebo/world)"}
     try:
-        folder = RunFolder(Path(opts["out"]).expanduser(), run_meta, overwrite=bool(opts.get("overwrite")),
+        folder = RunFolder(Path(opts.out).expanduser(), run_meta, overwrite=opts.overwrite,
                            keep=(goals_path, pt, pt.with_suffix(".json")))
     except RunFolderError as e:
         raise RunSetupError(str(e)) from None
     if folder.removed:
         print(f"overwrite: deleted the earlier run's {len(folder.removed)} files in {folder.path}", flush=True)
-    return PreparedRun(agent, meta, stage, goals, folder, tracked, world)
+    return PreparedRun(agent, meta, task, goals, folder, tracked, world, opts)
+
+
+def goal_env(prep: PreparedRun, backend, range_min: float):
+    """The episode engine of a run: the run's task, one goal per episode."""
+    from .env_core import Env
+    return Env(prep.task, backend, range_min=range_min, goal_ends_episode=True)
 
 
 def stopped_line(prog: str, signame: str, folder, total: int) -> str:

@@ -1,4 +1,4 @@
-"""The reference `Env` (environment_stage_N.py) over a backend, without rospy.
+"""The episode engine: one environment for training and inference, over a backend and a task, without rospy.
 
 Backend interface (docs/design.md); both `inprocess.InProcessBackend` and `environment.RosBackend` implement it:
     reset_simulation()                  reset time, models and command
@@ -9,10 +9,13 @@ Backend interface (docs/design.md); both `inprocess.InProcessBackend` and `envir
     spawn_goal(x, y), delete_goal()     the goal marker (model `goal`); delete_goal tolerates a missing goal
 
 Call sequence (the same on every backend, which is what makes the ROS and in-process paths give identical numbers):
-    reset():  reset_simulation, wait_observation, [first call: delete a stale goal, spawn the first goal], d0, state
-    step(a):  send_cmd(0.15, w(a)), wait_observation, getState, setReward
-              on collision or goal: send_cmd(0, 0), wait_observation (the robot stops; one scan period in lockstep)
-              on goal: delete_goal, spawn_goal(next sample), d0 from the stopped pose; the episode continues
+    reset():       reset_simulation, wait_observation, [first call: delete a stale goal, spawn the first goal], d0
+    start_goal(g): (inference) delete_goal, spawn_goal(g), d0 from the current pose; an episode per goal
+    step(a):       send_cmd(task.actions[a]), wait_observation, state, reward, terminal tests
+                   on collision or goal: send_cmd(0, 0), wait_observation (the robot stops; one scan period in lockstep)
+                   on goal, unless it ends the episode: delete_goal, spawn_goal(next sample), d0 from the stopped pose
+    An episode ends on a collision, on a goal when task.termination.goal_ends_episode (always in inference, where
+    each goal is one episode), or after task.termination.max_steps steps (a timeout: not terminal for learning).
 """
 from __future__ import annotations
 
@@ -20,68 +23,51 @@ import numpy as np
 
 from . import state_reward as sr
 from .goals import make_sampler
-from .stages import action_to_twist, get_stage
+from .rewards import StepInfo, step_reward
+from .task import load_task
 
 
 class Shutdown(Exception):
     """Raised by a backend when its process is shutting down (ROS shutdown); train_loop saves and stops."""
 
 
-class GoalRespawn:
-    """respawnGoal.Respawn's logic over a backend: getPosition(position_check, delete) -> (x, y)."""
-
-    def __init__(self, backend, sampler):
-        self.backend = backend
-        self.sampler = sampler
-        self.goal_position = None
-        self.spawned = False
-
-    def getPosition(self, position_check=False, delete=False):  # noqa: N802 - reference name
-        if delete or not self.spawned:
-            self.backend.delete_goal()  # on the first call this removes a goal left by an earlier run
-        goal = self.sampler.next() if position_check else self.sampler.initial()
-        self.place(*goal)
-        return goal
-
-    def place(self, x: float, y: float) -> None:
-        """Spawn the goal marker at (x, y) (the caller deleted the old one)."""
-        self.backend.spawn_goal(float(x), float(y))
-        self.spawned = True
-        self.goal_position = (float(x), float(y))
-
-
 class Env:
-    """Reference method names: reset, step, getState, setReward, getOdometry, getGoalDistace, getGoal, getPosition.
+    """Reference method names kept: reset, step, getState, setReward, getOdometry, getGoalDistace.
 
-    After each step: `last_event` is "goal", "collision" or None, `stamp` the sim time of the observation,
-    `goals_reached` counts goals since reset()."""
+    After each step: `last_event` is "goal", "collision" or None; `ended` / `outcome` ("goal", "collision",
+    "timeout") say whether and how the episode ended; `step_pose` / `step_stamp` are the pose and sim time of the
+    step's own observation (before the stop), `stamp` the newest; `goals_reached` counts goals since reset()."""
 
-    def __init__(self, stage, backend, seed: int = 0, sampler=None, respawn=None, respawn_on_goal: bool = True,
-                 range_min: float = sr.DEFAULT_RANGE_MIN, reference_scan: bool = False):
-        self.stage = get_stage(stage)
+    def __init__(self, task, backend, seed: int = 0, sampler=None, range_min: float = sr.DEFAULT_RANGE_MIN,
+                 reference_scan: bool = False, goal_ends_episode: bool | None = None):
+        self.task = load_task(task) if not hasattr(task, "termination") else task
         self.backend = backend
-        self.respawn_goal = respawn or GoalRespawn(backend, sampler or make_sampler(self.stage, seed))
-        self.respawn_on_goal = respawn_on_goal
+        self.sampler = sampler or make_sampler(self.task, seed)
         self.range_min = range_min
         self.reference_scan = reference_scan
+        self.goal_ends_episode = (self.task.termination.goal_ends_episode if goal_ends_episode is None
+                                  else goal_ends_episode)
         self.goal_x, self.goal_y = 0.0, 0.0
         self.position = (0.0, 0.0)
         self.yaw = 0.0
         self.heading = 0.0
         self.goal_distance = 0.0  # d0
         self.initGoal = True
+        self.goal_spawned = False
         self.get_goalbox = False
+        self.collided = False
         self.last_event = None
+        self.ended, self.outcome, self.steps = False, None, 0
         self.goals_reached = 0
-        self.stamp = 0.0
-        self.state_size = self.stage.state_size
-        self.action_size = 5
+        self.stamp = self.step_stamp = 0.0
+        self.step_pose = (0.0, 0.0, 0.0)
+        self._scan = None
+        self.state_size = self.task.state_size
+        self.action_size = self.task.action_size
 
     # ---- reference helpers
     def getGoalDistace(self) -> float:  # noqa: N802 - the reference's spelling
         return sr.goal_distance(self.position[0], self.position[1], self.goal_x, self.goal_y)
-
-    getGoalDistance = getGoalDistace
 
     def getOdometry(self, pose) -> None:  # noqa: N802
         """Position, yaw and heading from a pose (x, y, yaw); the reference did this in its /odom callback."""
@@ -90,38 +76,32 @@ class Env:
         self.yaw = float(yaw)
         self.heading = sr.heading_to_goal(x, y, yaw, self.goal_x, self.goal_y)
 
-    def getGoal(self):  # noqa: N802
-        return self.goal_x, self.goal_y
-
-    def getPosition(self):  # noqa: N802
-        return self.position
-
     def getState(self, scan):  # noqa: N802
-        """(state vector, collision) from raw beams; sets the goal flag when the rounded distance < 0.2."""
-        ranges = sr.preprocess_scan(scan, self.range_min, reference=self.reference_scan)
-        done = sr.is_collision(ranges)
+        """(state vector, collision) from raw beams; sets the goal flag when the rounded distance < goal_range."""
+        t = self.task
+        self.range_min = getattr(self.backend, "range_min", self.range_min)  # the LaserScan's own, once one came
+        ranges = sr.preprocess_scan(scan, self.range_min, reference=self.reference_scan, clip=t.state.clip)
+        done = sr.is_collision(ranges, t.termination.collision_range)
         distance = self.getGoalDistace()
-        if sr.is_goal(distance):
+        if sr.is_goal(distance, t.termination.goal_range):
             self.get_goalbox = True
-        return sr.build_state(ranges, self.heading, distance, self.stage), done
+        self._feats = sr.features(ranges, self.heading, distance)
+        return sr.build_state(ranges, self._feats, t), done
 
     def setReward(self, state, done, action) -> float:  # noqa: N802
-        reward = sr.shaped_reward(state, action, self.goal_distance, self.stage)
-        self.last_event = None
-        if done:
-            reward = self.stage.collision_reward
-            self.last_event = "collision"
-        if self.get_goalbox:  # checked after the collision, so it overrides it (reference quirk 7)
-            reward = self.stage.goal_reward
-            self.last_event = "goal"
+        f = self._feats
+        info = StepInfo(int(action), f["heading"], f["distance"], self.goal_distance, (self.goal_x, self.goal_y),
+                        f["obstacle_min_range"])
+        reward = step_reward(self.task, info, bool(done), self.get_goalbox)
+        self.last_event = "goal" if self.get_goalbox else "collision" if done else None  # goal wins (quirk 7)
+        if self.last_event == "goal":
             self.goals_reached += 1
         if self.last_event:
             self._stop()
         if self.get_goalbox:
-            if self.respawn_on_goal:
-                self.goal_x, self.goal_y = self.respawn_goal.getPosition(True, delete=True)
-            self.goal_distance = self.getGoalDistace()
             self.get_goalbox = False
+            if not self.goal_ends_episode:
+                self._place_goal(*self.sampler.next())
         return reward
 
     # ---- episode API
@@ -129,6 +109,7 @@ class Env:
         scan, pose, stamp = self.backend.wait_observation()
         self.stamp = float(stamp)
         self.getOdometry(pose)
+        self._scan = scan
         return scan
 
     def _stop(self) -> None:
@@ -136,35 +117,68 @@ class Env:
         self.backend.send_cmd(0.0, 0.0)
         self._observe()
 
-    def step(self, action):
-        v, w = action_to_twist(action)
+    def _place_goal(self, x: float, y: float) -> None:
+        """Move the goal marker to (x, y); heading and d0 from the current pose."""
+        if self.goal_spawned or self.initGoal:
+            self.backend.delete_goal()  # on the first call this removes a goal left by an earlier run
+        self.backend.spawn_goal(float(x), float(y))
+        self.goal_spawned, self.initGoal = True, False
+        self.goal_x, self.goal_y = float(x), float(y)
+        self.getOdometry((self.position[0], self.position[1], self.yaw))
+        self.goal_distance = self.getGoalDistace()
+
+    def _begin(self) -> None:
+        self.ended, self.outcome, self.steps = False, None, 0
+        self.last_event, self.collided = None, False
+        self.step_pose, self.step_stamp = (self.position[0], self.position[1], self.yaw), self.stamp
+
+    def step(self, action, observed=None):
+        """(state, reward, terminal): terminal is True on a collision, and on a goal that ends the episode.
+        `observed(pose, stamp)` is called with the step's own observation, before a stop moves the world on."""
+        v, w = self.task.actions[int(action)]
         self.backend.send_cmd(v, w)
         scan = self._observe()
+        self.step_pose, self.step_stamp = (self.position[0], self.position[1], self.yaw), self.stamp
+        if observed is not None:
+            observed(self.step_pose, self.stamp)
         state, done = self.getState(scan)
         reward = self.setReward(state, done, action)
-        return state, reward, done
+        self.steps += 1
+        self.collided = bool(done)
+        # a collision ends the episode even when the same step reaches the goal, whose reward and outcome win
+        terminal = self.collided or (self.last_event == "goal" and self.goal_ends_episode)
+        if terminal:
+            self.ended, self.outcome = True, self.last_event
+        elif self.steps >= self.task.termination.max_steps:
+            self.ended, self.outcome = True, "timeout"
+        return state, reward, terminal
+
+    def restart(self):
+        """Reset the simulation and take its first observation (the goal stays as it is)."""
+        self.backend.reset_simulation()
+        return self._observe()
 
     def reset(self):
-        self.backend.reset_simulation()
-        scan = self._observe()
+        """A training episode: reset the simulation; the first call places the preset's first goal, later ones keep
+        the goal where it is (as the reference does)."""
+        scan = self.restart()
         if self.initGoal:
-            self.goal_x, self.goal_y = self.respawn_goal.getPosition()
-            self.initGoal = False
-            self.getOdometry((self.position[0], self.position[1], self.yaw))  # heading to the new goal
+            self.sampler.initial()
+            self._place_goal(*self.task.goals.first)
         self.goal_distance = self.getGoalDistace()
         self.goals_reached = 0
-        self.last_event = None
+        self._begin()
         state, _ = self.getState(scan)
         return state
 
-    def set_goal(self, x: float, y: float) -> None:
-        """Replace the goal (for callers that choose goals themselves, e.g. inference over goals.txt).
-
-        Deletes the old marker, spawns the new one, recomputes heading and d0 from the last pose."""
-        self.respawn_goal.backend.delete_goal()
-        self.respawn_goal.place(x, y)
-        self.goal_x, self.goal_y = float(x), float(y)
-        self.initGoal = False
-        self.get_goalbox = False
-        self.getOdometry((self.position[0], self.position[1], self.yaw))
-        self.goal_distance = self.getGoalDistace()
+    def start_goal(self, x: float, y: float):
+        """An inference episode from where the robot stands: the marker to (x, y), d0 from the current pose.
+        A goal already within range, or a collision already in the scan, ends the episode at once (0 steps)."""
+        self._place_goal(x, y)
+        self.goals_reached = 0
+        self._begin()
+        state, collided = self.getState(self._scan)
+        if self.get_goalbox or collided:
+            self.ended, self.outcome = True, "goal" if self.get_goalbox else "collision"
+            self.get_goalbox = False
+        return state

@@ -24,10 +24,8 @@ from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Empty
 
 from . import env_core
-from .goals import make_sampler
 from .respawnGoal import Respawn
 from .state_reward import DEFAULT_RANGE_MIN, yaw_from_quaternion
-from .stages import get_stage
 
 
 class SimulatorTimeout(RuntimeError):
@@ -216,18 +214,14 @@ class RosBackend:
 
 
 class Env(env_core.Env):
-    """env_core.Env over ROS. `stage` defaults to the `/stage_number` parameter (as respawnGoal did)."""
+    """env_core.Env over ROS. `task` (a preset name or Task) defaults to stage_<N> of the `/stage_number` parameter
+    (as respawnGoal did)."""
 
-    def __init__(self, stage=None, seed: int = 0, sampler=None, scan_timeout: float = 10.0, **kw):
-        if stage is None:
-            stage = rospy.get_param("/stage_number", 1)
-        st = get_stage(stage)
-        self.respawn = Respawn(st.number, sampler=sampler or make_sampler(st, seed))
+    def __init__(self, task=None, seed: int = 0, sampler=None, scan_timeout: float = 10.0, **kw):
+        if task is None:
+            task = f"stage_{int(rospy.get_param('/stage_number', 1))}"
+        self.respawn = Respawn(timeout=scan_timeout)
         backend = RosBackend(scan_timeout=scan_timeout, respawn=self.respawn)
-        super().__init__(st.number, backend, seed=seed, respawn=self.respawn, **kw)
+        super().__init__(task, backend, seed=seed, sampler=sampler, **kw)
         self.pub_cmd_vel = backend.pub_cmd_vel  # reference attribute names
         self.reset_proxy = backend.reset_proxy
-
-    def getState(self, scan):  # noqa: N802 - range_min comes from the LaserScan message
-        self.range_min = self.backend.range_min
-        return super().getState(scan)

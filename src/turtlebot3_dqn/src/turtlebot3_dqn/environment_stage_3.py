@@ -1,6 +1,6 @@
 """Compatibility shim: `from turtlebot3_dqn.environment_stage_3 import Env` as in the reference.
 
-The stage differences live in `stages.STAGES`; this is `environment.Env` fixed to stage 3."""
+The stage differences live in the task presets (presets/stage_3.yaml); this is `environment.Env` on stage_3."""
 from .environment import Env as _Env
 
 
@@ -8,4 +8,4 @@ class Env(_Env):
     def __init__(self, action_size=5, **kw):
         if action_size != 5:
             raise ValueError(f"the reference action set has 5 actions, got {action_size}")
-        super().__init__(stage=3, **kw)
+        super().__init__(task="stage_3", **kw)

@@ -3,17 +3,18 @@
     python -m turtlebot3_dqn.evaluate --model save_model/stage_1_d3qn.pt --out runs/s1 [--goals goals.txt]
 
 It writes the same run folder as `rosrun turtlebot3_dqn tb3_drl.py` in lockstep (tests compare the two); use it
-for quick checks while training. Published figures come from tb3_drl.py.
+for quick checks while training. Published figures come from tb3_drl.py. The options are tb3_drl.py's
+(options.RunOptions), as flags.
 """
 from __future__ import annotations
 
 import argparse
 import sys
 
-from .drl_run import RunSetupError, arena_warnings, prepare_run, run_guarded
-from .inference import GoalRunner, StageObserver, tracked_positions
+from .drl_run import RunSetupError, arena_warnings, goal_env, prepare_run, run_guarded
+from .inference import GoalRunner, tracked_positions
 from .inprocess import InProcessBackend
-from .stages import get_stage
+from .options import OptionError, RunOptions
 from .state_reward import yaw_from_quaternion
 
 
@@ -24,22 +25,25 @@ def in_process_obstacles(sim, tracked):
     return lambda _robot_pose, _t: tracked_positions(tracked, pose)
 
 
-def run(opts: dict, seed: int = 0, log=print, command: str = "") -> int:
-    """The run; returns the exit code (0 done, 130 / 143 stopped by SIGINT / SIGTERM); RunSetupError otherwise."""
-    settings = {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed, "lidar_beams": 24}
-    prep = prepare_run(opts, settings, command)
+def run(opts, seed: int = 0, log=print, command: str = "") -> int:
+    """The run (`opts`: RunOptions or a dict of them); returns the exit code (0 done, 130 / 143 stopped by SIGINT /
+    SIGTERM); RunSetupError otherwise."""
+    try:
+        opts = opts if isinstance(opts, RunOptions) else RunOptions.from_mapping(opts)
+    except OptionError as e:
+        raise RunSetupError(str(e)) from None
+    prep = prepare_run(opts, {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed},
+                       command)
     backend = None
 
     def body(intr):
         nonlocal backend
         for w in arena_warnings(prep.goals, prep.world):
             log("warning: " + w)
-        backend = InProcessBackend(get_stage(prep.stage).world, seed=seed)
-        runner = GoalRunner(backend, StageObserver(prep.stage, backend.range_min), prep.agent.greedy_action,
+        backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams)
+        runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
                             in_process_obstacles(backend.sim, prep.tracked), prep.folder,
-                            max_steps=int(opts.get("max_steps", 500)),
-                            reset_each_episode=bool(opts.get("reset_each_episode")), log=log,
-                            deferred=intr.deferred)
+                            reset_each_episode=opts.reset_each_episode, log=log, deferred=intr.deferred)
         runner.run(prep.goals)
         return 0
     try:
@@ -51,25 +55,24 @@ def run(opts: dict, seed: int = 0, log=print, command: str = "") -> int:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--model", required=True)
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--goals", default="")
-    ap.add_argument("--stage", type=int, default=0)
-    ap.add_argument("--max-steps", type=int, default=500)
-    ap.add_argument("--reset-each-episode", action="store_true")
-    ap.add_argument("--overwrite", action="store_true")
-    ap.add_argument("--label", default="")
-    ap.add_argument("--seed", type=int, default=0)
+    for name, typ, default, help_ in RunOptions.specs(ros=False):
+        flag = "--" + name.replace("_", "-")
+        if typ is bool:
+            ap.add_argument(flag, action="store_true", help=help_)
+        else:
+            ap.add_argument(flag, type=typ, default=default, required=name in ("model", "out"),
+                            help=f"{help_} (default {default!r})")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the simulator's lidar noise")
     ap.add_argument("--quiet", action="store_true", help="print only the summary")
     a = ap.parse_args(argv)
-    opts = {k: getattr(a, k) for k in ("model", "out", "goals", "stage", "max_steps", "reset_each_episode",
-                                        "overwrite", "label")}
+    values = {name: getattr(a, name) for name, *_ in RunOptions.specs(ros=False)}
     log = (lambda m: print(m, flush=True) if m.startswith(("summary", "warning", "evaluate")) else None) if a.quiet else \
         (lambda m: print(m, flush=True))
     try:
+        opts = RunOptions.from_mapping(values, where=lambda n: "--" + n.replace("_", "-"))
         return run(opts, a.seed, log,
                    "python -m turtlebot3_dqn.evaluate " + " ".join(sys.argv[1:] if argv is None else argv))
-    except RunSetupError as e:
+    except (RunSetupError, OptionError) as e:
         print(f"evaluate: {e}", file=sys.stderr)
         return 2
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .stages import FIRST_GOAL, get_stage
 
+FIRST_GOAL = (0.6, 0.0)  # the reference's first goal (tasks may set goals.first)
 # Stages 1-3: centres of the axis-aligned exclusion squares (|dx| <= 0.4 and |dy| <= 0.4), the four cylinders'
 # initial positions and the spawn point; applied in stage 1 too, as in the reference (quirk 15).
 GRID_EXCLUSIONS = ((0.6, 0.6), (0.6, -0.6), (-0.6, 0.6), (-0.6, -0.6), (0.0, 0.0))
@@ -46,13 +46,14 @@ def grid_goal_allowed(x: float, y: float, last: tuple[float, float]) -> bool:
 class GridGoals:
     """Stages 1-3: x, y drawn independently from {-1.2, -1.1, ..., 1.2} until `grid_goal_allowed`."""
 
-    def __init__(self, seed=0):
+    def __init__(self, seed=0, first=FIRST_GOAL):
         self.rng = _rng(seed)
-        self.last = FIRST_GOAL
+        self.first = tuple(first)
+        self.last = self.first
 
     def initial(self) -> tuple[float, float]:
-        self.last = FIRST_GOAL
-        return FIRST_GOAL
+        self.last = self.first
+        return self.first
 
     def next(self) -> tuple[float, float]:
         while True:
@@ -66,14 +67,15 @@ class GridGoals:
 class ListGoals:
     """Stage 4: a uniform index into STAGE4_GOALS, redrawn while it equals the previous index (starts at 0)."""
 
-    def __init__(self, seed=0, goals=STAGE4_GOALS):
+    def __init__(self, seed=0, goals=STAGE4_GOALS, first=FIRST_GOAL):
         self.rng = _rng(seed)
         self.goals = tuple(goals)
+        self.first = tuple(first)
         self.last_index = 0
 
     def initial(self) -> tuple[float, float]:
         self.last_index = 0
-        return FIRST_GOAL
+        return self.first
 
     def next(self) -> tuple[float, float]:
         while True:
@@ -103,10 +105,12 @@ class GoalSequence:
         return self.goals[self.index]
 
 
-def make_sampler(stage, seed=0):
-    """The reference sampler of a stage (number or `stages.Stage`), seeded."""
-    stage = stage if hasattr(stage, "respawn") else get_stage(stage)
-    return ListGoals(seed) if stage.respawn == "list" else GridGoals(seed)
+def make_sampler(task, seed=0):
+    """The training goal sampler of a task (a `task.Task`, a preset name, or a reference stage number), seeded."""
+    from .task import load_task, reference_task
+    task = reference_task(task) if isinstance(task, int) else load_task(task)
+    cls = ListGoals if task.goals.sampler == "list" else GridGoals
+    return cls(seed, first=task.goals.first)
 
 
 class GoalsFileError(ValueError):
@@ -145,10 +149,8 @@ def load_goals(path) -> list[tuple[float, float]]:
 def generate_goals(n: int, seed: int = 0, world="stage_1") -> list[tuple[float, float]]:
     """n goals from the stage's reference sampler seeded with `seed`, each a `next()` after the first goal (0.6, 0).
 
-    `world` is a stage number, a `Stage`, or a world name `stage_N`."""
-    if isinstance(world, str) and world.startswith("stage_"):
-        world = world[len("stage_"):]
-    sampler = make_sampler(world, seed)
+    `world` is a task (preset name or Task) or a reference stage number."""
+    sampler = make_sampler(int(world) if str(world).isdigit() else world, seed)
     sampler.initial()
     return [sampler.next() for _ in range(int(n))]
 

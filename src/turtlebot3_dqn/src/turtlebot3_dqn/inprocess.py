@@ -71,10 +71,12 @@ class InProcessBackend:
             close()
 
 
-def make_env(stage, seed: int = 0, lidar_beams: int = 24, noise_seeding: str = "fixed", world=None, **env_kw):
-    """An `env_core.Env` of a stage over a fresh in-process simulator (world `stage_N` unless given, seeded)."""
+def make_env(task, seed: int = 0, noise_seeding: str = "fixed", world=None, **env_kw):
+    """An `env_core.Env` of a task (preset name, path or Task) over a fresh in-process simulator: the task's world
+    (or `world`: a name, variant or .yaml path) with the task's lidar beams, seeded."""
     from .env_core import Env
-    from .stages import get_stage
-    st = get_stage(stage)
-    backend = InProcessBackend(world or st.world, seed=seed, lidar_beams=lidar_beams, noise_seeding=noise_seeding)
-    return Env(st.number, backend, seed=seed, range_min=backend.range_min, **env_kw)
+    from .task import load_task
+    task = load_task(task)
+    backend = InProcessBackend(world or task.world, seed=seed, lidar_beams=task.lidar.beams,
+                               noise_seeding=noise_seeding)
+    return Env(task, backend, seed=seed, range_min=backend.range_min, **env_kw)

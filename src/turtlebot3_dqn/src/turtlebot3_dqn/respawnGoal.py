@@ -1,8 +1,10 @@
-"""`Respawn`: the reference goal respawner over ROS (reference section 5), seeded, without busy-waiting.
+"""`Respawn`: the goal marker over ROS (the reference's respawnGoal.py, section 5), without busy-waiting.
 
-    respawn = Respawn()                     # stage from /stage_number; sampler from goals.make_sampler
-    x, y = respawn.getPosition()            # first call: the fixed first goal (0.6, 0.0)
-    x, y = respawn.getPosition(True, delete=True)   # delete the old goal, sample and spawn a new one
+    respawn = Respawn(timeout=10.0)
+    respawn.spawn_goal(x, y); respawn.delete_goal()
+
+Where the goal goes is the episode engine's business (env_core.Env with a sampler of goals.py); this class only puts
+the marker there and takes it away.
 
 The goal SDF is the one shipped with the simulator (`tb3_sim_bullet/models/goal_box/model.sdf`, found with rospkg or
 `tb3_sim_bullet.paths`), spawned as model `goal` through /gazebo/spawn_sdf_model. After a spawn or delete the
@@ -21,10 +23,6 @@ from gazebo_msgs.msg import ModelStates
 from gazebo_msgs.srv import DeleteModel, GetModelState, SpawnModel
 from geometry_msgs.msg import Pose
 
-from .env_core import GoalRespawn
-from .goals import make_sampler
-from .stages import get_stage
-
 GOAL_NAME = "goal"
 
 
@@ -41,11 +39,8 @@ class RespawnError(RuntimeError):
     pass
 
 
-class Respawn(GoalRespawn):
-    def __init__(self, stage=None, seed: int = 0, sampler=None, timeout: float = 10.0, quiet_period: float = 0.05):
-        if stage is None:
-            stage = rospy.get_param("/stage_number", 1)
-        self.stage = get_stage(stage).number
+class Respawn:
+    def __init__(self, timeout: float = 10.0, quiet_period: float = 0.05):
         self.modelPath = str(goal_sdf_path())
         self.model = Path(self.modelPath).read_text()
         self.modelName = GOAL_NAME
@@ -63,7 +58,6 @@ class Respawn(GoalRespawn):
         self.spawn_proxy = rospy.ServiceProxy("gazebo/spawn_sdf_model", SpawnModel)
         self.delete_proxy = rospy.ServiceProxy("gazebo/delete_model", DeleteModel)
         self.get_state_proxy = rospy.ServiceProxy("gazebo/get_model_state", GetModelState)
-        super().__init__(self, sampler or make_sampler(self.stage, seed))
 
     def checkModel(self, model) -> None:  # noqa: N802 - reference name
         with self._cond:
@@ -120,10 +114,3 @@ class Respawn(GoalRespawn):
         if resp.success:
             self._wait_listed(False, "removed")
         # success False: there was no goal (first call), nothing to wait for
-
-    # reference method names
-    def respawnModel(self):  # noqa: N802
-        self.spawn_goal(*self.goal_position)
-
-    def deleteModel(self):  # noqa: N802
-        self.delete_goal()

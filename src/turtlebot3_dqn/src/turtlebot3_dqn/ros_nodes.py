@@ -1,8 +1,9 @@
 """The ROS nodes' bodies (the scripts in nodes/ call these): training nodes and obstacle movers.
 
-Training node `turtlebot3_dqn_stage_N`, private params (defaults):
-    ~algorithm (dqn)  ~episodes (3000)  ~seed (0)  ~save_dir ($ROS_HOME/turtlebot3_dqn/stage_N_<algorithm>)
-    ~save_every (10)  ~resume ("")  ~stop_at_success (-1 = off)  ~scan_timeout (10 s)
+Training node `turtlebot3_dqn_stage_N`, private params (defaults; the rest from train_loop.TrainConfig):
+    ~preset (stage_N)  ~algorithm (dqn)  ~episodes (3000)  ~seed (0)
+    ~save_dir ($ROS_HOME/turtlebot3_dqn/<preset>_<algorithm>)  ~save_every (10)  ~resume ("")
+    ~stop_at_success (-1 = off)  ~overwrite (false)  ~scan_timeout (10 s)
 publishes `result` [score, max Q] per episode and `get_action` [action, score, reward] per step (reference 3.1).
 
 Movers `moving_obstacle`, `combination_obstacle_1`, `combination_obstacle_2` drive the obstacles through the
@@ -31,30 +32,38 @@ def _training_command(stage: int, params: dict) -> str:
     return f"rosrun turtlebot3_dqn turtlebot3_dqn_stage_{stage} {args}".strip()
 
 
+TRAIN_PARAMS = ("task", "algorithm", "episodes", "seed", "save_dir", "save_every", "resume", "stop_at_success",
+                "overwrite")  # private params (~preset for `task`), defaults from train_loop.TrainConfig
+
+
 def train_node(stage: int) -> int:
     import torch
     torch.set_num_threads(1)
+    from dataclasses import fields
     from .checkpoint import CheckpointError
     from .environment import Env, SimulatorTimeout
     from .respawnGoal import RespawnError
-    from .train_loop import TrainConfig, TrainingFault, make_agent, train
+    from .state_reward import StateError
+    from .train_loop import TrainConfig, TrainingFault, checkpoint_name, make_agent, train
 
     # signals are the training loop's (guard.Interrupts): Ctrl-C saves the last finished episode at once, even
     # while a service call to a simulator that is shutting down blocks
     rospy.init_node(f"turtlebot3_dqn_stage_{stage}", disable_signals=True)
+    defaults = {f.name: f.default for f in fields(TrainConfig)}
+    defaults.update(task=f"stage_{stage}", algorithm="dqn", save_dir="", resume="", stop_at_success=-1.0)
     try:
-        algorithm = str(rospy.get_param("~algorithm", "dqn"))
-        default_dir = os.path.join(os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
-                                   f"stage_{stage}_{algorithm}")
-        params = {"algorithm": algorithm}
-        for name, typ, default in (("episodes", int, 3000), ("seed", int, 0), ("save_dir", str, ""),
-                                   ("save_every", int, 10), ("resume", str, ""), ("stop_at_success", float, -1.0),
-                                   ("overwrite", bool, False)):
-            value = rospy.get_param("~" + name, default)
+        params = {}
+        for name in TRAIN_PARAMS:
+            pname = "preset" if name == "task" else name
+            default = defaults[name]
+            value = rospy.get_param("~" + pname, default)
             try:
-                params[name] = _typed(value, typ)
+                params[name] = _typed(value, type(default))
             except ValueError:
-                raise ValueError(f"_{name}:={value!r} is not {'an integer' if typ is int else 'a ' + typ.__name__}")
+                raise ValueError(f"_{pname}:={value!r} is not "
+                                 f"{'an integer' if type(default) is int else 'a ' + type(default).__name__}")
+        default_dir = os.path.join(os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
+                                   f"{params['task']}_{params['algorithm']}")
         params["save_dir"] = params["save_dir"] or default_dir
         scan_timeout = _typed(rospy.get_param("~scan_timeout", 10.0), float)
         if not scan_timeout > 0:
@@ -62,10 +71,12 @@ def train_node(stage: int) -> int:
     except ValueError as exc:
         rospy.logfatal("%s", exc)
         return 2
-    cfg = TrainConfig(stage=stage, algorithm=params["algorithm"], episodes=params["episodes"], seed=params["seed"],
-                      save_dir=params["save_dir"], save_every=params["save_every"], resume=params["resume"] or None,
+    recorded = {("preset" if k == "task" else k): v for k, v in params.items()}
+    cfg = TrainConfig(task=params["task"], algorithm=params["algorithm"], episodes=params["episodes"],
+                      seed=params["seed"], save_dir=params["save_dir"], save_every=params["save_every"],
+                      resume=params["resume"] or None,
                       stop_at_success=params["stop_at_success"] if params["stop_at_success"] >= 0 else None,
-                      overwrite=params["overwrite"], command=_training_command(stage, params))
+                      overwrite=params["overwrite"], command=_training_command(stage, recorded))
     pub_result = rospy.Publisher("result", Float32MultiArray, queue_size=5)
     pub_get_action = rospy.Publisher("get_action", Float32MultiArray, queue_size=5)
 
@@ -76,13 +87,14 @@ def train_node(stage: int) -> int:
         pub_result.publish(Float32MultiArray(data=[float(score), float(max_q)]))
 
     try:
+        task = cfg.resolved_task()
         agent, first = make_agent(cfg)
-        env = Env(stage=stage, seed=cfg.seed, scan_timeout=scan_timeout)
-        rospy.loginfo("training %s on stage %d, episodes %d..%d, save dir %s", cfg.algorithm, stage, first,
+        env = Env(task=task, seed=cfg.seed, scan_timeout=scan_timeout)
+        rospy.loginfo("training %s on task %s, episodes %d..%d, save dir %s", cfg.algorithm, task.name, first,
                       cfg.episodes, cfg.save_dir)
         result = train(env, agent, cfg, first, log=rospy.loginfo, on_step=on_step, on_episode=on_episode,
                        should_stop=rospy.is_shutdown)
-    except (CheckpointError, ValueError, SimulatorTimeout, RespawnError, TrainingFault) as exc:
+    except (CheckpointError, ValueError, SimulatorTimeout, RespawnError, TrainingFault, StateError) as exc:
         rospy.logfatal("%s", exc)
         return 1
     except KeyboardInterrupt:  # before the loop took over the signals (connecting to the simulator)
@@ -93,7 +105,7 @@ def train_node(stage: int) -> int:
     if result.signum:
         rospy.logwarn("stopped by %s after episode %d; checkpoint saved, resume with _resume:=%s",
                       "SIGINT" if result.signum == 2 else "SIGTERM", result.last_episode,
-                      os.path.join(cfg.save_dir, f"stage_{stage}_latest.pt"))
+                      f"{checkpoint_name(cfg.save_dir, task, 'latest')}.pt")
     return result.exit_code
 
 

@@ -1,8 +1,9 @@
-"""State, reward and terminal tests of the reference environments (reference sections 4.2-4.5), as pure functions.
+"""State and terminal tests of the reference environments (reference sections 4.2-4.5), as pure functions of a task.
 
-Used by `env_core.Env` (and so by the ROS and the in-process paths alike) and by the tests. No rospy.
+Used by the episode engine (`env_core.Env`, so by training and inference, over ROS and in process alike) and by the
+tests. No rospy. The rewards are in `rewards.py`.
 
-Deliberate fix (README, deviations): a -inf beam (REP 117: "closer than range_min") and a NaN beam are read as
+Deliberate fix (docs/deviations.md): a -inf beam (REP 117: "closer than range_min") and a NaN beam are read as
 `range_min`, i.e. as a collision-range reading. The reference let -inf through (min() = -inf, which disables the
 `0 < min < 0.13` collision test) and mapped NaN to 0 (which also never triggers it). `reference=True` gives the
 reference mapping for comparison.
@@ -13,15 +14,18 @@ import math
 
 import numpy as np
 
-from .stages import COLLISION_RANGE, GOAL_RANGE, PROXIMITY_RANGE, SCAN_MAX, Stage
-
 DEFAULT_RANGE_MIN = 0.12
 
 
-def preprocess_scan(ranges, range_min: float = DEFAULT_RANGE_MIN, reference: bool = False) -> np.ndarray:
-    """Beams as float64: +inf -> 3.5; -inf and NaN -> range_min (reference=True: NaN -> 0, -inf kept)."""
+class StateError(ValueError):
+    """An observation that does not fit the task (e.g. a scan with another number of beams)."""
+
+
+def preprocess_scan(ranges, range_min: float = DEFAULT_RANGE_MIN, reference: bool = False,
+                    clip: float = 3.5) -> np.ndarray:
+    """Beams as float64: +inf -> clip (3.5); -inf and NaN -> range_min (reference=True: NaN -> 0, -inf kept)."""
     scan = np.array(ranges, dtype=np.float64)  # float32 -> float64 is exact, like rospy's float32[] -> float
-    scan[scan == np.inf] = SCAN_MAX
+    scan[scan == np.inf] = clip
     if reference:
         scan[np.isnan(scan)] = 0.0
     else:
@@ -49,41 +53,36 @@ def goal_distance(x: float, y: float, goal_x: float, goal_y: float) -> float:
     return round(math.hypot(goal_x - x, goal_y - y), 2)
 
 
-def is_collision(scan: np.ndarray) -> bool:
-    """The reference test 0 < min(scan) < 0.13 on the preprocessed scan."""
+def is_collision(scan: np.ndarray, collision_range: float = 0.13) -> bool:
+    """The reference test 0 < min(scan) < collision_range on the preprocessed scan."""
     m = float(np.min(scan))
-    return 0.0 < m < COLLISION_RANGE
+    return 0.0 < m < collision_range
 
 
-def is_goal(distance: float) -> bool:
-    return distance < GOAL_RANGE
+def is_goal(distance: float, goal_range: float = 0.2) -> bool:
+    return distance < goal_range
 
 
-def build_state(scan: np.ndarray, heading: float, distance: float, stage: Stage) -> np.ndarray:
-    """The state vector: beams, heading, distance (+ obstacle_min_range, obstacle_angle for stages 2-4).
+def features(scan: np.ndarray, heading: float, distance: float) -> dict:
+    """The named values a state may append to its beams (task.state.extras).
 
     obstacle_min_range = min(scan) rounded to 2 dp; obstacle_angle is the *index* of that minimum (reference 4.2)."""
-    extra = [heading, distance]
-    if stage.obstacle_features:
-        extra += [round(float(np.min(scan)), 2), float(np.argmin(scan))]
-    state = np.concatenate([scan, np.array(extra, dtype=np.float64)])
-    if state.shape[0] != stage.state_size:
-        raise ValueError(f"stage {stage.number} expects {stage.state_size - len(extra)} beams, got {scan.shape[0]}")
-    return state
+    return {"heading": heading, "distance": distance, "obstacle_min_range": round(float(np.min(scan)), 2),
+            "obstacle_angle": float(np.argmin(scan))}
 
 
-def state_heading_distance(state: np.ndarray, stage: Stage) -> tuple[float, float]:
-    """(heading, distance) read back from a state vector, as the reference's setReward does."""
-    if stage.obstacle_features:
-        return float(state[-4]), float(state[-3])
-    return float(state[-2]), float(state[-1])
+def build_state(scan: np.ndarray, feats: dict, task) -> np.ndarray:
+    """The state vector of a task: its beams, then its extras in order."""
+    if scan.shape[0] != task.lidar.beams:
+        raise StateError(f"the scan has {scan.shape[0]} beams but task {task.name!r} states hold "
+                         f"{task.lidar.beams}; start the simulator with lidar_beams:={task.lidar.beams}")
+    return np.concatenate([scan, np.array([feats[e] for e in task.state.extras], dtype=np.float64)])
 
 
-def yaw_reward(heading: float, action: int, action_size: int = 5) -> float:
-    """Triangle wave of the heading error to the action's target angle theta = (2 - action) * pi / 8.
-
-    +1 at heading = theta, 0 at +-pi/2 from it, -1 at +-pi. Equal (to 1e-15) to the reference's modf/modulo form."""
-    theta = ((action_size - 1) / 2 - action) * math.pi / 8
+def yaw_reward(heading: float, theta: float) -> float:
+    """Triangle wave of the heading error to an action's target angle theta (task.target_angle; reference:
+    theta = (2 - action) * pi / 8): +1 at heading = theta, 0 at +-pi/2 from it, -1 at +-pi. Equal (to 1e-15) to
+    the reference's modf/modulo form."""
     error = math.remainder(heading - theta, 2 * math.pi)  # in [-pi, pi]
     return 1.0 - 2.0 * abs(error) / math.pi
 
@@ -91,15 +90,6 @@ def yaw_reward(heading: float, action: int, action_size: int = 5) -> float:
 def distance_rate(distance: float, d0: float) -> float:
     """2 ** (d / d0): about 2 far from the goal, 1 at it (reference quirk 3). d0 is floored at 0.01 (see README)."""
     return 2.0 ** (distance / max(d0, 0.01))
-
-
-def shaped_reward(state: np.ndarray, action: int, d0: float, stage: Stage) -> float:
-    """round(5 * yaw_reward, 2) * distance_rate, plus stage 4's -5 when obstacle_min_range < 0.5."""
-    heading, distance = state_heading_distance(state, stage)
-    reward = round(yaw_reward(heading, action) * 5, 2) * distance_rate(distance, d0)
-    if stage.proximity_penalty and float(state[-2]) < PROXIMITY_RANGE:
-        reward += stage.proximity_penalty
-    return reward
 
 
 def reference_yaw_reward(heading: float, action: int) -> float:

@@ -3,12 +3,13 @@
     agent, start = make_agent(cfg)                 # fresh, or resumed from cfg.resume (weights, epsilon, episode)
     result = train(env, agent, cfg, start)         # env: env_core.Env over any backend
 
-Per episode: reset; per step: epsilon-greedy action, env.step, remember, one minibatch update, the timeout test of
-the stage (t >= 500, stage 2: t > 500), global_step += 1 except on the last step; at the end: target copy and
-epsilon decay, one CSV row, one progress line, a checkpoint every `save_every` episodes and after the last one.
+Per episode: reset; per step: epsilon-greedy action, env.step, remember, one minibatch update, until the episode
+ends (a collision, a goal when the task ends episodes there, or the task's step limit: 501 steps in the reference
+stages, 502 in stage 2), global_step += 1 except on the last step; at the end: target copy and epsilon decay, one
+CSV row, one progress line, a checkpoint every `save_every` episodes and after the last one.
 
-Files in `save_dir`: `training.csv` (columns CSV_COLUMNS), `stage_<N>_<episode>.{pt,json}` and
-`stage_<N>_latest.{pt,json}` (see checkpoint.py). Episodes are numbered from 1; a resumed run continues at the
+Files in `save_dir`: `training.csv` (columns CSV_COLUMNS), `<preset>_<episode>.{pt,json}` and
+`<preset>_latest.{pt,json}` (see checkpoint.py; `stage_N_...` for the reference stages). Episodes are numbered from 1; a resumed run continues at the
 checkpoint's episode + 1 and keeps the CSV rows before it.
 
 A save dir that already holds a training is refused unless the run resumes (`resume`) or replaces it
@@ -32,45 +33,54 @@ from pathlib import Path
 
 import numpy as np
 
-from .agent import Agent, AgentConfig, check_algorithm
+from .agent import Agent, check_algorithm
 from .checkpoint import CheckpointError, check_writable, checkpoint_paths, load_checkpoint, save_checkpoint
 from .env_core import Shutdown
 from .guard import FolderLock, GuardError, Interrupts, describe, remove_owned
-from .stages import get_stage
+from .task import Task, TaskError, load_task
 
 CSV_NAME = "training.csv"
 CSV_COLUMNS = ("episode", "score", "max_q", "epsilon", "steps", "goals", "outcome", "sim_seconds", "wall_seconds")
-EPISODE_STEP_CAP = 6000  # reference episode_step; the 500-step timeout always comes first
+
+
+def _opt(default, help_: str):
+    return field(default=default, metadata={"help": help_})
 
 
 @dataclass
 class TrainConfig:
-    stage: int
-    algorithm: str = "d3qn"
-    episodes: int = 3000  # last episode number
-    seed: int = 0
-    save_dir: str = "save_model"
-    save_every: int = 10
-    resume: str | None = None
-    stop_at_success: float | None = None  # stop when the goal rate over the last `success_window` episodes >= this
-    success_window: int = 100
-    plateau: int | None = None  # stop when, after epsilon decayed, the windowed goal rate has not beaten its best by 0.01 for this many episodes
+    """A training's settings; the defaults and help texts here are the ones train.py and the ROS nodes show."""
+    task: object = _opt("stage_1", "task preset name or .yaml path (stage_1..stage_4 are the reference stages)")
+    algorithm: str = _opt("d3qn", "dqn, d2qn, d3qn or dueling_dqn")
+    episodes: int = _opt(3000, "number of the last episode")
+    seed: int = _opt(0, "seeds the agent, the goal sampler and the lidar noise")
+    save_dir: str = _opt("save_model", "checkpoints and training.csv go here")
+    save_every: int = _opt(10, "checkpoint every N episodes (and after the last; 0: only after the last)")
+    resume: str | None = _opt(None, "checkpoint (.pt/.json/stem) to continue from: weights, epsilon, episode")
+    stop_at_success: float | None = _opt(None, "stop once goals / goal attempts over the last success_window "
+                                               "episodes >= RATE")
+    success_window: int = _opt(100, "episodes in the goal-rate window")
+    plateau: int | None = _opt(None, "stop when, after epsilon decayed, that goal rate has not improved by 0.01 "
+                                     "for N episodes")
     command: str = ""  # recorded in every checkpoint
-    overwrite: bool = False  # replace a training already in save_dir (its own files only)
-    agent: AgentConfig = field(default_factory=AgentConfig)
+    overwrite: bool = _opt(False, "replace a training already in the save dir (deletes only its own files)")
+
+    def resolved_task(self) -> Task:
+        try:
+            return load_task(self.task)
+        except TaskError as e:
+            raise CheckpointError(str(e)) from None
 
 
 class TrainingFault(RuntimeError):
     """Training stopped by a fault (write error, lost simulator); the message says what was kept."""
 
 
-_OWNED = re.compile(r"training\.csv|\.training\.csv\..*\.tmp|stage_\d+_(\d+|latest)\.(pt|json)|"
-                    r"\.stage_\d+_(\d+|latest)\.(pt|json)\..*\.tmp|\.probe-.*")
-
-
-def owns_training_file(name: str) -> bool:
-    """The names a training writes in its save dir (and `overwrite` may delete); anything else is the user's."""
-    return bool(_OWNED.fullmatch(name))
+def owns_training_file(name: str, prefix: str = r"stage_\d+") -> bool:
+    """The names a training of checkpoint prefix `prefix` (a regex) writes in its save dir (and `overwrite` may
+    delete); anything else is the user's."""
+    return bool(re.fullmatch(rf"training\.csv|\.training\.csv\..*\.tmp|{prefix}_(\d+|latest)\.(pt|json)|"
+                             rf"\.{prefix}_(\d+|latest)\.(pt|json)\..*\.tmp|\.probe-.*", name))
 
 
 def check_config(cfg: TrainConfig, first_episode: int = 1) -> None:
@@ -92,15 +102,17 @@ def check_config(cfg: TrainConfig, first_episode: int = 1) -> None:
 def open_save_dir(cfg: TrainConfig) -> tuple[Path, FolderLock]:
     """Lock the save dir and check it may be written: a training already there needs resume or overwrite."""
     save_dir = check_writable(cfg.save_dir)
+    prefix = re.escape(cfg.resolved_task().checkpoint_prefix)
+    owns = lambda name: owns_training_file(name, prefix)  # noqa: E731
     try:
         lock = FolderLock(save_dir, "save dir", cfg.command or None)
     except GuardError as e:
         raise CheckpointError(str(e)) from None
-    ours = sorted(p.name for p in save_dir.iterdir() if owns_training_file(p.name) and not p.name.startswith("."))
+    ours = sorted(p.name for p in save_dir.iterdir() if owns(p.name) and not p.name.startswith("."))
     if ours and not cfg.resume and not cfg.overwrite:
         lock.release()
         rows = _count_rows(save_dir / CSV_NAME)
-        latest = save_dir / f"stage_{cfg.stage}_latest.pt"
+        latest = checkpoint_name(save_dir, cfg.resolved_task(), "latest").with_suffix(".pt")
         hint = f"continue it with --resume {latest}, " if latest.exists() else ""
         raise CheckpointError(f"save dir {save_dir} holds a training ({describe(ours)}"
                               + (f"; training.csv has {rows} rows" if rows else "") + f"); nothing was changed: "
@@ -108,7 +120,7 @@ def open_save_dir(cfg: TrainConfig) -> tuple[Path, FolderLock]:
                               f"--save-dir")
     if cfg.overwrite:
         keep = checkpoint_paths(cfg.resume) if cfg.resume else ()
-        remove_owned(save_dir, owns_training_file, keep)
+        remove_owned(save_dir, owns, keep)
     return save_dir, lock
 
 
@@ -137,21 +149,40 @@ class TrainResult:
         return 128 + self.signum if self.signum else 0
 
 
-def checkpoint_name(save_dir, stage: int, episode) -> Path:
-    return Path(save_dir) / f"stage_{stage}_{episode}"
+def checkpoint_name(save_dir, task: Task, episode) -> Path:
+    return Path(save_dir) / f"{task.checkpoint_prefix}_{episode}"
+
+
+def task_difference(a: Task, b: Task) -> str | None:
+    """The first field (dotted) in which two resolved tasks differ, or None."""
+    def walk(x, y, prefix):
+        if isinstance(x, dict) and isinstance(y, dict):
+            for k in sorted(set(x) | set(y)):
+                d = walk(x.get(k), y.get(k), f"{prefix}{k}.")
+                if d:
+                    return d
+            return None
+        return None if x == y else f"{prefix.rstrip('.')} ({x!r} vs {y!r})"
+    da, db = a.to_dict(), b.to_dict()
+    da.pop("description", None), db.pop("description", None)
+    return walk(da, db, "")
 
 
 def make_agent(cfg: TrainConfig):
-    """(agent, first_episode): a fresh agent, or the one in cfg.resume with its weights, epsilon and global_step."""
+    """(agent, first_episode): a fresh agent, or the one in cfg.resume with its weights, epsilon and global_step.
+    A resumed training goes on with the task its checkpoint records, which must be cfg's task."""
     check_algorithm(cfg.algorithm)
-    stage = get_stage(cfg.stage)
+    task = cfg.resolved_task()
     if cfg.resume:
-        agent, meta = load_checkpoint(cfg.resume, stage=stage.number, algorithm=cfg.algorithm, seed=cfg.seed,
-                                      config=cfg.agent)
+        agent, meta = load_checkpoint(cfg.resume, task=task, algorithm=cfg.algorithm, seed=cfg.seed)
+        diff = task_difference(agent.task, task)
+        if diff:
+            raise CheckpointError(f"{cfg.resume}: the checkpoint was trained on task {agent.task.name}, which "
+                                  f"differs from task {task.name} in {diff}; resume with the same preset")
         first = int(meta["episode"]) + 1
         agent.rng = np.random.default_rng([cfg.seed, first])  # not the stream episode 1 already used
         return agent, first
-    return Agent(stage.state_size, 5, cfg.algorithm, seed=cfg.seed, config=cfg.agent), 1
+    return Agent(task, cfg.algorithm, seed=cfg.seed), 1
 
 
 def success_rate(window) -> float:
@@ -212,29 +243,25 @@ class CsvLog:
         self._f.close()
 
 
-def run_episode(env, agent: Agent, stage, on_step=None):
+def run_episode(env, agent: Agent, on_step=None):
     """One training episode; returns a dict with score, max_q, steps, goals, outcome, sim_seconds."""
     state = env.reset()
-    score, max_qs, outcome, steps = 0.0, [], "timeout", 0
-    for t in range(EPISODE_STEP_CAP):
+    score, max_qs = 0.0, []
+    while True:
         action = agent.act(state)
         max_qs.append(float(np.max(agent.q_value)))
-        next_state, reward, done = env.step(action)
-        agent.remember(state, action, reward, next_state, done)
+        next_state, reward, terminal = env.step(action)
+        agent.remember(state, action, reward, next_state, terminal)  # a timeout is not terminal (reference)
         agent.train_step()
         score += reward
         state = next_state
-        steps = t + 1
         if on_step:
             on_step(action, score, reward)
-        if done:
-            outcome = "collision"
-            break
-        if stage.is_timeout(t):
+        if env.ended:
             break
         agent.global_step += 1
-    return {"score": score, "max_q": float(np.mean(max_qs)), "steps": steps, "goals": env.goals_reached,
-            "outcome": outcome, "sim_seconds": env.stamp}
+    return {"score": score, "max_q": float(np.mean(max_qs)), "steps": env.steps, "goals": env.goals_reached,
+            "outcome": env.outcome, "sim_seconds": env.stamp}
 
 
 def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print, on_step=None, on_episode=None,
@@ -242,10 +269,12 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     """Run episodes first_episode..cfg.episodes; see the module docstring. Ctrl-C saves the last finished episode.
 
     on_step(action, score, reward) and on_episode(score, max_q) are the ROS node's `get_action` / `result`."""
-    stage = get_stage(cfg.stage)
-    if agent.state_size != stage.state_size:
-        raise CheckpointError(f"agent state size {agent.state_size} does not match stage {stage.number} "
-                              f"({stage.state_size})")
+    task = cfg.resolved_task()
+    if (agent.state_size, agent.action_size) != (task.state_size, task.action_size):
+        raise CheckpointError(f"agent state / action size {agent.state_size} / {agent.action_size} does not match "
+                              f"task {task.name} ({task.state_size} / {task.action_size})")
+    if (env.task.state_size, env.task.action_size) != (task.state_size, task.action_size):
+        raise CheckpointError(f"environment task {env.task.name} does not fit the training's task {task.name}")
     try:
         check_config(cfg, first_episode)
     except ValueError as e:
@@ -254,16 +283,16 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     signals = Interrupts() if threading.current_thread() is threading.main_thread() else None
     try:
         if signals is None:
-            return _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_episode, should_stop,
+            return _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_episode, should_stop,
                           None)
         with signals:
-            return _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_episode, should_stop,
+            return _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_episode, should_stop,
                           signals)
     finally:
         lock.release()
 
 
-def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_episode, should_stop, signals):
+def _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_episode, should_stop, signals):
     deferred = signals.deferred if signals is not None else contextlib.nullcontext
     csv_path = save_dir / CSV_NAME
     try:
@@ -284,9 +313,8 @@ def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_epi
 
     def save(episode):
         for name in (episode, "latest"):
-            path = save_checkpoint(agent, checkpoint_name(save_dir, stage.number, name), stage.number, episode,
-                                   cfg.command)
-        checkpoints.append(checkpoint_name(save_dir, stage.number, episode))
+            path = save_checkpoint(agent, checkpoint_name(save_dir, task, name), episode, cfg.command)
+        checkpoints.append(checkpoint_name(save_dir, task, episode))
         return path
 
     try:
@@ -298,7 +326,7 @@ def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_epi
                 signals.check()
             t0 = time.monotonic()
             epsilon = agent.epsilon
-            row = run_episode(env, agent, stage, step_hook)
+            row = run_episode(env, agent, step_hook)
             with deferred():  # the episode's row, counters and checkpoint are written whole or not at all
                 agent.end_episode()
                 wall = time.monotonic() - t0
@@ -323,7 +351,7 @@ def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_epi
                 log(f"goal rate {rate:.3f} over the last {len(window)} episodes >= {cfg.stop_at_success}; stopping")
                 stopped = "success"
                 break
-            if (len(window) == window.maxlen and rate >= best_rate + 0.01) or agent.epsilon > agent.config.epsilon_min:
+            if (len(window) == window.maxlen and rate >= best_rate + 0.01) or agent.epsilon > agent.config.epsilon.min:
                 best_rate, best_at = max(best_rate, rate), e  # the plateau clock starts once exploration has decayed
             if cfg.plateau and len(window) == window.maxlen and e - best_at >= cfg.plateau:
                 log(f"goal rate plateaued: best {best_rate:.3f} at episode {best_at}, no gain of 0.01 in "
@@ -338,7 +366,7 @@ def _train(env, agent, cfg, stage, save_dir, first_episode, log, on_step, on_epi
     finally:
         csv_log.close()
     if episode_done >= first_episode and (not checkpoints or checkpoints[-1] != checkpoint_name(
-            save_dir, stage.number, episode_done)):
+            save_dir, task, episode_done)):
         try:
             with deferred():
                 save(episode_done)
