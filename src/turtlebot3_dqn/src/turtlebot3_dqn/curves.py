@@ -100,6 +100,43 @@ def draw_curves(csv_paths, out_png, labels=None, window: int = 50, size=(1000, 9
     return out_png
 
 
+def draw_bands(groups: dict, out_png, window: int = 20, size=(1000, 800)) -> Path:
+    """Seed bands: for each {label: [training.csv columns of one seed, ...]} the mean over seeds of the moving
+    average (a line) and the range over seeds (a band), per panel (total reward, average max Q, goals / attempts)."""
+    app = _qt_app()
+    import pyqtgraph as pg
+    pg.setConfigOptions(antialias=True, background="w", foreground="k")
+    win = pg.GraphicsLayoutWidget()
+    win.resize(*size)
+    panels = [("score", "Total reward per episode (moving average; band: range over seeds)"),
+              ("max_q", "Average max Q-value"), ("goal_rate", "Goals / attempts")]
+    for row, (key, title) in enumerate(panels):
+        plot = win.addPlot(row=row, col=0, title=title)
+        plot.showGrid(x=True, y=True, alpha=0.2)
+        plot.getAxis("left").setWidth(70)
+        plot.setLabel("bottom", "episode")
+        if row == 0:
+            plot.addLegend()
+        for i, (label, runs) in enumerate(groups.items()):
+            colour = COLOURS[i % len(COLOURS)]
+            n = min(len(c["episode"]) for c in runs)
+            ys = np.array([(goal_rate(c, window) if key == "goal_rate" else moving_average(c[key], window))[:n]
+                           for c in runs])
+            x = runs[0]["episode"][:n]
+            lo, hi = plot.plot(x, ys.min(axis=0), pen=None), plot.plot(x, ys.max(axis=0), pen=None)
+            fill = pg.mkColor(colour)
+            fill.setAlpha(50)
+            plot.addItem(pg.FillBetweenItem(lo, hi, brush=fill))
+            plot.plot(x, ys.mean(axis=0), pen=pg.mkPen(colour, width=2), name=f"{label} ({len(runs)} seeds)")
+    app.processEvents()
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    if not win.grab().save(str(out_png), "PNG"):
+        raise OSError(f"cannot write {out_png}")
+    win.close()
+    return out_png
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m turtlebot3_dqn.curves", description=__doc__.split("\n\n")[0])
     p.add_argument("csv", nargs="+", help="training.csv file(s)")

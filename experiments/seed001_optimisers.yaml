@@ -1,0 +1,14 @@
+# Seed 001's optimiser comparison: MSE loss with Adam, RMSprop and SGD on the 13-value DQN, 400 episodes each
+# (the paper's optimiser test), three training seeds each. The paper does not say which scenario it used; this runs
+# S1 (the empty stage-1 arena), whose reward peak (~800) matches Adam's curve. Run: make experiment NAME=seed001_optimisers
+name: seed001_optimisers
+paper: "Autonomous Navigation of Robots: Optimization with DQN"
+claim: "RMSprop is the best optimiser (with MSE) for the 13-value DQN"
+claim_best: rmsprop          # the configuration the claim says is best
+paper_numbers: "episode rewards: Adam -400..800, RMSprop -400..6000, SGD -3000..2000 (Figs. 15-17); no success rate"
+episodes: 400
+seeds: [0, 1, 2]
+configs:
+  - {label: rmsprop, preset: seed001_rmsprop, algorithm: dqn}
+  - {label: adam, preset: seed001_adam, algorithm: dqn}
+  - {label: sgd, preset: seed001_sgd, algorithm: dqn}
