@@ -7,12 +7,15 @@ STAGE ?= 1
 ALGO  ?= d3qn
 SEED  ?= 0
 EPISODES ?= 3000
-SAVE_DIR ?= training/stage_$(STAGE)_$(ALGO)_s$(SEED)
+PRESET ?= stage_$(STAGE)
+SAVE_DIR ?= training/$(PRESET)_$(ALGO)_s$(SEED)
 
-.PHONY: setup build test demo bench train clean help
+NAME  ?= seed001_optimisers
+
+.PHONY: setup build test demo bench train experiment clean help
 
 help:
-	@echo "make setup | build | test | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | clean"
+	@echo "make setup | build | test | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [PRESET=... EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | experiment NAME=seed001_optimisers [EXPERIMENT_ARGS=...] | clean"
 
 setup:
 	@bash tools/setup.sh
@@ -35,7 +38,10 @@ bench: build
 	@$(RUN) $(PY) bench/run_all.py
 
 train: build
-	@$(RUN) $(PY) -m turtlebot3_dqn.train --stage $(STAGE) --algo $(ALGO) --seed $(SEED) --episodes $(EPISODES) --save-dir $(SAVE_DIR) $(TRAIN_ARGS)
+	@$(RUN) $(PY) -m turtlebot3_dqn.train --preset $(PRESET) --algo $(ALGO) --seed $(SEED) --episodes $(EPISODES) --save-dir $(SAVE_DIR) $(TRAIN_ARGS)
+
+experiment: build
+	@$(RUN) $(PY) -m turtlebot3_dqn.experiment $(NAME) $(EXPERIMENT_ARGS)
 
 clean:
 	rm -rf build devel

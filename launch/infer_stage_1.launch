@@ -5,7 +5,9 @@
   <arg name="model"/>
   <arg name="out"/>
   <arg name="goals" default="$(find turtlebot3_dqn)/../../goals.txt"/>
-  <arg name="max_steps" default="500"/>
+  <arg name="max_steps" default="0" doc="0: the task's step limit (termination.max_steps)"/>
+  <arg name="preset" default="" doc="task preset; empty: the one the model was trained on"/>
+  <arg name="lidar_beams" default="24" doc="the task's lidar.beams (11 for seed001_*, 37 for seed004*)"/>
   <arg name="reset_each_episode" default="false"/>
   <arg name="bag" default="false"/>
   <arg name="overwrite" default="false"/>
@@ -20,6 +22,7 @@
     <arg name="lockstep" value="$(eval not real_time)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="seed" value="$(arg seed)"/>
+    <arg name="lidar_beams" value="$(arg lidar_beams)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
@@ -29,7 +32,7 @@
     <param name="model" value="$(arg model)"/>
     <param name="out" value="$(arg out)"/>
     <param name="goals" value="$(arg goals)"/>
-    <param name="stage" value="1"/>
+    <param name="preset" value="$(arg preset)"/>
     <param name="max_steps" value="$(arg max_steps)"/>
     <param name="reset_each_episode" value="$(arg reset_each_episode)"/>
     <param name="bag" value="$(arg bag)"/>

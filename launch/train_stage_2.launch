@@ -3,6 +3,8 @@
        roslaunch launch/train_stage_2.launch algorithm:=d3qn seed:=0 save_dir:=$HOME/tb3/stage_2_d3qn
        real_time:=true runs the simulator at real_time_factor (Gazebo-like)
        resume:=PATH.pt continues from a checkpoint (weights, epsilon, episode). -->
+  <arg name="preset" default="stage_2" doc="task preset trained (its world must be stage_2's)"/>
+  <arg name="lidar_beams" default="24" doc="the preset's lidar.beams"/>
   <arg name="algorithm" default="d3qn"/>
   <arg name="episodes" default="3000"/>
   <arg name="seed" default="0"/>
@@ -20,11 +22,13 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="noise_seeding" value="$(arg noise_seeding)"/>
+    <arg name="lidar_beams" value="$(arg lidar_beams)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="scripted_motion" value="true"/>
   </include>
   <include file="$(find turtlebot3_dqn)/launch/turtlebot3_dqn_stage_2.launch">
+    <arg name="preset" value="$(arg preset)"/>
     <arg name="algorithm" value="$(arg algorithm)"/>
     <arg name="episodes" value="$(arg episodes)"/>
     <arg name="seed" value="$(arg seed)"/>

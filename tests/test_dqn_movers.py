@@ -1,13 +1,13 @@
 """The stage-4 waypoint machines of combination_obstacle_1/_2 (reference 1.4): lap lengths and stability."""
 import pytest
 
-from turtlebot3_dqn.movers import MOVERS, mover_for
+from turtlebot3_dqn.movers import kicks, mover_for
 
 
 @pytest.mark.parametrize("name,first_lap", [("obstacle_1", 1579), ("obstacle_2", 1454)])
 def test_laps_match_reference_and_stay_stable(name, first_lap):
     mover = mover_for(name)
-    x, y = MOVERS[name][1]
+    x, y = mover.start
     laps, last, far = [], 0, 0.0
     for t in range(1, 100_001):
         before = mover.state
@@ -29,3 +29,14 @@ def test_start_point_forces_state_zero():
     m.state = 0
     x, y = m.step(1.51, 0.81)          # reaches state 0's target (1.5, 0.8) -> state 1
     assert m.state == 1
+
+
+def test_movers_take_their_numbers_from_the_world_files():
+    assert mover_for("obstacle_1").start == (2.0, 2.0) and mover_for("obstacle_2").start == (-2.0, -2.0)
+    assert mover_for("obstacle_1").period == 0.1
+    spec = kicks("stage_3")
+    assert (spec.rate, spec.period) == (0.5, 0.115)
+    with pytest.raises(ValueError, match="no model 'obstacle_9'"):
+        mover_for("obstacle_9")
+    with pytest.raises(ValueError, match="no waypoints motion"):
+        mover_for("obstacle", "stage_3")

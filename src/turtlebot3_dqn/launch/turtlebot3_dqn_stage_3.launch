@@ -1,7 +1,8 @@
 <launch>
   <!-- Training node of stage 3 (start the simulator first: roslaunch tb3_sim_bullet turtlebot3_stage_3.launch) -->
   <arg name="stage" default="3"/>
-  <arg name="algorithm" default="dqn"/>     <!-- dqn | d2qn | d3qn -->
+  <arg name="preset" default="stage_3"/>  <!-- task preset (presets/*.yaml) -->
+  <arg name="algorithm" default="dqn"/>     <!-- dqn | d2qn | d3qn | dueling_dqn -->
   <arg name="episodes" default="3000"/>
   <arg name="seed" default="0"/>
   <arg name="save_dir" default=""/>         <!-- default: $ROS_HOME/turtlebot3_dqn/stage_3_<algorithm> -->
@@ -12,6 +13,7 @@
   <arg name="movers" default="false"/>
   <param name="stage_number" value="$(arg stage)"/>
   <node pkg="turtlebot3_dqn" type="turtlebot3_dqn_stage_3" name="turtlebot3_dqn_stage_3" output="screen" required="true">
+    <param name="preset" value="$(arg preset)"/>
     <param name="algorithm" value="$(arg algorithm)"/>
     <param name="episodes" value="$(arg episodes)"/>
     <param name="seed" value="$(arg seed)"/>

@@ -103,6 +103,21 @@ class RotateRunner:
         return (-self.rate * (pose[1] - self.cy), self.rate * (pose[0] - self.cx), 0.0, 0.0, 0.0, self.rate)
 
 
+def waypoint_step(spec: Waypoints, state: int, x: float, y: float):
+    """One move of the reference waypoint loop (combination_obstacle_1 / _2): (x, y, state, (dx, dy)) after it.
+    Used by the simulator's scripted motion and by the ROS mover nodes."""
+    tol = spec.tolerance
+    sx, sy = spec.start
+    if abs(x - sx) < tol and abs(y - sy) < tol:
+        state = 0
+    dx, dy, tx, ty = spec.steps[state]
+    x += dx
+    y += dy
+    if abs(x - tx) < tol and abs(y - ty) < tol:
+        state = (state + 1) % len(spec.steps)
+    return x, y, state, (dx, dy)
+
+
 class WaypointRunner:
     kicks = False
 
@@ -117,16 +132,7 @@ class WaypointRunner:
     def step(self, ticks, pose, reach):
         if ticks % self.period_ticks:
             return None, 0.0
-        tol = self.spec.tolerance
-        x, y = pose[0], pose[1]
-        sx, sy = self.spec.start
-        if abs(x - sx) < tol and abs(y - sy) < tol:
-            self.state = 0
-        dx, dy, tx, ty = self.spec.steps[self.state]
-        x += dx
-        y += dy
-        if abs(x - tx) < tol and abs(y - ty) < tol:
-            self.state = (self.state + 1) % len(self.spec.steps)
+        x, y, self.state, (dx, dy) = waypoint_step(self.spec, self.state, pose[0], pose[1])
         return (x, y) + tuple(pose[2:]), math.hypot(dx, dy)
 
     def twist(self, pose):

@@ -2,10 +2,12 @@
 
 The stage differences live in the task presets (presets/stage_4.yaml); this is `environment.Env` on stage_4."""
 from .environment import Env as _Env
+from .task import load_task
 
 
 class Env(_Env):
-    def __init__(self, action_size=5, **kw):
-        if action_size != 5:
-            raise ValueError(f"the reference action set has 5 actions, got {action_size}")
-        super().__init__(task="stage_4", **kw)
+    def __init__(self, action_size=None, **kw):
+        task = load_task("stage_4")
+        if action_size is not None and action_size != task.action_size:
+            raise ValueError(f"task {task.name} has {task.action_size} actions, got action_size={action_size}")
+        super().__init__(task=task, **kw)

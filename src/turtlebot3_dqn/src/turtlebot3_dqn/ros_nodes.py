@@ -24,7 +24,7 @@ import rospy
 from gazebo_msgs.msg import ModelState, ModelStates
 from std_msgs.msg import Float32MultiArray
 
-from .movers import KICK_PERIOD, ROTATION_RATE, TICK_SECONDS, mover_for
+from .movers import kicks, mover_for
 
 
 def _training_command(stage: int, params: dict) -> str:
@@ -145,9 +145,9 @@ class _LatestStates:
         return self._entry(name, "twist")
 
 
-def _run_ticks(node_name: str, tick) -> int:
+def _run_ticks(node_name: str, tick, period: float) -> int:
     rospy.init_node(node_name)
-    rate = rospy.Rate(1.0 / TICK_SECONDS)  # ROS time: sim time under use_sim_time
+    rate = rospy.Rate(1.0 / period)  # ROS time: sim time under use_sim_time
     states = _LatestStates()
     pub = rospy.Publisher("gazebo/set_model_state", ModelState, queue_size=1)
     while not rospy.is_shutdown():
@@ -162,10 +162,11 @@ def _run_ticks(node_name: str, tick) -> int:
 
 
 def moving_obstacle() -> int:
-    """Stage 3: every KICK_PERIOD s of ROS time set the group `obstacle` spinning at 0.5 rad/s, at the pose of the
+    """Stage 3: every kick period (0.115 s) of ROS time set the group `obstacle` spinning at 0.5 rad/s, at the pose of the
     model_states message just received (so the pose is not older than the message), as the reference node does;
     ground friction stops the group in between (in the simulator as in Gazebo)."""
     rospy.init_node("moving_obstacle")
+    spec = kicks(str(rospy.get_param("~world", "stage_3")))  # the world file's kick rate and period
     pub = rospy.Publisher("gazebo/set_model_state", ModelState, queue_size=1)
     next_kick = [None]
 
@@ -174,13 +175,13 @@ def moving_obstacle() -> int:
             return
         now = rospy.get_time()
         due = next_kick[0]
-        if due is not None and due - KICK_PERIOD <= now < due:
+        if due is not None and due - spec.period <= now < due:
             return  # not yet (a `now` before the last kick: time went back at a reset; kick at once)
-        # on schedule: n * KICK_PERIOD, whatever the spacing of the model_states messages; after a jump: from now
-        on_time = due is not None and due <= now < due + KICK_PERIOD
-        next_kick[0] = (due if on_time else now) + KICK_PERIOD
+        # on schedule: n * spec.period, whatever the spacing of the model_states messages; after a jump: from now
+        on_time = due is not None and due <= now < due + spec.period
+        next_kick[0] = (due if on_time else now) + spec.period
         msg = ModelState(model_name="obstacle", pose=states.pose[states.name.index("obstacle")])
-        msg.twist.angular.z = ROTATION_RATE
+        msg.twist.angular.z = spec.rate
         pub.publish(msg)
 
     rospy.Subscriber("gazebo/model_states", ModelStates, on_states, queue_size=1)
@@ -189,7 +190,7 @@ def moving_obstacle() -> int:
 
 
 def combination_obstacle(model_name: str) -> int:
-    """Stage 4: the waypoint loop of `obstacle_1` or `obstacle_2` (movers.MOVERS)."""
+    """Stage 4: the waypoint loop of `obstacle_1` or `obstacle_2` (from the stage-4 world file)."""
     mover = mover_for(model_name)
 
     def tick(states, pub):
@@ -200,7 +201,7 @@ def combination_obstacle(model_name: str) -> int:
         msg = ModelState(model_name=model_name, pose=pose)
         msg.pose.position.x, msg.pose.position.y = x, y
         pub.publish(msg)
-    return _run_ticks("combination_" + model_name, tick)
+    return _run_ticks("combination_" + model_name, tick, mover.period)
 
 
 def run(fn, *args) -> None:
