@@ -1,12 +1,13 @@
-# Seed 001's optimiser comparison: MSE loss with Adam, RMSprop and SGD on the 13-value DQN, 400 episodes each
-# (the paper's optimiser test), three training seeds each. The paper does not say which scenario it used; this runs
-# S1 (the empty stage-1 arena), whose reward peak (~800) matches Adam's curve. Run: make experiment NAME=seed001_optimisers
+# Seed 001's optimiser comparison: MSE loss with Adam, RMSprop and SGD on the 13-value DQN, three training seeds
+# each. The paper does not say which scenario it used; this runs S1 (the empty stage-1 arena), whose reward peak
+# (~800) matches Adam's curve, for the paper's S1 length of 200 episodes (its optimiser test ran 400; 9 trials of
+# 400 episodes take ~4 h on 2 cores). Run: make experiment NAME=seed001_optimisers
 name: seed001_optimisers
 paper: "Autonomous Navigation of Robots: Optimization with DQN"
 claim: "RMSprop is the best optimiser (with MSE) for the 13-value DQN"
 claim_best: rmsprop          # the configuration the claim says is best
 paper_numbers: "episode rewards: Adam -400..800, RMSprop -400..6000, SGD -3000..2000 (Figs. 15-17); no success rate"
-episodes: 400
+episodes: 200
 seeds: [0, 1, 2]
 configs:
   - {label: rmsprop, preset: seed001_rmsprop, algorithm: dqn}

@@ -198,13 +198,19 @@ class Agent:
         self.online = build_network(algorithm, self.state_size, self.action_size, self.task.network)
         self.target = copy.deepcopy(self.online)
         self.target.eval()
-        self.optimizer = make_optimizer(self.online.parameters(), c.optimizer)
+        self._optimizer = None  # made at the first update: inference never needs one (torch's import of it is slow)
         self.memory = ReplayBuffer(self.state_size, c.memory_size)
         self.epsilon = c.epsilon.start
         self.global_step = 0
         self.episodes_done = 0
         self.q_value = np.zeros(self.action_size)  # Q row of the last act() call
         self.last_loss = None
+    @property
+    def optimizer(self) -> torch.optim.Optimizer:
+        if self._optimizer is None:
+            self._optimizer = make_optimizer(self.online.parameters(), self.config.optimizer)
+        return self._optimizer
+
     # ---- acting
     @torch.no_grad()
     def q_values(self, state) -> np.ndarray:

@@ -1,0 +1,113 @@
+"""Each seed preset end to end: train in process -> tb3_drl.py over ROS (a real master, the real simulator in
+lockstep with the preset's world and beam count) -> the evaluation report; and the experiment pipeline."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from rosharness import WORKSPACE, RosMaster, start_node, stop_process, wait_for_service
+
+from turtlebot3_dqn.task import load_task
+
+PRESETS = [("seed001_adam", "dqn"), ("seed002_env2", "d2qn"), ("seed004", "dueling_dqn")]
+GOALS = {"goals.txt": ["0.5 0.5", "-0.9 0.3"], "goals_stage_4.txt": ["0.6 0.0", "1.9 -0.5"]}
+
+
+@pytest.fixture
+def master():
+    m = RosMaster().start()
+    yield m
+    m.stop()
+
+
+def train(preset, algo, save_dir, episodes=2):
+    cmd = [sys.executable, "-m", "turtlebot3_dqn.train", "--preset", preset, "--algo", algo, "--episodes",
+           str(episodes), "--save-dir", str(save_dir), "--quiet"]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=WORKSPACE)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    return save_dir / f"{preset}_{episodes}.pt"
+
+
+@pytest.mark.parametrize("preset,algo", PRESETS)
+def test_seed_preset_trains_runs_through_tb3_drl_and_reports(master, tmp_path, preset, algo):
+    task = load_task(preset)
+    model = train(preset, algo, tmp_path / "train")
+    meta = json.loads(model.with_suffix(".json").read_text())
+    assert meta["preset"] == preset and meta["task"]["lidar"]["beams"] == task.lidar.beams
+    assert (meta["state_size"], meta["action_size"]) == (task.state_size, task.action_size)
+
+    sim = start_node(["rosrun", "tb3_sim_bullet", "gazebo_sim", f"_world:={task.world}", "_lockstep:=true",
+                      "_seed:=0", "_real_time_factor:=1.0", f"_lidar_beams:={task.lidar.beams}",
+                      "_scripted_motion:=true", "_gui:=false", "__name:=gazebo"], master, log_name=f"sim_{preset}")
+    try:
+        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        goals = tmp_path / "goals.txt"
+        goals.write_text("\n".join(GOALS[task.goals.test_file]) + "\n")
+        out = tmp_path / "run"
+        res = subprocess.run(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={model}", f"_out:={out}",
+                              f"_goals:={goals}", "_max_steps:=40"], env=master.env, capture_output=True, text=True,
+                             timeout=300)
+        assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    finally:
+        stop_process(sim)
+    run = json.loads((out / "run.json").read_text())
+    assert run["settings"]["preset"] == preset and run["task"]["name"] == preset
+    assert run["settings"]["max_steps"] == 40 and run["settings"]["lidar_beams"] == task.lidar.beams
+    rows = [l.split() for l in (out / "episodes.txt").read_text().splitlines() if not l.startswith("#")]
+    assert [r[0] for r in rows] == ["0", "1"] and all(r[5] in ("goal", "collision", "timeout") for r in rows)
+    steps = [l for l in (out / "0.txt").read_text().splitlines() if not l.startswith("#")]
+    assert 1 <= len(steps) <= 41  # the start pose plus at most 40 steps
+
+    report = tmp_path / "report"
+    res = subprocess.run([sys.executable, "-m", "tb3_eval_gui", "--report", str(report), str(out)],
+                         capture_output=True, text=True, timeout=300, env={**master.env, "QT_QPA_PLATFORM": "offscreen"})
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    assert "success" in (report / "summary.md").read_text()
+
+
+def test_tb3_drl_refuses_a_simulator_with_another_beam_count(master, tmp_path):
+    model = train("seed001_rmsprop", "dqn", tmp_path / "train", episodes=1)
+    sim = start_node(["rosrun", "tb3_sim_bullet", "gazebo_sim", "_world:=stage_1", "_lockstep:=true", "_seed:=0",
+                      "_real_time_factor:=1.0", "_lidar_beams:=24", "_scripted_motion:=true", "_gui:=false",
+                      "__name:=gazebo"], master, log_name="sim_beams")
+    try:
+        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        res = subprocess.run(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={model}",
+                              f"_out:={tmp_path / 'run'}"], env=master.env, capture_output=True, text=True, timeout=300)
+    finally:
+        stop_process(sim)
+    assert res.returncode == 2
+    assert "lidar has 24 beams but task seed001_rmsprop states hold 11" in res.stderr
+    assert "lidar_beams:=11" in res.stderr
+    assert not (tmp_path / "run" / "episodes.txt").exists() or \
+        not [l for l in (tmp_path / "run" / "episodes.txt").read_text().splitlines() if not l.startswith("#")]
+
+
+def test_experiment_pipeline_reports_resumes_and_survives_a_failing_trial(tmp_path):
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text("name: tiny\npaper: none\nclaim: a pipeline check\nclaim_best: a\npaper_numbers: none\n"
+                    "episodes: 2\nseeds: [0]\ntest_goals: 2\nconfigs:\n"
+                    "  - {label: a, preset: seed001_rmsprop, algorithm: dqn}\n"
+                    "  - {label: b, preset: seed004, algorithm: dueling_dqn}\n"
+                    "  - {label: broken, preset: stage_1, algorithm: dqn}\n")
+    work = tmp_path / "work"
+    # a file where the broken trial's save dir must go: its training fails, the others go on
+    (work / "broken_s0").mkdir(parents=True)
+    (work / "broken_s0" / "train").write_text("not a directory")
+    cmd = [sys.executable, "-m", "turtlebot3_dqn.experiment", str(spec), "--work", str(work), "--jobs", "2"]
+    env = {"QT_QPA_PLATFORM": "offscreen"}
+    import os
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=WORKSPACE, env={**os.environ, **env})
+    assert res.returncode == 1, res.stdout + res.stderr  # one trial failed
+    assert "broken_s0: train failed" in res.stdout
+    report = (work / "report" / "report.md").read_text()
+    assert "| a | seed001_rmsprop | dqn | 1 |" in report and "| b | seed004 | dueling_dqn | 1 |" in report
+    assert "## Trials that failed" in report and "broken_s0" in report
+    assert (work / "report" / "curves.png").stat().st_size > 1000
+    assert (work / "a_s0" / "eval" / "episodes.txt").is_file()
+    before = (work / "a_s0" / "train" / "training.csv").read_bytes()
+    # a restart skips the finished trials
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=WORKSPACE, env={**os.environ, **env})
+    assert "a_s0: finished earlier, skipped" in res.stdout and "b_s0: finished earlier, skipped" in res.stdout
+    assert (work / "a_s0" / "train" / "training.csv").read_bytes() == before
