@@ -30,16 +30,13 @@ import torch  # noqa: E402
 torch.set_num_threads(1)
 
 from turtlebot3_dqn.agent import Agent, reference_targets, training_batch  # noqa: E402
-from turtlebot3_dqn.stages import get_stage  # noqa: E402
 
 
 def training_throughput(env, agent, steps: int) -> dict:
     """Env steps per wall second of the training loop body (act, step, remember, train_step)."""
-    stage = env.stage
     state = env.reset()
     t_env = t_total = 0.0
     counted = episodes = 0
-    t = 0
     while counted < steps:
         t0 = time.perf_counter()
         action = agent.act(state)
@@ -54,13 +51,10 @@ def training_throughput(env, agent, steps: int) -> dict:
             t_env += t2 - t1
             t_total += t3 - t0
         state = next_state
-        timeout = stage.is_timeout(t)
-        t += 1
-        if done or timeout:
+        if env.ended:  # a collision, or the task's step limit (a goal respawns and the episode goes on)
             agent.end_episode()
             state = env.reset()
             episodes += 1
-            t = 0
         else:
             agent.global_step += 1
     return {"steps": counted, "steps_per_s": counted / t_total, "env_only_steps_per_s": counted / t_env,
@@ -69,8 +63,8 @@ def training_throughput(env, agent, steps: int) -> dict:
 
 def bench_inprocess(stage: int, steps: int) -> dict:
     from turtlebot3_dqn.inprocess import make_env
-    env = make_env(stage, seed=0)
-    agent = Agent(get_stage(stage).state_size, algorithm="d3qn", seed=0)
+    env = make_env(f"stage_{stage}", seed=0)
+    agent = Agent(f"stage_{stage}", algorithm="d3qn", seed=0)
     try:
         return training_throughput(env, agent, steps)
     finally:
@@ -92,8 +86,8 @@ def bench_ros(stage: int, steps: int) -> dict:
         import rospy
         from turtlebot3_dqn.environment import Env
         rospy.init_node("bench_dqn", disable_signals=True)
-        env = Env(stage=stage, seed=0, scan_timeout=30)
-        agent = Agent(get_stage(stage).state_size, algorithm="d3qn", seed=0)
+        env = Env(task=f"stage_{stage}", seed=0, scan_timeout=30)
+        agent = Agent(f"stage_{stage}", algorithm="d3qn", seed=0)
         result = training_throughput(env, agent, steps)
         rospy.signal_shutdown("bench done")
         return result
@@ -108,8 +102,8 @@ def bench_ros(stage: int, steps: int) -> dict:
 
 def bench_update_ratio(algorithm: str, repeats: int) -> dict:
     """Per update, seconds: batched targets / reference loop targets, and whole updates (targets + one fit)."""
-    size = 28
-    agent = Agent(size, algorithm=algorithm, seed=0)
+    agent = Agent("stage_2", algorithm=algorithm, seed=0)
+    size = agent.state_size  # 28
     rng = np.random.default_rng(0)
     for _ in range(5000):
         agent.remember(rng.uniform(0, 3.5, size), int(rng.integers(5)), float(rng.normal(0, 20)),

@@ -69,9 +69,9 @@ def soak_training(n_episodes: int, every: int) -> dict:
     from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
     samples = []
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = TrainConfig(stage=1, algorithm="d3qn", episodes=n_episodes, seed=0, save_dir=tmp, save_every=0)
+        cfg = TrainConfig(task="stage_1", algorithm="d3qn", episodes=n_episodes, seed=0, save_dir=tmp, save_every=0)
         agent, first = make_agent(cfg)
-        env = make_env(1, seed=0)
+        env = make_env("stage_1", seed=0)
 
         def on_episode(_score, _q):
             e = len(samples_seen) + 1

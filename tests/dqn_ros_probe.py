@@ -23,7 +23,7 @@ def episode(args):
     import rospy
     from turtlebot3_dqn.environment import Env
     rospy.init_node("dqn_ros_probe", disable_signals=True)
-    env = Env(stage=args.stage, seed=args.seed, scan_timeout=args.scan_timeout)
+    env = Env(task=f"stage_{args.stage}", seed=args.seed, scan_timeout=args.scan_timeout)
     out = {}
     try:
         record_run(env, [int(x) for x in args.actions.split(",") if x], out)
@@ -45,7 +45,7 @@ def record_run(env, actions, out=None):
         out["rewards"].append(r)
         out["dones"].append(bool(d))
         out["events"].append(env.last_event)
-        out["goals"].append(list(env.getGoal()))
+        out["goals"].append([env.goal_x, env.goal_y])
         out["stamps"].append(env.stamp)
         if d:
             out["states"].append(env.reset().tolist())

@@ -174,8 +174,10 @@ def case_resume_that_does_not_reproduce(tmp_path):
 
 @pytest.mark.parametrize("args,message", [
     (["--stage", "7"], "stage 7 does not exist"),
-    (["--max-steps", "0"], "max_steps 0 must be >= 1"),
-    (["--max-steps", "-3"], "max_steps -3 must be >= 1"),
+    (["--max-steps", "-3"], "max_steps -3 must be >= 1"),   # 0 is the task's step limit (run_records tests it)
+    (["--preset", "stage_2", "--stage", "2"], "give preset ('stage_2') or stage (2), not both"),
+    (["--preset", "nope"], "no task preset 'nope'"),
+    (["--preset", "stage_3"], "does not fit task stage_3"),
     (["--max-steps", "abc"], "--max-steps: invalid int value: 'abc'"),
     (["--seed", "abc"], "--seed: invalid int value: 'abc'"),
 ])
@@ -209,11 +211,11 @@ def case_sidecar_stage_contradicts_state_size(tmp_path):
     model = tmp_path / "m.pt"
     shutil.copy(MODEL_1, model)
     meta = json.loads(MODEL_1.with_suffix(".json").read_text())
-    meta["stage"] = 3  # stage-3 states have 28 values, these weights take 26
+    meta["stage"] = 3  # a /1 file: stage 3's preset, whose states have 28 values; these weights take 26
     model.with_suffix(".json").write_text(json.dumps(meta))
     res = evaluate("--model", model, "--out", tmp_path / "X", "--goals", goals_file(tmp_path / "g.txt", 1))
     assert res.returncode == 2
-    one_line_error(res, "stage 3 contradicts state_size 26")
+    one_line_error(res, "task stage_3 contradicts state_size 26")
     assert not (tmp_path / "X").exists()
 
 
@@ -298,7 +300,10 @@ def trained(tmp_path_factory):
     ([], 2, "holds a training"),
     (["--episodes", "0"], 2, "--episodes 0: nothing to train"),
     (["--save-every", "-1"], 2, "--save-every -1 must be >= 0"),
-    (["--lidar-beams", "10"], 2, "--lidar-beams 10"),
+    (["--set", "lidar.beams=0"], 2, "presets/stage_1.yaml: lidar.beams: must be an integer 1..1440, got 0"),
+    (["--set", "learning.optimiser.lr=0.1"], 2, "learning.optimiser: unknown field"),
+    (["--resume", "{d}/stage_1_latest.pt", "--set", "learning.discount=0.9"], 2,
+     "differs from task stage_1 in learning.discount (0.99 vs 0.9)"),
     (["--resume", "{d}/stage_1_latest.pt", "--episodes", "2"], 2, "the checkpoint is at episode 3"),
 ])
 def test_training_save_dir_refusals(trained, tmp_path, args, code, message):
@@ -435,7 +440,7 @@ def test_ros_bad_params_do_not_poison_the_master(ros, tmp_path):
     goals = goals_file(tmp_path / "g.txt", 2)
     for param, message in (("_max_steps:=abc", "_max_steps:= 'abc' is not an integer"),
                            ("_stage:=7", "stage 7 does not exist"), ("_timeout:=0", "timeout 0.0 must be > 0"),
-                           ("_max_steps:=0", "max_steps 0 must be >= 1"), ("_bag:=" + str(tmp_path / "no" / "b.bag"),
+                           ("_max_steps:=-1", "max_steps -1 must be >= 1"), ("_bag:=" + str(tmp_path / "no" / "b.bag"),
                                                                             "directory " + str(tmp_path / "no"))):
         res = drl(ros, tmp_path / "X", goals, param, "_label:=first")
         assert res.returncode == 2, res.stdout + res.stderr

@@ -6,8 +6,9 @@ import pytest
 import torch
 from torch import nn
 
-from turtlebot3_dqn.agent import (Agent, AgentConfig, QNetwork, build_network, check_algorithm, reference_targets,
+from turtlebot3_dqn.agent import (ALGORITHMS, Agent, QNetwork, build_network, check_algorithm, reference_targets,
                                   training_batch)
+from turtlebot3_dqn.task import Network, load_task
 
 torch.set_num_threads(1)
 
@@ -46,21 +47,97 @@ def test_unknown_algorithm():
     with pytest.raises(ValueError, match="unknown algorithm 'ddpg'"):
         check_algorithm("ddpg")
     with pytest.raises(ValueError):
-        Agent(26, algorithm="ddpg")
+        Agent("stage_1", algorithm="ddpg")
+    assert set(ALGORITHMS) == {"dqn", "d2qn", "d3qn", "dueling_dqn"}
+
+
+@pytest.mark.parametrize("stage,size", [(1, 26), (2, 28), (3, 28), (4, 28)])
+def test_agent_sizes_come_from_the_task(stage, size):
+    agent = Agent(f"stage_{stage}", algorithm="dqn")
+    assert (agent.state_size, agent.action_size) == (size, 5) and agent.task.stage == stage
+    assert agent.online.trunk[0].in_features == size and agent.memory.states.shape[1] == size
 
 
 def test_optimizer_and_hyperparameters():
-    agent = Agent(26, algorithm="dqn")
+    agent = Agent("stage_1", algorithm="dqn")
     group = agent.optimizer.param_groups[0]
     assert isinstance(agent.optimizer, torch.optim.RMSprop)
     assert (group["lr"], group["alpha"], group["eps"]) == (0.00025, 0.9, 1e-6)
     c = agent.config
-    assert (c.discount, c.batch_size, c.train_start, c.memory_size, c.target_update) == (0.99, 64, 64, 1_000_000, 2000)
-    assert (agent.epsilon, c.epsilon_decay, c.epsilon_min) == (1.0, 0.99, 0.05)
+    assert (c.discount, c.batch_size, c.train_start, c.memory_size, c.target.online_until_step) == (
+        0.99, 64, 64, 1_000_000, 2000)
+    assert c.target.copy_every_episodes == 1 and c.extra_terminal_rows is False
+    assert (agent.epsilon, c.epsilon.decay, c.epsilon.min) == (1.0, 0.99, 0.05)
+
+
+@pytest.mark.parametrize("name,cls,key,value", [("adam", torch.optim.Adam, "betas", (0.9, 0.999)),
+                                                ("sgd", torch.optim.SGD, "momentum", 0.0)])
+def test_optimizer_from_the_task(name, cls, key, value):
+    agent = Agent(load_task("stage_1", overrides={"learning.optimizer.name": name, "learning.optimizer.lr": 0.001}))
+    group = agent.optimizer.param_groups[0]
+    assert isinstance(agent.optimizer, cls) and group["lr"] == 0.001 and group[key] == value
+
+
+def test_learning_settings_from_overrides():
+    agent = Agent(load_task("stage_1", overrides={"learning.epsilon.start": 0.5, "learning.epsilon.min": 0.2,
+                                                  "learning.epsilon.decay": 0.5, "learning.memory_size": 100}))
+    assert agent.epsilon == 0.5 and agent.memory.states.shape[0] == 100
+    agent.decay_epsilon()
+    assert agent.epsilon == 0.25
+    agent.decay_epsilon()
+    assert agent.epsilon == 0.125   # decays while above min, then stays
+    agent.decay_epsilon()
+    assert agent.epsilon == 0.125
+
+
+def test_network_from_the_task():
+    net = QNetwork(26, 5, Network(hidden=(32, 16, 8), activation="elu", dropout=0.0))
+    linears = [m for m in net.modules() if isinstance(m, nn.Linear)]
+    assert [(m.in_features, m.out_features) for m in linears] == [(26, 32), (32, 16), (16, 8), (8, 5)]
+    assert any(isinstance(m, nn.ELU) for m in net.modules())
+    assert not any(isinstance(m, nn.Dropout) for m in net.modules())
+    task = load_task("stage_1", overrides={"network.dueling.value": [16], "network.dueling.advantage": [16],
+                                           "network.dueling.aggregation": "sum"})
+    d = Agent(task, algorithm="dueling_dqn").online
+    assert d.dueling and d.aggregation == "sum"
+    value_layers = [(m.in_features, m.out_features) for m in d.value.modules() if isinstance(m, nn.Linear)]
+    assert value_layers == [(64, 16), (16, 1)]
+    d.eval()
+    x = torch.randn(3, 26)
+    h = d.trunk(x)
+    assert torch.allclose(d(x), d.value(h) + d.advantage(h), atol=1e-6)   # seed 004 Eq. 5: V + A
+
+
+def test_target_copy_every_n_episodes():
+    agent = Agent(load_task("stage_1", overrides={"learning.target.copy_every_episodes": 2}), algorithm="dqn", seed=0)
+    for _ in range(64):
+        agent.remember(np.ones(26), 1, 5.0, np.ones(26), False)
+    agent.train_step()
+    same = lambda: all(torch.equal(a, b) for a, b in zip(agent.online.state_dict().values(),  # noqa: E731
+                                                         agent.target.state_dict().values()))
+    agent.end_episode()
+    assert not same()
+    agent.end_episode()
+    assert same()
+
+
+def test_online_network_values_next_states_until_the_task_step(monkeypatch):
+    import turtlebot3_dqn.agent as agent_mod
+    agent = Agent(load_task("stage_1", overrides={"learning.target.online_until_step": 10}), algorithm="dqn", seed=0)
+    used = []
+    orig = agent_mod.training_batch
+    monkeypatch.setattr(agent_mod, "training_batch", lambda online, evaluator, *a, **k: (
+        used.append(evaluator is online), orig(online, evaluator, *a, **k))[1])
+    for _ in range(64):
+        agent.remember(np.ones(26), 1, 5.0, np.ones(26), False)
+    for step in (10, 11):   # the online net while global_step <= online_until_step, then the target net
+        agent.global_step = step
+        agent.train_step()
+    assert used == [True, False]
 
 
 def test_epsilon_schedule():
-    agent = Agent(26)
+    agent = Agent("stage_1")
     for _ in range(299):
         agent.decay_epsilon()
     assert agent.epsilon == pytest.approx(0.99 ** 299) and agent.epsilon < 0.05
@@ -70,7 +147,7 @@ def test_epsilon_schedule():
 
 
 def test_greedy_action_is_deterministic_and_dropout_free():
-    agent = Agent(28, algorithm="d3qn", seed=1)
+    agent = Agent("stage_2", algorithm="d3qn", seed=1)
     agent.epsilon = 1.0
     s = np.random.default_rng(0).normal(size=28)
     q = agent.q_values(s)
@@ -81,7 +158,7 @@ def test_greedy_action_is_deterministic_and_dropout_free():
 
 
 def test_epsilon_greedy_explores_and_exploits():
-    agent = Agent(26, seed=0)
+    agent = Agent("stage_1", seed=0)
     s = np.zeros(26)
     agent.epsilon = 0.0
     assert {agent.act(s) for _ in range(50)} == {int(np.argmax(agent.q_values(s)))}
@@ -188,7 +265,7 @@ def test_d3qn_targets_by_hand():
 
 
 def test_train_step_fits_targets_and_target_switch():
-    agent = Agent(26, algorithm="d2qn", seed=0)
+    agent = Agent("stage_1", algorithm="d2qn", seed=0)
     rng = np.random.default_rng(0)
     s = rng.uniform(0, 3, 26)
     for _ in range(64):
@@ -198,13 +275,13 @@ def test_train_step_fits_targets_and_target_switch():
     assert losses[-1] < losses[0]
     assert abs(agent.q_values(s)[2] - 1.0) < abs(q0 - 1.0) / 2
     # before 64 transitions there is no update
-    fresh = Agent(26, seed=0)
+    fresh = Agent("stage_1", seed=0)
     fresh.remember(s, 0, 0.0, s, False)
     assert fresh.train_step() is None
 
 
 def test_target_network_copied_at_episode_end():
-    agent = Agent(26, algorithm="dqn", seed=0)
+    agent = Agent("stage_1", algorithm="dqn", seed=0)
     for _ in range(64):
         agent.remember(np.ones(26), 1, 5.0, np.ones(26), False)
     agent.train_step()
@@ -216,7 +293,7 @@ def test_target_network_copied_at_episode_end():
 
 
 def test_extra_terminal_rows_makes_two_steps_when_more_than_64_rows():
-    agent = Agent(26, seed=0, config=AgentConfig(extra_terminal_rows=True))
+    agent = Agent(load_task("stage_1", overrides={"learning.extra_terminal_rows": True}), seed=0)
     steps = []
     orig = agent.optimizer.step
     agent.optimizer.step = lambda *a, **k: (steps.append(1), orig(*a, **k))
@@ -224,3 +301,11 @@ def test_extra_terminal_rows_makes_two_steps_when_more_than_64_rows():
         agent.remember(np.full(26, i / 64), 0, -1.0, np.zeros(26), True)
     agent.train_step()
     assert len(steps) == 2   # 128 rows -> 64 + 64
+    plain = Agent("stage_1", seed=0)
+    steps.clear()
+    orig = plain.optimizer.step
+    plain.optimizer.step = lambda *a, **k: (steps.append(1), orig(*a, **k))
+    for i in range(64):
+        plain.remember(np.full(26, i / 64), 0, -1.0, np.zeros(26), True)
+    plain.train_step()
+    assert len(steps) == 1   # off by default: 64 rows, one step

@@ -56,6 +56,28 @@ def test_make_sampler_by_stage():
     assert isinstance(goals.make_sampler(4), goals.ListGoals)
 
 
+def test_make_sampler_by_task():
+    from turtlebot3_dqn.task import load_task
+    assert isinstance(goals.make_sampler("stage_2"), goals.GridGoals)
+    assert isinstance(goals.make_sampler(load_task("stage_4")), goals.ListGoals)
+    listed = goals.make_sampler(load_task("stage_1", overrides={"goals.sampler": "list"}), seed=1)
+    assert isinstance(listed, goals.ListGoals)
+    # the same seed gives the same sequence whether the sampler is named by stage number or by task
+    a, b = goals.make_sampler(3, seed=5), goals.make_sampler("stage_3", seed=5)
+    a.initial(), b.initial()
+    assert [a.next() for _ in range(20)] == [b.next() for _ in range(20)]
+
+
+def test_first_goal_is_the_task_field():
+    from turtlebot3_dqn.task import load_task
+    s = goals.make_sampler(load_task("stage_1", overrides={"goals.first": [-1.0, 1.0]}), seed=0)
+    assert s.initial() == (-1.0, 1.0)
+    g = s.next()   # the >= 1 m shift is measured from the first goal
+    assert abs(g[0] + 1.0) >= 1 or abs(g[1] - 1.0) >= 1
+    assert goals.GridGoals(0, first=(0.2, -0.3)).initial() == (0.2, -0.3)
+    assert goals.ListGoals(0, first=(1.9, -0.5)).initial() == (1.9, -0.5)
+
+
 def test_load_goals(tmp_path):
     f = tmp_path / "goals.txt"
     f.write_text("# x y\n0.5 -1.2\n\n  1.0\t0.3   # comment\n-0.7 0\n")

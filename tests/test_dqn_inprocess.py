@@ -11,15 +11,25 @@ import torch
 from turtlebot3_dqn import train as train_cli
 from turtlebot3_dqn.agent import Agent
 from turtlebot3_dqn.inprocess import make_env
-from turtlebot3_dqn.stages import get_stage
+from turtlebot3_dqn.task import load_task
 from turtlebot3_dqn.train_loop import CSV_COLUMNS, run_episode
+
+
+def spawn_pose(stage):
+    from tb3_sim_bullet.world import load_world
+    r = load_world(load_task(f"stage_{stage}").world).robot
+    return r.x, r.y, r.yaw
+
+
+def goal_of(env):
+    return env.goal_x, env.goal_y
 
 torch.set_num_threads(1)
 
 
 @pytest.fixture
 def env1():
-    env = make_env(1, seed=0)
+    env = make_env("stage_1", seed=0)
     yield env
     env.backend.close()
 
@@ -27,7 +37,7 @@ def env1():
 def test_reset_state(env1):
     s = env1.reset()
     assert s.shape == (26,)
-    assert env1.getGoal() == (0.6, 0.0) and env1.goal_distance == 0.6
+    assert goal_of(env1) == (0.6, 0.0) and env1.goal_distance == 0.6
     assert env1.position == (0.0, 0.0) and env1.stamp == 0.0
     assert s[-2:].tolist() == [0.0, 0.6]
     # arena walls 1.85 from the centre, lidar 3.2 cm behind: forward beam ~1.88, noise 0.01
@@ -58,15 +68,18 @@ def test_goal_respawns_and_episode_continues_then_collision_ends_it(env1):
     assert [e[1] for e in events] == ["goal", "collision"]
     t_goal, _, r_goal, done_goal = events[0]
     assert r_goal == 200.0 and not done_goal
-    assert env1.getGoal() != (0.6, 0.0)
+    assert goal_of(env1) != (0.6, 0.0)
     assert env1.goals_reached == 1
+    assert env1.backend.sim.has_model("goal")
     t_col, _, r_col, done_col = events[1]
     assert r_col == -200.0 and done_col and t_col > t_goal
+    assert env1.ended and env1.outcome == "collision" and env1.steps == t_col + 1
     assert 1.6 < env1.position[0] < 1.85   # the robot's front is at the wall (inner face 1.85)
     # reset: robot back at the spawn, the goal stays where it was respawned
-    goal = env1.getGoal()
+    goal = goal_of(env1)
     s = env1.reset()
-    assert env1.position == (0.0, 0.0) and env1.getGoal() == goal and env1.stamp == 0.0
+    assert env1.position == (0.0, 0.0) and goal_of(env1) == goal and env1.stamp == 0.0
+    assert not env1.ended and env1.steps == 0 and env1.goals_reached == 0
 
 
 class FixedActionAgent(Agent):
@@ -80,11 +93,13 @@ class FixedActionAgent(Agent):
 
 
 @pytest.mark.parametrize("stage,expected_steps", [(1, 501), (2, 502)])
-def test_timeout_by_stage_rule(stage, expected_steps):
-    env = make_env(stage, seed=0)
+def test_timeout_after_the_task_step_limit(stage, expected_steps):
+    task = load_task(f"stage_{stage}")
+    assert task.termination.max_steps == expected_steps
+    env = make_env(task, seed=0)
     try:
-        agent = FixedActionAgent(0, get_stage(stage).state_size)   # tight left circle: no goal, no collision
-        row = run_episode(env, agent, get_stage(stage))
+        agent = FixedActionAgent(0, task)   # tight left circle: no goal, no collision
+        row = run_episode(env, agent)
     finally:
         env.backend.close()
     assert row["outcome"] == "timeout" and row["steps"] == expected_steps and row["goals"] == 0
@@ -95,7 +110,7 @@ def test_timeout_by_stage_rule(stage, expected_steps):
 
 def test_same_seed_same_actions_same_run():
     def run(seed):
-        env = make_env(3, seed=seed)
+        env = make_env("stage_3", seed=seed)
         out = [env.reset()]
         rng = np.random.default_rng(1)
         for _ in range(60):
@@ -112,15 +127,43 @@ def test_same_seed_same_actions_same_run():
 
 @pytest.mark.parametrize("stage", [2, 3, 4])
 def test_other_stages_reset_and_step(stage):
-    env = make_env(stage, seed=0)
+    env = make_env(f"stage_{stage}", seed=0)
     try:
         s = env.reset()
-        st = get_stage(stage)
-        assert s.shape == (28,) and env.position == st.spawn_pose[:2]
-        assert s[-3] == round(math.hypot(0.6 - st.spawn_pose[0], 0.0), 2)
+        spawn = spawn_pose(stage)
+        assert s.shape == (28,) and env.position == spawn[:2]
+        assert s[-3] == round(math.hypot(0.6 - spawn[0], 0.0), 2)
         assert s[-2] == round(float(np.min(s[:24])), 2) and s[-1] == float(np.argmin(s[:24]))
         s2, r, d = env.step(2)
         assert np.isfinite(r) and s2.shape == (28,)
+    finally:
+        env.backend.close()
+
+
+def test_lidar_beams_come_from_the_task():
+    from turtlebot3_dqn.env_core import Env
+    from turtlebot3_dqn.inprocess import InProcessBackend
+    from turtlebot3_dqn.state_reward import StateError
+    task = load_task("stage_1", overrides={"lidar.beams": 36})
+    env = make_env(task, seed=0)
+    try:
+        assert env.reset().shape == (38,) and env.step(2)[0].shape == (38,)
+    finally:
+        env.backend.close()
+    backend = InProcessBackend("stage_1", lidar_beams=24)   # a simulator with other beams than the task's
+    try:
+        with pytest.raises(StateError, match="24 beams but task 'stage_1' states hold 36"):
+            Env(task, backend, range_min=backend.range_min).reset()
+    finally:
+        backend.close()
+
+
+def test_world_override():
+    env = make_env("stage_1", seed=0, world="stage_2")   # stage 1's task in stage 2's world: cylinders in the scan
+    try:
+        s = env.reset()
+        assert s.shape == (26,) and env.backend.sim.has_model("obstacle")
+        assert min(s[:24]) < 1.0   # a cylinder (0.6 m off on the diagonals) is nearer than any wall (1.85 m)
     finally:
         env.backend.close()
 
@@ -170,7 +213,7 @@ def test_cli_bad_inputs(tmp_path, capsys):
     # a stage-2 checkpoint (28 inputs) on stage 1 (26)
     assert train_cli.main(["--stage", "1", "--algo", "dqn", "--episodes", "2", "--save-dir", str(tmp_path / "x"),
                            "--resume", str(save / "stage_2_1.pt")]) == 2
-    assert "does not match stage 1" in capsys.readouterr().err
+    assert "does not fit task stage_1" in capsys.readouterr().err
     assert train_cli.main(["--stage", "2", "--algo", "dqn", "--episodes", "2", "--save-dir", str(tmp_path / "y"),
                            "--resume", str(save / "missing.pt")]) == 2
     assert "does not exist" in capsys.readouterr().err
@@ -192,15 +235,16 @@ def test_stop_at_success(tmp_path):
 
 
 def _plateau_run(tmp_path, epsilon, decay, plateau=3, episodes=40):
-    from turtlebot3_dqn.agent import AgentConfig
     from turtlebot3_dqn.inprocess import make_env
     from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
     # no learning (train_start out of reach): the goal rate stays flat, which is what a plateau is
-    cfg = TrainConfig(stage=1, algorithm="d3qn", episodes=episodes, seed=0, save_dir=str(tmp_path), save_every=0,
-                      success_window=2, plateau=plateau,
-                      agent=AgentConfig(epsilon=epsilon, epsilon_decay=decay, train_start=10**9))
+    task = load_task("stage_1", overrides={"learning.epsilon.start": epsilon, "learning.epsilon.decay": decay,
+                                           "learning.train_start": 10**9})
+    cfg = TrainConfig(task=task, algorithm="d3qn", episodes=episodes, seed=0, save_dir=str(tmp_path), save_every=0,
+                      success_window=2, plateau=plateau)
     agent, first = make_agent(cfg)
-    env = make_env(1, seed=0)
+    assert agent.epsilon == epsilon and agent.config.train_start == 10**9
+    env = make_env(task, seed=0)
     try:
         return train(env, agent, cfg, first, log=lambda m: None)
     finally:
@@ -228,10 +272,10 @@ def test_training_is_reproducible_to_the_bit(tmp_path, stage, noise):
     from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
     digests = []
     for run in ("a", "b"):
-        cfg = TrainConfig(stage=stage, algorithm="d3qn", episodes=3, seed=5, save_dir=str(tmp_path / run),
+        cfg = TrainConfig(task=f"stage_{stage}", algorithm="d3qn", episodes=3, seed=5, save_dir=str(tmp_path / run),
                           save_every=3)
         agent, first = make_agent(cfg)
-        env = make_env(stage, seed=5, noise_seeding=noise)
+        env = make_env(f"stage_{stage}", seed=5, noise_seeding=noise)
         try:
             result = train(env, agent, cfg, first, log=lambda m: None)
         finally:

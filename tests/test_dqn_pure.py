@@ -4,8 +4,8 @@ import sys
 
 from rosharness import WORKSPACE
 
-PURE = ["stages", "state_reward", "goals", "agent", "replay", "checkpoint", "env_core", "inprocess", "train_loop",
-        "train", "curves", "movers"]
+PURE = ["task", "state_reward", "rewards", "goals", "agent", "replay", "checkpoint", "env_core", "inprocess",
+        "train_loop", "train", "curves", "movers", "options", "inference", "drl_run", "evaluate"]
 
 
 def test_pure_modules_import_without_rospy():

@@ -52,7 +52,7 @@ def run_probe(master, *args, timeout=180):
 def inprocess_run(stage, seed, actions):
     from turtlebot3_dqn.inprocess import make_env
     from dqn_ros_probe import record_run
-    env = make_env(stage, seed=seed)
+    env = make_env(f"stage_{stage}", seed=seed)
     try:
         return record_run(env, actions)
     finally:
@@ -139,7 +139,9 @@ def test_training_node_short_run(sim, tmp_path):
     assert [r["episode"] for r in rows] == ["1", "2", "3"]
     meta = json.loads((save / "stage_1_3.json").read_text())
     assert meta["algorithm"] == "d2qn" and meta["episode"] == 3 and meta["seed"] == 1
-    assert meta["training_command"].startswith("rosrun turtlebot3_dqn turtlebot3_dqn_stage_1 _algorithm:=d2qn")
+    assert meta["training_command"].startswith("rosrun turtlebot3_dqn turtlebot3_dqn_stage_1 _preset:=stage_1 "
+                                               "_algorithm:=d2qn _episodes:=3 _seed:=1")
+    assert meta["preset"] == "stage_1" and meta["task"]["name"] == "stage_1" and meta["stage"] == 1
     assert (save / "stage_1_2.pt").is_file() and (save / "stage_1_latest.pt").is_file()
     time.sleep(1.0)
     stop_process(echo)
@@ -167,6 +169,12 @@ def test_training_node_bad_checkpoint_is_fatal_and_clear(sim, tmp_path):
     node.wait(120)
     assert node.returncode == 1
     assert "bad.json does not exist" in node_output(node)
+    assert not (tmp_path / "out").exists()
+    node = start_node(["rosrun", "turtlebot3_dqn", "turtlebot3_dqn_stage_2", "_preset:=nope",
+                       f"_save_dir:={tmp_path / 'out'}"], sim.master, log_name="train_bad_preset")
+    node.wait(120)
+    assert node.returncode == 1
+    assert "no task preset 'nope'" in node_output(node)
     assert not (tmp_path / "out").exists()
 
 

@@ -84,6 +84,8 @@ def test_run_folder_files_columns_and_sim_time(master, sim1, tmp_path):
         assert all(abs(b - a - 0.2) < 1e-3 for a, b in zip(t, t[1:]))
     meta = json.loads((run / "run.json").read_text())
     assert meta["stage"] == 1 and meta["settings"]["lockstep"] is True and meta["finished"]
+    assert meta["settings"]["preset"] == "stage_1" and meta["task"]["name"] == "stage_1"
+    assert meta["settings"]["max_steps"] == 501 == meta["task"]["termination"]["max_steps"]  # the task's limit
     assert meta["model"]["sha256"] and meta["goals"]["count"] == 4 and meta["obstacles"] == []
     parsed = read_run(run)  # the evaluation's reader accepts the folder
     assert len(parsed.episodes) == 4
@@ -167,17 +169,22 @@ def test_bag_opens_with_rosbags_and_holds_the_run(master, sim1, tmp_path):
     assert folder_bytes(tmp_path / "imported") == folder_bytes(tmp_path / "run")
 
 
-@pytest.mark.parametrize("case", ["malformed_goals", "missing_model", "stage_mismatch", "unwritable_out"])
+@pytest.mark.parametrize("case", ["malformed_goals", "missing_model", "stage_mismatch", "preset_mismatch",
+                                  "unknown_preset", "unwritable_out"])
 def test_bad_input_is_one_clear_error(master, sim1, tmp_path, case):
     goals = goals_file(tmp_path, 2)
     model, out, extra = MODEL_1, tmp_path / "run", []
     if case == "malformed_goals":
         goals = goals_file(tmp_path, 2, extra="0.5 oops\n")
         expect = f"{goals}:4"
+    elif case == "preset_mismatch":
+        extra, expect = ["_preset:=stage_4"], "does not fit task stage_4"
+    elif case == "unknown_preset":
+        extra, expect = ["_preset:=nope"], "no task preset 'nope'"
     elif case == "missing_model":
         model, expect = tmp_path / "nope.pt", "does not exist"
     elif case == "stage_mismatch":
-        extra, expect = ["_stage:=2"], "does not match stage 2"
+        extra, expect = ["_stage:=2"], "does not fit task stage_2"
     else:
         ro = tmp_path / "ro"
         ro.mkdir()
@@ -226,7 +233,7 @@ def test_stage3_step_files_hold_the_four_moving_cylinders(tmp_path):
     sys.path[:0] = [str(WORKSPACE / "src" / p / "src") for p in ("turtlebot3_dqn", "tb3_sim_bullet")]
     from turtlebot3_dqn.agent import Agent
     from turtlebot3_dqn.checkpoint import save_checkpoint
-    model = save_checkpoint(Agent(28, 5, "d3qn", seed=3), tmp_path / "untrained", 3, 0, "test")
+    model = save_checkpoint(Agent("stage_3", "d3qn", seed=3), tmp_path / "untrained", 0, "test")
     m = RosMaster().start()
     proc = start_node(sim_cmd(3), m, log_name="sim3")
     try:

@@ -30,6 +30,22 @@ def test_a_run_records_relative_model_and_goals(tmp_path):
     assert meta["model"]["path"] == "src/turtlebot3_dqn/save_model/stage_1_d3qn.pt"
     assert meta["goals"]["path"] == "goals.txt"
     assert f"--model src/turtlebot3_dqn/save_model/stage_1_d3qn.pt --out {out}" in meta["command"]
+    # the run records the task it drove: the model's (a /1 checkpoint: its stage's preset) with the run's step limit
+    from turtlebot3_dqn.task import load_task
+    want = load_task("stage_1", overrides={"termination.max_steps": 3}).to_dict()
+    assert meta["task"] == want and meta["stage"] == 1
+    assert meta["settings"]["preset"] == "stage_1" and meta["settings"]["max_steps"] == 3
+    assert (meta["model"]["trained_preset"], meta["model"]["trained_stage"]) == ("stage_1", 1)
+
+
+def test_a_run_defaults_to_the_task_step_limit(tmp_path):
+    from turtlebot3_dqn.options import RunOptions
+    goals = tmp_path / "g.txt"
+    goals.write_text("0.5 0.0\n")
+    out = tmp_path / "run"
+    assert evaluate.run(RunOptions(model=str(MODEL), out=str(out), goals=str(goals)), log=lambda m: None) == 0
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["settings"]["max_steps"] == 501 == meta["task"]["termination"]["max_steps"]
 
 
 def test_committed_run_records_hold_no_machine_paths():

@@ -53,7 +53,8 @@ def test_a_model_of_another_stage_is_refused(sim3, tmp_path):
     res = drl(sim3, tmp_path, SAVE / "stage_1_d3qn.pt")
     assert res.returncode == 2, res.stdout + res.stderr
     err = res.stderr.strip().splitlines()[-1]
-    assert "model is for stage 1" in err and "'stage_3'" in err and "_allow_world_mismatch:=true" in err, err
+    assert "the run's task stage_1 is for world stage_1" in err and "'stage_3'" in err, err
+    assert "_allow_world_mismatch:=true" in err, err
     assert not (tmp_path / "run" / "run.json").exists()
 
 

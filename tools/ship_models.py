@@ -47,10 +47,13 @@ def candidates(train_dir: Path, stage: int, every: int) -> list[tuple[int, Path]
 
 def validate(pt: Path, goals: Path, work: Path) -> dict:
     out = work / pt.stem
-    summary = evaluate.run({"model": str(pt), "out": str(out), "goals": str(goals), "overwrite": True},
-                           seed=1, log=lambda m: None)
-    return {"success": summary.goals / summary.episodes, "collisions": summary.collisions,
-            "timeouts": summary.timeouts, "episodes": summary.episodes}
+    rc = evaluate.run({"model": str(pt), "out": str(out), "goals": str(goals), "overwrite": True},
+                      seed=1, log=lambda m: None)
+    if rc != 0:
+        raise SystemExit(f"ship_models: validating {pt} stopped (exit code {rc})")
+    outcomes = [l.split()[5] for l in (out / "episodes.txt").read_text().splitlines() if l and not l.startswith("#")]
+    return {"success": outcomes.count("goal") / len(outcomes), "collisions": outcomes.count("collision"),
+            "timeouts": outcomes.count("timeout"), "episodes": len(outcomes)}
 
 
 def training_totals(csv_path: Path, upto: int) -> dict:
