@@ -10,7 +10,9 @@ N goals of the task's test goals). Every trial (config x seed) trains in its own
 tb3_drl.py) on the test goals from its last checkpoint, each goal driven from the spawn point
 (reset_each_episode), into WORK/<label>_s<seed>/eval. A restarted experiment skips finished trials and resumes an
 interrupted training from its last checkpoint (and an interrupted evaluation where it stopped); a trial that fails
-is reported with its error and does not stop the others.
+is reported with its error and does not stop the others. Several runners may share one experiment (e.g. one per
+core or machine on a shared disk): each claims a trial's folder while it works on it, and leaves claimed ones to
+their runner; `--report-only` then gathers everything.
 
 The report (REPORT/report.md, curves.png, eval/) gives, per configuration: the reward per episode (the mean over
 seeds of a moving average, with the range over seeds as a band), the average max Q, the rewards' range next to the
@@ -33,6 +35,7 @@ import yaml
 
 from .drl_run import WORKSPACE
 from .goals import format_goals, load_goals
+from .guard import FolderLock, GuardError
 from .task import load_task
 
 EXPERIMENT_DIR = WORKSPACE / "experiments"
@@ -176,6 +179,7 @@ def run_trials(spec: Spec, work: Path, jobs: int, log=print) -> dict:
             return "evaluate", eval_command(t, spec.episodes, goals)
         return None, None
 
+    claims = {}  # trial name -> FolderLock on its folder while this runner works on it
     while queue or running:
         while queue and len(running) < jobs:
             t = queue.pop(0)
@@ -185,7 +189,14 @@ def run_trials(spec: Spec, work: Path, jobs: int, log=print) -> dict:
                 errors.setdefault(t.name, None)
                 log(f"[{done}/{len(trials)}] {t.name}: finished earlier, skipped")
                 continue
-            t.root.mkdir(parents=True, exist_ok=True)
+            if t.name not in claims:
+                t.root.mkdir(parents=True, exist_ok=True)
+                try:
+                    claims[t.name] = FolderLock(t.root, "trial")
+                except GuardError:
+                    done += 1
+                    log(f"[{done}/{len(trials)}] {t.name}: another runner works on it, left to it")
+                    continue
             logf = open(t.root / f"{stage}.log", "a")
             running[t.name] = (t, stage, subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT, cwd=WORKSPACE),
                                logf)
@@ -196,6 +207,7 @@ def run_trials(spec: Spec, work: Path, jobs: int, log=print) -> dict:
             logf.close()
             del running[name]
             if proc.returncode != 0:
+                claims.pop(name).release()
                 tail = (t.root / f"{stage}.log").read_text().strip().splitlines()[-1:] or ["(no output)"]
                 errors[name] = f"{stage} failed (exit {proc.returncode}): {tail[0]}"
                 done += 1
@@ -204,6 +216,7 @@ def run_trials(spec: Spec, work: Path, jobs: int, log=print) -> dict:
             if stage == "train":
                 queue.insert(0, t)  # now evaluate it
                 continue
+            claims.pop(name).release()
             done += 1
             errors[name] = None
             log(f"[{done}/{len(trials)}] {name}: trained to episode {t.trained_to()} and evaluated "
