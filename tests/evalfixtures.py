@@ -11,6 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
+from turtlebot3_dqn.run_format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, RUN_JSON, episode_line, step_file_name,
+                                       step_header, step_line)
+
 LABELS = ("obstacle_1", "obstacle_2", "obstacle_3", "obstacle_4")
 CYLINDERS = ((-0.6, -0.6), (-0.6, 0.6), (0.6, -0.6), (0.6, 0.6))
 DT = 0.2
@@ -64,7 +67,7 @@ def drive(goal, gain: float, weave: float, rng, max_steps: int = 300, speed: flo
 
 
 def _run_json(folder: Path, label: str, n_goals: int, seed: int, max_steps: int, training_seed=None) -> None:
-    info = {"format": "tb3_run/1", "label": label,
+    info = {"format": FORMAT, "label": label,
             "model": {"path": f"save_model/{label}.pt", "sha256": "0" * 64, "algorithm": label},
             "stage": 2, "goals": {"path": "goals.txt", "sha256": "0" * 64, "count": n_goals},
             "settings": {"max_steps": max_steps, "reset_each_episode": False, "lockstep": True,
@@ -74,7 +77,7 @@ def _run_json(folder: Path, label: str, n_goals: int, seed: int, max_steps: int,
             "obstacles": list(LABELS), "world": stage2_geometry(), "command": "evalfixtures"}
     if training_seed is not None:
         info["model"]["seed"] = training_seed
-    (folder / "run.json").write_text(json.dumps(info, indent=1))
+    (folder / RUN_JSON).write_text(json.dumps(info, indent=1))
 
 
 def write_line_run(folder, label: str, lengths, outcomes, travel_times, span: float = 10.0, steps: int = 10,
@@ -86,17 +89,15 @@ def write_line_run(folder, label: str, lengths, outcomes, travel_times, span: fl
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     gl = goal_list if goal_list is not None else goals(len(lengths))
-    header = "# robot_x robot_y " + " ".join(f"{lab}_x {lab}_y" for lab in LABELS) + " t"
-    obs = " ".join(f"{cx:.3f} {cy:.3f}" for cx, cy in CYLINDERS)
-    lines = ["# episode goal_x goal_y travel_time succeeded outcome"]
+    lines = [EPISODES_HEADER]
     for ep, (length, outcome, tt, goal) in enumerate(zip(lengths, outcomes, travel_times, gl)):
         d = np.linspace(0.0, length, steps + 1)
         ts = np.linspace(0.0, span, steps + 1)
-        body = "\n".join(f"{start[0] + r * direction[0]:.6f} {start[1] + r * direction[1]:.6f} {obs} {t:.6f}"
-                         for r, t in zip(d, ts))
-        (folder / f"{ep}.txt").write_text(header + "\n" + body + "\n")
-        lines.append(f"{ep} {goal[0]:.3f} {goal[1]:.3f} {tt:.3f} {outcome == 'goal'} {outcome}")
-    (folder / "episodes.txt").write_text("\n".join(lines) + "\n")
+        body = "\n".join(step_line((start[0] + r * direction[0], start[1] + r * direction[1]), CYLINDERS, t,
+                                   digits=6, t_digits=6) for r, t in zip(d, ts))
+        (folder / step_file_name(ep)).write_text(step_header(LABELS) + "\n" + body + "\n")
+        lines.append(episode_line(ep, goal[0], goal[1], tt, outcome == "goal", outcome))
+    (folder / EPISODES_FILE).write_text("\n".join(lines) + "\n")
     _run_json(folder, label, len(gl), 0, 300, training_seed)
     return folder
 
@@ -109,18 +110,16 @@ def write_run(folder, label: str = "d3qn", n_episodes: int = 10, seed: int = 0, 
     folder.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     gl = goal_list if goal_list is not None else goals(n_episodes)
-    lines = ["# episode goal_x goal_y travel_time succeeded outcome"]
-    header = "# robot_x robot_y " + " ".join(f"{lab}_x {lab}_y" for lab in LABELS) + " t"
-    obs = " ".join(f"{cx:.3f} {cy:.3f}" for cx, cy in CYLINDERS)
+    lines = [EPISODES_HEADER]
     t0 = 0.0
     for ep, goal in enumerate(gl):
         pts, outcome = drive(goal, gain, weave, rng, max_steps, speed)
         ts = t0 + DT * np.arange(len(pts))
-        body = "\n".join(f"{px:.4f} {py:.4f} {obs} {t:.3f}" for (px, py), t in zip(pts, ts))
-        (folder / f"{ep}.txt").write_text(header + "\n" + body + ("\n" if newline_at_end else ""))
-        lines.append(f"{ep} {goal[0]:.3f} {goal[1]:.3f} {ts[-1] - ts[0]:.3f} {outcome == 'goal'} {outcome}")
+        body = "\n".join(step_line(p, CYLINDERS, t) for p, t in zip(pts, ts))
+        (folder / step_file_name(ep)).write_text(step_header(LABELS) + "\n" + body + ("\n" if newline_at_end else ""))
+        lines.append(episode_line(ep, goal[0], goal[1], ts[-1] - ts[0], outcome == "goal", outcome))
         t0 = float(ts[-1]) + 0.6
-    (folder / "episodes.txt").write_text("\n".join(lines) + ("\n" if newline_at_end else ""))
+    (folder / EPISODES_FILE).write_text("\n".join(lines) + ("\n" if newline_at_end else ""))
     if run_json:
         _run_json(folder, label, len(gl), seed, max_steps, training_seed)
     return folder

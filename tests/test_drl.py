@@ -159,8 +159,8 @@ def test_bag_opens_with_rosbags_and_holds_the_run(master, sim1, tmp_path):
     steps = sum(len(p.read_text().splitlines()) - 1 for p in (tmp_path / "run").glob("[0-9]*.txt"))
     assert counts["/tb3_drl/goal"] == 2 and counts["/tb3_drl/result"] == 2 and counts["/tb3_drl/run_info"] == 1
     assert counts["/odom"] == steps and counts["/gazebo/model_states"] == steps
-    env = dict(os.environ, QT_QPA_PLATFORM="offscreen",
-               PYTHONPATH=str(WORKSPACE / "src" / "tb3_eval_gui" / "src"))
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen", PYTHONPATH=os.pathsep.join(  # no devel: the pure modules
+        str(WORKSPACE / "src" / pkg / "src") for pkg in ("tb3_eval_gui", "turtlebot3_dqn")))
     res = subprocess.run([sys.executable, "-m", "tb3_eval_gui", "--import-bag", str(tmp_path / "run" / "run.bag"),
                           str(tmp_path / "imported")], env=env, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr

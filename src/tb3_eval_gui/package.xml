@@ -7,6 +7,8 @@
   <license>Apache-2.0</license>
   <buildtool_depend>catkin</buildtool_depend>
   <!-- No ROS at run time: Python, the run folders and these libraries (pinned in requirements.txt). -->
+  <!-- turtlebot3_dqn: only its pure module run_format (the run-folder format; no rospy, no torch). -->
+  <exec_depend>turtlebot3_dqn</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-pyqt5</exec_depend>

@@ -33,8 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
+from turtlebot3_dqn.run_format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, OUTCOMES, RUN_JSON, default_outcome,
+                                       episode_line, step_file_name, step_header, step_line)
+
 from .geometry import BODY_MODEL, BODY_OFFSETS
-from .runfolder import OUTCOMES
 
 TOPIC_INFO = "/tb3_drl/run_info"
 TOPIC_GOAL = "/tb3_drl/goal"
@@ -282,15 +284,15 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
     bag, out = Path(bag), Path(out)
     if not bag.is_file():
         raise BagImportError(f"{bag}: no such bag file")
-    if (out / "episodes.txt").exists():
-        raise BagImportError(f"{out}: already holds a run (episodes.txt); choose another folder")
+    if (out / EPISODES_FILE).exists():
+        raise BagImportError(f"{out}: already holds a run ({EPISODES_FILE}); choose another folder")
     if step_period is not None and not step_period > 0:
         raise BagImportError(f"step period must be > 0, got {step_period}")
     d = _read(bag)
     info = dict(d["info"] or {})
     if not info:
-        info = {"format": "tb3_run/1", "label": bag.stem, "finished": None}
-    info["format"] = info.get("format", "tb3_run/1")
+        info = {"format": FORMAT, "label": bag.stem, "finished": None}
+    info["format"] = info.get("format", FORMAT)
     if label:
         info["label"] = label
     info.setdefault("label", bag.stem)
@@ -318,8 +320,8 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
     info["imported_from"]["steps"] = how
 
     out.mkdir(parents=True, exist_ok=True)
-    header = "# robot_x robot_y " + "".join(f"{lab}_x {lab}_y " for lab in labels) + "t"
-    ep_lines = ["# episode goal_x goal_y travel_time succeeded outcome"]
+    header = step_header(labels)
+    ep_lines = [EPISODES_HEADER]
     goals = sorted(d["goals"], key=lambda g: g.bag_t)
     results = sorted(d["results"], key=lambda r: r[0])
     if not results:
@@ -340,7 +342,7 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
             travel = float(res["travel_time"])
             ok = res["succeeded"]
             ok = ok.strip().lower() == "true" if isinstance(ok, str) else bool(ok)
-            outcome = str(res.get("outcome", "goal" if ok else "collision"))
+            outcome = str(res.get("outcome", default_outcome(ok)))
             if outcome not in OUTCOMES:
                 raise ValueError(f"outcome {outcome!r} is not one of {', '.join(OUTCOMES)}")
         except (KeyError, TypeError, ValueError) as exc:
@@ -360,22 +362,21 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
             steps = [(odom[j][2], odom[j][3], odom[j][1], None, j)
                      for j in _step_indices(odom_t, odom_stamp, lo, hi, scans, period)]
         for x, y, stamp, scan_t, j in steps:
-            row = [x, y]
+            obstacles = []
             if labels:
                 stamped = None if scan_t is None else _marker_points(d["markers"], markers_t, scan_t, stamp, labels)
                 if stamped is None and not states_t:
                     raise BagImportError(f"{bag}: obstacles {labels} but no {TOPIC_STATES} messages")
                 if stamped is not None:  # the simulator's markers of this very scan: exact
-                    row += [v for pt in stamped for v in pt]
+                    obstacles = stamped
                 else:  # with a scan: the last model states sent before it, else the nearest in bag time
                     k = _nearest(states_t, odom_t[j]) if scan_t is None else \
                         max(0, bisect.bisect_right(states_t, scan_t) - 1)
                     _, names, poses = d["states"][k]
-                    for px, py in locator.positions(names, poses):
-                        row += [px, py]
-            lines.append(" ".join(f"{v:.4f}" for v in row) + f" {stamp:.3f}")
-        (out / f"{number}.txt").write_text(header + "\n" + "".join(s + "\n" for s in lines))
-        ep_lines.append(f"{number} {gx:.3f} {gy:.3f} {travel:.3f} {ok} {outcome}")
-    (out / "episodes.txt").write_text("\n".join(ep_lines) + "\n")
-    (out / "run.json").write_text(json.dumps(info, indent=1) + "\n")
+                    obstacles = locator.positions(names, poses)
+            lines.append(step_line((x, y), obstacles, stamp))
+        (out / step_file_name(number)).write_text(header + "\n" + "".join(s + "\n" for s in lines))
+        ep_lines.append(episode_line(number, gx, gy, travel, ok, outcome))
+    (out / EPISODES_FILE).write_text("\n".join(ep_lines) + "\n")
+    (out / RUN_JSON).write_text(json.dumps(info, indent=1) + "\n")
     return out

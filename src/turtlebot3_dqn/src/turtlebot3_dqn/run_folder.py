@@ -1,4 +1,4 @@
-"""Writing a tb3_drl.py run folder (format in the README, "Files on disk"); no rospy.
+"""Writing a tb3_drl.py run folder (the format is run_format; described in docs/design.md, "Run folders"); no rospy.
 
 Every line already written stays valid when a run is interrupted: a step file is written as `<ep>.txt.part`
 and renamed when its episode ends, then the episode's line is appended to episodes.txt and flushed.
@@ -16,14 +16,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .guard import FolderLock, GuardError, describe, foreign_files, remove_owned
+from .run_format import (BAG_NAME, EPISODES_FILE, EPISODES_HEADER, FORMAT, IDENTITY_KEYS, OUTCOMES, RUN_JSON,
+                         STEP_SUFFIX, RunFormatError, episode_line, identity_diffs, numbered_episodes,
+                         parse_episode_line, read_text, step_file_episode, step_file_name, step_header, step_line)
 
-FORMAT = "tb3_run/1"
-EPISODES_HEADER = "# episode goal_x goal_y travel_time succeeded outcome"
-OUTCOMES = ("goal", "collision", "timeout")
-# run.json keys that must match for a resume to continue an existing run
-IDENTITY_KEYS = ("stage", "model.sha256", "goals.sha256", "settings")
-BAG_NAME = "run.bag"
-_OWNED = re.compile(r"(episodes\.txt|run\.json(\.tmp)?|\d+\.txt(\.part)?|\.write_test|run\.bag(\.tmp)?)")
+__all__ = ["BAG_NAME", "EPISODES_HEADER", "FORMAT", "IDENTITY_KEYS", "OUTCOMES", "EpisodeResult", "RunFolder",
+           "RunFolderError", "StepWriter", "now_iso", "owns_run_file", "read_episodes", "sha256_of"]
+_OWNED = re.compile(rf"({re.escape(EPISODES_FILE)}|{re.escape(RUN_JSON)}(\.tmp)?|\d+{re.escape(STEP_SUFFIX)}(\.part)?"
+                    rf"|\.write_test|{re.escape(BAG_NAME)}(\.tmp)?)")
 
 
 def owns_run_file(name: str) -> bool:
@@ -47,12 +47,6 @@ def now_iso() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
-def _get(d: dict, dotted: str):
-    for part in dotted.split("."):
-        d = d.get(part, {}) if isinstance(d, dict) else {}
-    return d
-
-
 @dataclass(frozen=True)
 class EpisodeResult:
     episode: int
@@ -66,43 +60,32 @@ class EpisodeResult:
         return self.outcome == "goal"
 
     def line(self) -> str:
-        return (f"{self.episode} {self.goal_x:.3f} {self.goal_y:.3f} {self.travel_time:.3f} "
-                f"{self.succeeded} {self.outcome}")
+        return episode_line(self.episode, self.goal_x, self.goal_y, self.travel_time, self.succeeded, self.outcome)
 
     @classmethod
     def parse(cls, text: str, where: str) -> "EpisodeResult":
-        parts = text.split()
-        if len(parts) != 6:
-            raise RunFolderError(f"{where}: expected 6 columns (episode goal_x goal_y travel_time succeeded outcome), "
-                                 f"got {len(parts)}: {text!r}")
+        """One line of episodes.txt (run_format's parser); RunFolderError naming `where`."""
         try:
-            ep, gx, gy, tt = int(parts[0]), float(parts[1]), float(parts[2]), float(parts[3])
-        except ValueError as e:
-            raise RunFolderError(f"{where}: {e}: {text!r}") from None
-        if parts[4] not in ("True", "False") or parts[5] not in OUTCOMES or (parts[4] == "True") != (parts[5] == "goal"):
-            raise RunFolderError(f"{where}: bad succeeded/outcome {parts[4]!r} {parts[5]!r}")
-        return cls(ep, gx, gy, tt, parts[5])
+            e = parse_episode_line(text, where)
+        except RunFormatError as exc:
+            raise RunFolderError(str(exc)) from None
+        return cls(e.number, e.goal_x, e.goal_y, e.travel_time, e.outcome)
 
 
 class StepWriter:
     """One episode's step file, `robot_x robot_y <obstacle xy ...> t` a line, renamed into place on close."""
 
     def __init__(self, folder: Path, episode: int, obstacle_labels: list[str]):
-        self.final = folder / f"{episode}.txt"
-        self.part = folder / f"{episode}.txt.part"
+        self.final = folder / step_file_name(episode)
+        self.part = folder / (step_file_name(episode) + ".part")
         self._f = open(self.part, "w")
-        cols = ["robot_x", "robot_y"] + [f"{l}_{a}" for l in obstacle_labels for a in ("x", "y")] + ["t"]
-        self._f.write("# " + " ".join(cols) + "\n")
+        self._f.write(step_header(obstacle_labels) + "\n")
         self.n_obstacles = len(obstacle_labels)
 
     def add(self, robot_xy, obstacles_xy, t: float) -> None:
         if len(obstacles_xy) != self.n_obstacles:
             raise ValueError(f"{self.final}: {len(obstacles_xy)} obstacle positions, expected {self.n_obstacles}")
-        vals = [f"{robot_xy[0]:.4f}", f"{robot_xy[1]:.4f}"]
-        for ox, oy in obstacles_xy:
-            vals += [f"{ox:.4f}", f"{oy:.4f}"]
-        vals.append(f"{t:.3f}")
-        self._f.write(" ".join(vals) + "\n")
+        self._f.write(step_line(robot_xy, obstacles_xy, t) + "\n")
 
     def close(self) -> None:
         self._f.flush()
@@ -146,8 +129,8 @@ class RunFolder:
 
     def _open(self, overwrite: bool, keep) -> None:
         self.done: list[EpisodeResult] = []
-        run_json = self.path / "run.json"
-        episodes = self.path / "episodes.txt"
+        run_json = self.path / RUN_JSON
+        episodes = self.path / EPISODES_FILE
         if run_json.exists() and not overwrite:
             self._check_same_run(run_json)
             _drop_torn_last_line(episodes)
@@ -168,11 +151,12 @@ class RunFolder:
                                      f"folder, or overwrite (~overwrite:=true / --overwrite), which deletes only "
                                      f"the run's own files (episodes.txt, <n>.txt, run.json, run.bag)")
         try:
-            for part in self.path.glob("*.txt.part"):
+            for part in self.path.glob(f"*{STEP_SUFFIX}.part"):
                 part.unlink()  # a step file of an episode that never finished
             # step files beyond the last finished episode are stale (e.g. killed between rename and append)
-            for f in self.path.glob("*.txt"):
-                if f.stem.isdigit() and int(f.stem) >= len(self.done):
+            for f in self.path.glob(f"*{STEP_SUFFIX}"):
+                ep = step_file_episode(f.name)
+                if ep is not None and ep >= len(self.done):
                     f.unlink()
             self.meta["finished"] = None
             self._write_meta()
@@ -188,9 +172,9 @@ class RunFolder:
         except (OSError, json.JSONDecodeError) as e:
             raise RunFolderError(f"{run_json}: cannot read the existing run's description ({e}); "
                                  f"use a new folder or ask to overwrite") from None
-        diffs = [k for k in IDENTITY_KEYS if _get(self._old, k) != _get(self.meta, k)]
+        diffs = identity_diffs(self._old, self.meta)
         if diffs:
-            details = "; ".join(f"{k}: existing {_get(self._old, k)!r} vs now {_get(self.meta, k)!r}" for k in diffs)
+            details = "; ".join(f"{k}: existing {old!r} vs now {new!r}" for k, old, new in diffs)
             raise RunFolderError(f"{self.path} holds a run with different settings ({details}); "
                                  f"use another out folder or set overwrite (~overwrite:=true / --overwrite)")
 
@@ -198,9 +182,9 @@ class RunFolder:
         self._write_meta()
 
     def _write_meta(self) -> None:
-        tmp = self.path / "run.json.tmp"
+        tmp = self.path / (RUN_JSON + ".tmp")
         tmp.write_text(json.dumps(self.meta, indent=2, sort_keys=True) + "\n")
-        os.replace(tmp, self.path / "run.json")
+        os.replace(tmp, self.path / RUN_JSON)
 
     def steps(self, episode: int) -> StepWriter:
         return StepWriter(self.path, episode, self.meta.get("obstacles", []))
@@ -234,13 +218,14 @@ def _drop_torn_last_line(path: Path) -> None:
 
 
 def read_episodes(path: Path) -> list[EpisodeResult]:
-    """Finished episodes of a run folder, checked to be numbered 0, 1, 2, ..."""
+    """Finished episodes of a run folder (run_format's parser), checked to be numbered 0, 1, 2, ..."""
+    try:
+        episodes = numbered_episodes(read_text(path, EPISODES_FILE), path)
+    except RunFormatError as exc:
+        raise RunFolderError(str(exc)) from None
     out = []
-    for n, line in enumerate(Path(path).read_text().splitlines(), 1):
-        if not line.strip() or line.lstrip().startswith("#"):
-            continue
-        res = EpisodeResult.parse(line, f"{path}:{n}")
-        if res.episode != len(out):
-            raise RunFolderError(f"{path}:{n}: episode {res.episode} out of order (expected {len(out)})")
-        out.append(res)
+    for n, e in episodes:
+        if e.number != len(out):
+            raise RunFolderError(f"{path}:{n}: episode {e.number} out of order (expected {len(out)})")
+        out.append(EpisodeResult(e.number, e.goal_x, e.goal_y, e.travel_time, e.outcome))
     return out
