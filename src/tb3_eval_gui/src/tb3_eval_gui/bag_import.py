@@ -36,7 +36,7 @@ import numpy as np
 from turtlebot3_dqn.run_format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, OUTCOMES, RUN_JSON, default_outcome,
                                        episode_line, step_file_name, step_header, step_line)
 
-from .geometry import BODY_MODEL, BODY_OFFSETS
+from .geometry import BODY_MODEL, BODY_OFFSETS, label_models, tracked_specs
 
 TOPIC_INFO = "/tb3_drl/run_info"
 TOPIC_GOAL = "/tb3_drl/goal"
@@ -148,10 +148,7 @@ class _Locator:
 
     def __init__(self, labels, world):
         self.labels = list(labels)
-        self.spec = {}
-        for t in (world or {}).get("tracked", []):
-            if "model" in t:
-                self.spec[t["label"]] = (t["model"], tuple(t.get("offset", (0.0, 0.0))))
+        self.spec = tracked_specs(world)
 
     def positions(self, names, poses) -> list[tuple[float, float]]:
         index = {n: i for i, n in enumerate(names)}
@@ -159,13 +156,12 @@ class _Locator:
         for lab in self.labels:
             if lab in self.spec:
                 model, off = self.spec[lab]
-            elif lab in index:
-                model, off = lab, (0.0, 0.0)
-            elif lab in BODY_OFFSETS and BODY_MODEL in index:
-                model, off = BODY_MODEL, BODY_OFFSETS[lab]
             else:
-                raise BagImportError(f"obstacle {lab!r}: no such model in {TOPIC_STATES} "
-                                     f"(models: {', '.join(names)})")
+                found = [(m, o) for m, o in label_models(lab) if m in index]
+                if not found:
+                    raise BagImportError(f"obstacle {lab!r}: no such model in {TOPIC_STATES} "
+                                         f"(models: {', '.join(names)})")
+                model, off = found[0]
             if model not in index:
                 raise BagImportError(f"obstacle {lab!r}: model {model!r} not in {TOPIC_STATES}")
             x, y, yaw = poses[index[model]]

@@ -5,6 +5,8 @@ import numpy as np
 import pyqtgraph as pg
 from PyQt5 import QtCore, QtGui, QtWidgets
 
+from turtlebot3_dqn.run_format import default_label
+
 from .geometry import DEFAULT_RADIUS, box_corners, clean_world, world_bounds
 
 PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf")
@@ -143,7 +145,7 @@ class EpisodeView:
         trail_pen = pg.mkPen(c, width=1)
         ellipses, trails = [], []
         for j in range(k):
-            lab = steps.labels[j] if j < len(steps.labels) else f"obstacle_{j + 1}"
+            lab = steps.labels[j] if j < len(steps.labels) else default_label(j)
             r = self.radii.get(lab, DEFAULT_RADIUS)
             ellipses.append(self._add(_circle(0, 0, r, pen, pg.mkBrush(*OBSTACLE_BRUSH))))
             trails.append(self._add(pg.PlotDataItem(pen=trail_pen)))

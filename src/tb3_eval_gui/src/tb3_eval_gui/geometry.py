@@ -16,18 +16,32 @@ BODY_OFFSETS = {"obstacle_1": (-0.6, -0.6), "obstacle_2": (-0.6, 0.6), "obstacle
                 "obstacle_4": (0.6, 0.6)}
 
 
+def tracked_specs(world) -> dict:
+    """label -> (model, (dx, dy) in the model's frame) of the `tracked` entries of run.json `world` that name their
+    model (`offset` defaults to 0)."""
+    tracked = world.get("tracked", []) if isinstance(world, dict) else []
+    return {t.get("label"): (t["model"], tuple(t.get("offset", (0.0, 0.0))))
+            for t in tracked if isinstance(t, dict) and "model" in t}
+
+
+def label_models(label) -> list[tuple[str, tuple[float, float]]]:
+    """(model, offset) where a tracked obstacle without a `tracked[].model` may be, in the order to try: a model
+    named like its label, then the stage 2/3 body `obstacle` when the label is one of its cylinders."""
+    out = [(label, (0.0, 0.0))]
+    if label in BODY_OFFSETS:
+        out.append((BODY_MODEL, BODY_OFFSETS[label]))
+    return out
+
+
 def tracked_models(world: dict, labels=()) -> set[str]:
-    """Names of the models whose positions the step files carry: `tracked[].model` when given, else a model named
-    like a label, else the stage 2/3 body `obstacle` when the labels are its cylinders."""
+    """Names of the models whose positions the step files carry: `tracked[].model` when given, else the models
+    `label_models` names for the labels."""
     tracked = world.get("tracked", []) if isinstance(world, dict) else []
     labels = set(labels) | {t.get("label") for t in tracked if isinstance(t, dict)}
-    names = {t["model"] for t in tracked if isinstance(t, dict) and "model" in t}
-    if names:
-        return names
-    names = set(labels)
-    if labels & set(BODY_OFFSETS):
-        names.add(BODY_MODEL)
-    return names
+    specs = tracked_specs(world)
+    if specs:
+        return {model for model, _ in specs.values()}
+    return {model for lab in labels for model, _ in label_models(lab)}
 
 
 def box_corners(box: dict) -> np.ndarray:
