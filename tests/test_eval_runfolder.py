@@ -251,18 +251,18 @@ def test_complete_last_line_without_newline_is_kept(tmp_path):
     assert len(run.episodes) == 3 and not any("torn" in w for w in run.warnings)
 
 
-def test_package_imports_no_rospy():
+def test_package_imports_neither_rospy_nor_torch():
     import subprocess
     import sys
     code = ("import sys; import tb3_eval_gui.runfolder, tb3_eval_gui.metrics, tb3_eval_gui.stats, "
             "tb3_eval_gui.analysis, tb3_eval_gui.groups, tb3_eval_gui.seedstats, tb3_eval_gui.tables, "
             "tb3_eval_gui.report, tb3_eval_gui.bag_import, "
             "tb3_eval_gui.cli, tb3_eval_gui.drawing, tb3_eval_gui.render, tb3_eval_gui.app; "
-            "print('rospy' in sys.modules)")
+            "print([m for m in ('rospy', 'torch') if m in sys.modules])")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
                        env={"PYTHONPATH": ":".join(sys.path), "QT_QPA_PLATFORM": "offscreen", "PATH": "/usr/bin:/bin"})
     assert r.returncode == 0, r.stderr
-    assert r.stdout.strip() == "False"
+    assert r.stdout.strip() == "[]"
 
 
 def test_world_geometry_cleaning():
@@ -287,3 +287,29 @@ def test_simulator_world_geometry_is_drawable(stage):
     clean, problems = clean_world(w.geometry())
     assert problems == [] and len(clean["boxes"]) >= 4
     assert {m for _, m, _ in w.tracked_obstacles()} <= tracked_models(w.geometry())
+
+
+def test_label_to_model_rule_is_shared_by_drawing_and_bag_import():
+    import math
+    from tb3_eval_gui.bag_import import BagImportError, _Locator
+    from tb3_eval_gui.geometry import label_models, tracked_models, tracked_specs
+    world = {"tracked": [{"label": "a", "model": "m", "offset": [0.1, 0.0]}, {"label": "obstacle_2"}]}
+    assert tracked_specs(world) == {"a": ("m", (0.1, 0.0))} and tracked_models(world) == {"m"}
+    assert tracked_models({"tracked": [{"label": "obstacle_3"}]}) == {"obstacle_3", "obstacle"}
+    assert label_models("obstacle_3") == [("obstacle_3", (0.0, 0.0)), ("obstacle", (0.6, -0.6))]
+    loc = _Locator(["a", "obstacle_2", "pillar"], world)
+    got = loc.positions(["m", "obstacle", "pillar"], [(1.0, 0.0, math.pi / 2), (0.0, 0.0, 0.0), (2.0, 2.0, 0.0)])
+    assert np.allclose(got, [(1.0, 0.1), (-0.6, 0.6), (2.0, 2.0)])
+    with pytest.raises(BagImportError, match="obstacle 'x': no such model"):
+        _Locator(["x"], world).positions(["m"], [(0.0, 0.0, 0.0)])
+
+
+@pytest.mark.parametrize("stage", [2, 3, 4])
+def test_body_offsets_are_those_of_the_simulator_worlds(stage):
+    """geometry.BODY_OFFSETS (for run.json / bags without `tracked[].model`) must match the world files."""
+    world_mod = pytest.importorskip("tb3_sim_bullet.world")
+    from tb3_eval_gui.geometry import label_models
+    tracked = world_mod.load_world(f"stage_{stage}").tracked_obstacles()
+    assert len(tracked) in (2, 4)
+    for label, model, offset in tracked:
+        assert (model, tuple(offset)) in [(m, tuple(o)) for m, o in label_models(label)], label
