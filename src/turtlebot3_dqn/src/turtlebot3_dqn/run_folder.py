@@ -1,4 +1,4 @@
-"""Writing a tb3_drl.py run folder (the format is run_format; described in docs/design.md, "Run folders"); no rospy.
+"""Writing a tb3_drl.py run folder (the format: run_format, described in the README, "Files on disk"); no rospy.
 
 Every line already written stays valid when a run is interrupted: a step file is written as `<ep>.txt.part`
 and renamed when its episode ends, then the episode's line is appended to episodes.txt and flushed.
