@@ -19,18 +19,15 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-for pkg in ("turtlebot3_dqn", "tb3_sim_bullet"):
-    sys.path.insert(0, str(ROOT / "src" / pkg / "src"))
-sys.path.insert(0, str(ROOT / "tools"))
-
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import numpy as np
+import torch
 
 torch.set_num_threads(1)
 
 from turtlebot3_dqn.agent import Agent, reference_targets, training_batch  # noqa: E402
 from turtlebot3_dqn.stages import get_stage  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def training_throughput(env, agent, steps: int) -> dict:
@@ -78,14 +75,11 @@ def bench_inprocess(stage: int, steps: int) -> dict:
 
 
 def bench_ros(stage: int, steps: int) -> dict:
-    from rosproc import RosMaster, start_node, stop_process, wait_for_service, node_output
+    from tb3_sim_bullet.harness import RosMaster, node_output, start_simulator, stop_process
     master = RosMaster().start()
-    master.set_param("/use_sim_time", True)
     proc = None
     try:
-        proc = start_node(["rosrun", "tb3_sim_bullet", "gazebo_sim", f"_world:=stage_{stage}", "_lockstep:=true",
-                           "_seed:=0", "__name:=gazebo"], master, log_name="bench_gazebo")
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=proc)
+        proc = start_simulator(master, stage, use_sim_time=True, log_name="bench_gazebo")
         for k, v in master.env.items():
             if k.startswith("ROS_"):
                 os.environ[k] = v

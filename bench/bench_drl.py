@@ -13,15 +13,14 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-from rosproc import WORKSPACE, RosMaster, start_lockstep_simulator, stop_process  # noqa: E402
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_simulator, stop_process
 
 
 def one_run(stage: int, algo: str, work: Path) -> dict:
     model = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / f"stage_{stage}_{algo}.pt"
     master = RosMaster(home=str(work / f"ros_{stage}")).start()
     try:
-        sim = start_lockstep_simulator(master, stage)
+        sim = start_simulator(master, stage, launch=True)
     except BaseException:
         master.stop()
         raise

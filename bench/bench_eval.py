@@ -22,17 +22,26 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src" / "tb3_eval_gui" / "src"))
-sys.path.insert(0, str(ROOT / "tests"))
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 TARGET_S = 1.0
 CASES = {"typical": {}, "long": {"speed": 0.001, "max_steps": 500}, "seeds": {"seeds": 3}}
 
 
+def evalfixtures():
+    """tests/evalfixtures.py, the test suite's run-folder generator, loaded from its file (tests/ is on sys.path
+    under pytest only)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("evalfixtures", ROOT / "tests" / "evalfixtures.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # as an import would (dataclasses and pickle look modules up there)
+    spec.loader.exec_module(module)
+    return module
+
+
 def make_runs(tmp, episodes, kw):
     """(run folders, window/report arguments) of one case."""
-    import evalfixtures as fx
+    fx = evalfixtures()
     if "seeds" in kw:
         a, b = fx.seed_groups(tmp, kw["seeds"], episodes)
         return a + b, ["d3qn=" + ",".join(map(str, a)), "d2qn=" + ",".join(map(str, b))]

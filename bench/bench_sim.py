@@ -21,8 +21,6 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 WORKSPACE = HERE.parent
-sys.path.insert(0, str(WORKSPACE / "tools"))
-sys.path.insert(0, str(WORKSPACE / "src" / "tb3_sim_bullet" / "src"))
 
 
 def bench_core(stage, periods):
@@ -82,15 +80,12 @@ def client(mode, n):
     print(json.dumps({"round_trips_per_s": n / dt, "round_trips": n, "use_sim_time": mode == "simtime"}), flush=True)
 
 
-def with_sim(params, fn, use_sim_time=False):
-    from rosproc import RosMaster, start_node, stop_process, wait_for_service
+def with_sim(stage, fn, use_sim_time=False, **sim_kw):
+    from tb3_sim_bullet.harness import RosMaster, start_simulator, stop_process
     master = RosMaster().start()
     try:
-        if use_sim_time:
-            master.set_param("/use_sim_time", True)
-        proc = start_node(["rosrun", "tb3_sim_bullet", "gazebo_sim"] + params, master, log_name="bench_sim")
+        proc = start_simulator(master, stage, use_sim_time=use_sim_time, log_name="bench_sim", **sim_kw)
         try:
-            wait_for_service(master, "/gazebo/get_model_state", timeout=30, proc=proc)
             return fn(master)
         finally:
             stop_process(proc)
@@ -105,7 +100,7 @@ def bench_lockstep(mode, n):
         if out.returncode != 0:
             raise RuntimeError(f"bench client failed:\n{out.stderr[-2000:]}")
         return json.loads(out.stdout.strip().splitlines()[-1])
-    return with_sim(["_world:=stage_2", "_lockstep:=true"], fn, use_sim_time=(mode == "simtime"))
+    return with_sim(2, fn, use_sim_time=(mode == "simtime"))
 
 
 def bench_rtf(rtf, seconds):
@@ -124,7 +119,7 @@ def bench_rtf(rtf, seconds):
         if out.returncode != 0:
             raise RuntimeError(f"rtf probe failed:\n{out.stderr[-2000:]}")
         return json.loads(out.stdout.strip().splitlines()[-1])
-    return with_sim(["_world:=stage_3", "_lockstep:=false", f"_real_time_factor:={rtf}"], fn)
+    return with_sim(3, fn, lockstep=False, params={"real_time_factor": rtf})
 
 
 def main():

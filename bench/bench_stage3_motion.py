@@ -19,9 +19,6 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 WORKSPACE = HERE.parent
-sys.path.insert(0, str(WORKSPACE / "tools"))
-sys.path.insert(0, str(WORKSPACE / "src" / "tb3_sim_bullet" / "src"))
-sys.path.insert(0, str(HERE))
 
 
 def core_rate(seconds):
@@ -39,13 +36,11 @@ def core_rate(seconds):
 
 def realtime_rate(mover_argv, seconds):
     import subprocess
-    from rosproc import RosMaster, start_node, stop_process, wait_for_service, node_output
+    from tb3_sim_bullet.harness import RosMaster, node_output, start_node, start_simulator, stop_process
     master = RosMaster().start()
-    sim = start_node(["rosrun", "tb3_sim_bullet", "gazebo_sim", "_world:=stage_3", "_real_time_factor:=1.0"],
-                     master, log_name="sim")
-    mover = None
+    sim = mover = None
     try:
-        wait_for_service(master, "/gazebo/get_model_state", timeout=60, proc=sim)
+        sim = start_simulator(master, 3, lockstep=False, params={"real_time_factor": 1.0}, log_name="sim")
         mover = start_node(mover_argv, master, log_name="mover")
         deadline = time.monotonic() + 60
         while "now driven by set_model_state" not in node_output(sim):
@@ -60,7 +55,8 @@ def realtime_rate(mover_argv, seconds):
     finally:
         if mover is not None:
             stop_process(mover)
-        stop_process(sim)
+        if sim is not None:
+            stop_process(sim)
         master.stop()
 
 
@@ -71,9 +67,11 @@ def probe(seconds):
     rospy.init_node("bench_probe", anonymous=True, disable_signals=True)
     get = rospy.ServiceProxy("/gazebo/get_model_state", GetModelState)
 
+    from tb3_sim_bullet.transforms import yaw_from_quat
+
     def yaw(r):
         q = r.pose.orientation
-        return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+        return yaw_from_quat((q.x, q.y, q.z, q.w))
     r = get("obstacle", "")
     t0 = t = r.header.stamp.to_sec()
     prev, total = yaw(r), 0.0

@@ -5,6 +5,7 @@ file.
 Each benchmark writes its own JSON (--out); this runner merges them into bench/results/all.json with the
 machine (core count, CPU model) and the time of the run, prints PASS or FAIL per target of bench/targets.py and
 exits 1 when a target fails or a benchmark does not run. It is not a test: CI does not run it."""
+import argparse
 import datetime
 import json
 import os
@@ -13,12 +14,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+from targets import judge, line, machine  # bench/targets.py (the script's directory is on sys.path)
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-from targets import judge, line, machine  # noqa: E402
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args(argv)
     results_dir = HERE / "results"
     results_dir.mkdir(exist_ok=True)
     merged = {"when": datetime.datetime.now().isoformat(timespec="seconds"), "machine": platform.platform(),

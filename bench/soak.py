@@ -20,8 +20,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-for pkg in ("turtlebot3_dqn", "tb3_sim_bullet"):
-    sys.path.insert(0, str(ROOT / "src" / pkg / "src"))
 
 MODEL = ROOT / "src" / "turtlebot3_dqn" / "save_model" / "stage_1_d3qn.pt"
 INFER_LIMIT_MB, TRAIN_LIMIT_MB = 5.0, 20.0

@@ -1,18 +1,9 @@
 """Shared fixtures: a real rosmaster on a free port, started nodes stopped at teardown, an in-process rospy client."""
-import os
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rosharness import RosMaster, WORKSPACE, start_node, stop_process, use_master_in_this_process  # noqa: E402
-
-# Pure modules are importable without sourcing the workspace too.
-for pkg in ("tb3_sim_bullet", "turtlebot3_dqn", "tb3_eval_gui"):
-    src = WORKSPACE / "src" / pkg / "src"
-    if str(src) not in sys.path:
-        sys.path.append(str(src))
+# The workspace's packages come from the .venv (tools/setup.sh writes a .pth) or a sourced workspace; the test
+# helpers of tests/ and bench/ are on sys.path through pytest.ini (`pythonpath`).
+from tb3_sim_bullet.harness import RosMaster, start_node, stop_process, use_master_in_this_process
 
 
 @pytest.fixture(scope="session")

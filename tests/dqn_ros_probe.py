@@ -10,13 +10,6 @@ import argparse
 import json
 import sys
 import time
-from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
-for pkg in ("turtlebot3_dqn", "tb3_sim_bullet"):
-    p = str(ROOT / "src" / pkg / "src")
-    if p not in sys.path:
-        sys.path.append(p)
 
 
 def episode(args):

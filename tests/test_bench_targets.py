@@ -1,10 +1,5 @@
 """`make bench` judges its own figures: PASS / FAIL per target, missing figures fail, the machine is recorded."""
-import sys
-
-from rosharness import WORKSPACE
-
-sys.path.insert(0, str(WORKSPACE / "bench"))
-import targets  # noqa: E402
+import targets  # bench/targets.py (pytest.ini puts bench/ on sys.path)
 
 
 def figures(core=9000.0, trips=1100.0, rtf1=1.0, ratio=30.0, drl=15.0, draw=0.2):

@@ -18,14 +18,13 @@ from pathlib import Path
 
 import pytest
 
-from rosharness import WORKSPACE, RosMaster, node_output, start_node, stop_process, wait_for_service
+from tb3_sim_bullet.harness import (WORKSPACE, RosMaster, node_output, simulator_command, start_node, start_simulator,
+                                    stop_process)
 
 SHIPPED = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
 MODEL_1 = SHIPPED / "stage_1_d3qn.pt"
 GOALS = [l for l in (WORKSPACE / "goals.txt").read_text().splitlines() if l.strip() and not l.startswith("#")]
-ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
-    [str(WORKSPACE / "src" / p / "src") for p in ("turtlebot3_dqn", "tb3_sim_bullet")]
-    + [os.environ.get("PYTHONPATH", "")]))
+ENV = dict(os.environ)
 DEADLINE = 240  # s: generous, for a loaded 2-core machine
 
 
@@ -197,7 +196,6 @@ def case_non_utf8_goals(tmp_path):
 
 
 def case_non_utf8_world(tmp_path):
-    sys.path.insert(0, str(WORKSPACE / "src" / "tb3_sim_bullet" / "src"))
     from tb3_sim_bullet.world import WorldError, load_world
     world = tmp_path / "w.yaml"
     world.write_bytes(b"name: x\n\xff\n")
@@ -395,22 +393,17 @@ def test_training_disk_full_at_the_csv(tmp_path):
 # ---------------------------------------------------------------------------------------------------------------
 # over ROS: tb3_drl.py, the simulator, the training node
 
-def sim_cmd(stage=1, name="gazebo"):
-    return ["rosrun", "tb3_sim_bullet", "gazebo_sim", f"_world:=stage_{stage}", "_lockstep:=true", "_seed:=0",
-            "_real_time_factor:=1.0", "_lidar_beams:=24", "_scripted_motion:=true", "_gui:=false", f"__name:={name}"]
-
-
 @pytest.fixture
 def ros(tmp_path):
     """A master and a stage-1 lockstep simulator of the test's own."""
     m = RosMaster().start()
-    sim = start_node(sim_cmd(), m, log_name="sim")
+    sim = None
     try:
-        wait_for_service(m, "/gazebo/reset_simulation", timeout=60, proc=sim)
-        m.sim = sim
+        sim = m.sim = start_simulator(m, 1, log_name="sim")
         yield m
     finally:
-        stop_process(sim)
+        if sim is not None:
+            stop_process(sim)
         m.stop()
 
 
@@ -513,9 +506,8 @@ def test_ros_sigterm_second_node_and_second_commander(ros, tmp_path):
 
 
 def test_ros_second_simulator_is_detected(ros, tmp_path):
-    second = start_node(sim_cmd(name="gazebo_two"), ros, log_name="sim2")
+    second = start_simulator(ros, 1, name="gazebo_two", log_name="sim2")
     try:
-        wait_for_service(ros, "/gazebo_two/reset_simulation", timeout=60, proc=second)
         res = drl(ros, tmp_path / "X", goals_file(tmp_path / "g.txt", 5))
     finally:
         stop_process(second)
@@ -592,11 +584,10 @@ def test_ros_training_keeps_its_episodes_when_the_simulator_or_master_dies(tmp_p
     line; the master killed: the node goes on over its open connections or stops, and a Ctrl-C still saves."""
     for victim in ("simulator", "master"):
         m = RosMaster().start()
-        sim = start_node(sim_cmd(), m, log_name="sim")
         d = tmp_path / victim
-        node = None
+        sim = node = None
         try:
-            wait_for_service(m, "/gazebo/reset_simulation", timeout=60, proc=sim)
+            sim = start_simulator(m, 1, log_name="sim")
             node = start_node(["rosrun", "turtlebot3_dqn", "turtlebot3_dqn_stage_1", "_episodes:=3000",
                                "_save_every:=1000", "_scan_timeout:=20", f"_save_dir:={d}"], m,
                               log_name=f"train_{victim}")
@@ -614,7 +605,8 @@ def test_ros_training_keeps_its_episodes_when_the_simulator_or_master_dies(tmp_p
         finally:
             if node is not None:
                 stop_process(node)
-            stop_process(sim)
+            if sim is not None:
+                stop_process(sim)
             m.stop()
         out = node_output(node)
         assert node.returncode in ((1,) if victim == "simulator" else (1, 130)), out[-3000:]
@@ -629,9 +621,9 @@ def test_ros_training_keeps_its_episodes_when_the_simulator_or_master_dies(tmp_p
 def test_ros_robot_spawned_inside_a_wall_is_refused(tmp_path):
     m = RosMaster().start()
     try:
-        res = subprocess.run(sim_cmd() + ["_x_pos:=2.0", "_y_pos:=0.0"], env=m.env, capture_output=True, text=True,
-                             timeout=DEADLINE)
-        bad_seed = subprocess.run([a for a in sim_cmd(name="gazebo_b") if not a.startswith("_seed")] + ["_seed:=abc"], env=m.env,
+        res = subprocess.run(simulator_command(1, params={"x_pos": 2.0, "y_pos": 0.0}), env=m.env,
+                             capture_output=True, text=True, timeout=DEADLINE)
+        bad_seed = subprocess.run(simulator_command(1, seed="abc", name="gazebo_b"), env=m.env,
                                   capture_output=True, text=True, timeout=DEADLINE)
     finally:
         m.stop()

@@ -7,7 +7,7 @@ import pytest
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
-from rosharness import node_output, wait_for_topic  # noqa: E402
+from tb3_sim_bullet.harness import node_output, wait_for_topic  # noqa: E402
 
 
 def _image_array(widget):

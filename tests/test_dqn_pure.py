@@ -2,15 +2,12 @@
 import subprocess
 import sys
 
-from rosharness import WORKSPACE
-
 PURE = ["stages", "state_reward", "goals", "agent", "replay", "checkpoint", "env_core", "inprocess", "train_loop",
         "train", "curves", "movers"]
 
 
 def test_pure_modules_import_without_rospy():
     code = ("import sys; sys.modules['rospy'] = None\n"   # any `import rospy` now raises ImportError
-            f"sys.path[:0] = [{str(WORKSPACE / 'src/turtlebot3_dqn/src')!r}, {str(WORKSPACE / 'src/tb3_sim_bullet/src')!r}]\n"
             + "".join(f"import turtlebot3_dqn.{m}\n" for m in PURE) + "print('ok')\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]

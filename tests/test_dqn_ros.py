@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rosharness import WORKSPACE, node_output, start_node, stop_process, wait_for_service, wait_for_topic
+from tb3_sim_bullet.harness import node_output, start_node, start_simulator, stop_process, wait_for_topic
 
 PROBE = str(Path(__file__).resolve().parent / "dqn_ros_probe.py")
 
@@ -25,14 +25,10 @@ def sim(fresh_master):
     procs = []
 
     def start(stage, lockstep=True, **params):
-        fresh_master.set_param("/use_sim_time", True)
         fresh_master.set_param("/stage_number", stage)
-        argv = ["rosrun", "tb3_sim_bullet", "gazebo_sim", "__name:=gazebo", f"_world:=stage_{stage}",
-                f"_lockstep:={'true' if lockstep else 'false'}", "_seed:=0"]
-        argv += [f"_{k}:={v}" for k, v in params.items()]
-        proc = start_node(argv, fresh_master, log_name=f"gazebo_sim_{len(procs)}")
+        proc = start_simulator(fresh_master, stage, lockstep=lockstep, use_sim_time=True, params=params,
+                               log_name=f"gazebo_sim_{len(procs)}")
         procs.append(proc)
-        wait_for_service(fresh_master, "/gazebo/reset_simulation", timeout=60, proc=proc)
         return proc
 
     start.master = fresh_master
@@ -95,12 +91,11 @@ def test_ros_equivalence_covers_goal_and_collision(sim):
 def test_no_simulator_is_a_clear_error(fresh_master):
     fresh_master.set_param("/use_sim_time", True)
     out = subprocess.run([sys.executable, "-c",
-                          "import sys; sys.path[:0] = [%r]\n"
                           "import rospy\n"
                           "from turtlebot3_dqn.environment import RosBackend, SimulatorTimeout\n"
                           "rospy.init_node('x', disable_signals=True)\n"
                           "try:\n    RosBackend(scan_timeout=1, service_timeout=1)\n"
-                          "except SimulatorTimeout as e:\n    print('ERR', e)\n" % str(WORKSPACE / "src/turtlebot3_dqn/src")],
+                          "except SimulatorTimeout as e:\n    print('ERR', e)\n"],
                          env=fresh_master.env, capture_output=True, text=True, timeout=60)
     assert "ERR service /gazebo/reset_simulation not available after 1 s" in out.stdout, out.stderr
 

@@ -9,18 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from rosharness import WORKSPACE, RosMaster, node_output, start_node, stop_process, wait_for_service
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, node_output, start_node, start_simulator, stop_process
 
 SHIPPED = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
 MODEL_1 = SHIPPED / "stage_1_d3qn.pt"
 GOALS = [l for l in (WORKSPACE / "goals.txt").read_text().splitlines() if l.strip() and not l.startswith("#")]
-
-
-def sim_cmd(stage):
-    # every parameter explicit: private params outlive a node on the parameter server
-    return ["rosrun", "tb3_sim_bullet", "gazebo_sim", f"_world:=stage_{stage}", "_lockstep:=true", "_seed:=0",
-            "_real_time_factor:=1.0", "_lidar_beams:=24", "_scripted_motion:=true", "_gui:=false",
-            "__name:=gazebo"]
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +25,7 @@ def master():
 
 @pytest.fixture(scope="module")
 def sim1(master):
-    proc = start_node(sim_cmd(1), master, log_name="sim1")
-    wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=proc)
+    proc = start_simulator(master, 1, log_name="sim1")
     yield proc
     stop_process(proc)
 
@@ -54,7 +46,6 @@ def drl(master, model, out, goals, *extra, timeout=240, check=True):
 
 
 def read_run(path):
-    sys.path.insert(0, str(WORKSPACE / "src" / "tb3_eval_gui" / "src"))
     from tb3_eval_gui.runfolder import read_run as reader
     return reader(path)
 
@@ -101,10 +92,8 @@ def test_two_lockstep_runs_are_byte_identical(master, sim1, tmp_path):
 def test_in_process_evaluation_equals_ros_run(master, sim1, tmp_path):
     goals = goals_file(tmp_path, 3)
     drl(master, MODEL_1, tmp_path / "ros", goals)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        str(WORKSPACE / "src" / p / "src") for p in ("turtlebot3_dqn", "tb3_sim_bullet")))
     res = subprocess.run([sys.executable, "-m", "turtlebot3_dqn.evaluate", "--model", str(MODEL_1), "--out",
-                          str(tmp_path / "inproc"), "--goals", str(goals), "--quiet"], env=env, capture_output=True,
+                          str(tmp_path / "inproc"), "--goals", str(goals), "--quiet"], capture_output=True,
                          text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert folder_bytes(tmp_path / "ros") == folder_bytes(tmp_path / "inproc")
@@ -159,8 +148,7 @@ def test_bag_opens_with_rosbags_and_holds_the_run(master, sim1, tmp_path):
     steps = sum(len(p.read_text().splitlines()) - 1 for p in (tmp_path / "run").glob("[0-9]*.txt"))
     assert counts["/tb3_drl/goal"] == 2 and counts["/tb3_drl/result"] == 2 and counts["/tb3_drl/run_info"] == 1
     assert counts["/odom"] == steps and counts["/gazebo/model_states"] == steps
-    env = dict(os.environ, QT_QPA_PLATFORM="offscreen",
-               PYTHONPATH=str(WORKSPACE / "src" / "tb3_eval_gui" / "src"))
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
     res = subprocess.run([sys.executable, "-m", "tb3_eval_gui", "--import-bag", str(tmp_path / "run" / "run.bag"),
                           str(tmp_path / "imported")], env=env, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
@@ -223,17 +211,17 @@ def test_stage3_step_files_hold_the_four_moving_cylinders(tmp_path):
     """An untrained stage-3 network (weights from a seed): the step files carry the 4 cylinders, which rotate
     about the origin at 0.5 rad/s of sim time. Own master: a second `gazebo` node would replace sim1."""
     import math
-    sys.path[:0] = [str(WORKSPACE / "src" / p / "src") for p in ("turtlebot3_dqn", "tb3_sim_bullet")]
     from turtlebot3_dqn.agent import Agent
     from turtlebot3_dqn.checkpoint import save_checkpoint
     model = save_checkpoint(Agent(28, 5, "d3qn", seed=3), tmp_path / "untrained", 3, 0, "test")
     m = RosMaster().start()
-    proc = start_node(sim_cmd(3), m, log_name="sim3")
+    proc = None
     try:
-        wait_for_service(m, "/gazebo/reset_simulation", timeout=60, proc=proc)
+        proc = start_simulator(m, 3, log_name="sim3")
         drl(m, model, tmp_path / "run", goals_file(tmp_path, 2), "_max_steps:=30")
     finally:
-        stop_process(proc)
+        if proc is not None:
+            stop_process(proc)
         m.stop()
     header = (tmp_path / "run" / "0.txt").read_text().splitlines()[0]
     assert header == "# robot_x robot_y " + " ".join(f"obstacle_{i}_{a}" for i in range(1, 5) for a in "xy") + " t"

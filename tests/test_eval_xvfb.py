@@ -57,7 +57,7 @@ def test_window_on_x_server(tmp_path, display):
     a, b = fx.two_runs(tmp_path, 6)
     env = {k: v for k, v in os.environ.items() if not k.startswith("QT_")}
     env.update(DISPLAY=display, PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '/usr/bin:/bin')}",
-               PYTHONPATH="")  # the node finds its own package
+               PYTHONPATH="")  # the node finds its own package (the .venv's python3 is first on PATH)
     log = open(tmp_path / "app.log", "w")
     app = subprocess.Popen([str(NODE), str(a), str(b)], env=env, stdout=log, stderr=subprocess.STDOUT)
     shot = tmp_path / "screen.png"

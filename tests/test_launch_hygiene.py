@@ -3,7 +3,7 @@
 running), and `simulator:=false` reuses the running one."""
 import subprocess
 
-from rosharness import WORKSPACE, RosMaster, start_lockstep_simulator, stop_process
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_simulator, stop_process
 
 MODEL = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / "stage_3_d3qn.pt"
 LAUNCH = WORKSPACE / "launch" / "infer_stage_3.launch"
@@ -38,7 +38,7 @@ def test_a_clean_finish_ends_the_launch_quietly(tmp_path):
 
 def test_a_second_simulator_refuses_and_a_running_one_is_reused(tmp_path):
     master = RosMaster().start()
-    sim = start_lockstep_simulator(master, 3)
+    sim = start_simulator(master, 3, launch=True)
     try:
         res = infer(master, tmp_path / "a")
         out = res.stdout + res.stderr

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from rosharness import WORKSPACE
+from tb3_sim_bullet.harness import WORKSPACE
 
 README = (WORKSPACE / "README.md").read_text()
 

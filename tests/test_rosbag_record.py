@@ -7,7 +7,7 @@ sim time back to 0 ("Tried to insert a message with time less than ros::TIME_MIN
 import subprocess
 import time
 
-from rosharness import WORKSPACE, RosMaster, start_node, stop_process, wait_for_service
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_node, start_simulator, stop_process
 
 RECIPE = ["rosbag", "record", "-a", "/use_sim_time:=/rosbag_wall_clock"]
 MODEL = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / "stage_3_d3qn.pt"
@@ -24,9 +24,7 @@ def test_rosbag_record_all_of_a_lockstep_run_imports_as_the_run_folder(tmp_path)
     master = RosMaster().start()
     sim = rec = None
     try:
-        sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", "turtlebot3_stage_3.launch", "lockstep:=true"],
-                         master, log_name="sim3")
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        sim = start_simulator(master, 3, launch=True, log_name="sim3")
         assert master.get_param("/use_sim_time") is True  # the launch file's setting, as for the user
         rec = start_node(RECIPE + ["-O", str(tmp_path / "all.bag")], master, log_name="rosbag", cwd=tmp_path)
         deadline = time.monotonic() + 60

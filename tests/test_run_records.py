@@ -1,12 +1,9 @@
 """run.json records workspace paths relative to the workspace, so committed run records carry no machine paths."""
 import json
-import sys
 from pathlib import Path
 
-from rosharness import WORKSPACE
-
-sys.path[:0] = [str(WORKSPACE / "src" / "turtlebot3_dqn" / "src"), str(WORKSPACE / "src" / "tb3_sim_bullet" / "src")]
-from turtlebot3_dqn import drl_run, evaluate  # noqa: E402
+from tb3_sim_bullet.harness import WORKSPACE
+from turtlebot3_dqn import drl_run, evaluate
 
 MODEL = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / "stage_1_d3qn.pt"
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from rosharness import WORKSPACE, RosMaster, start_node, stop_process, wait_for_service
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_simulator, stop_process
 from test_eval_xvfb import display  # noqa: F401  (the Xvfb fixture)
 
 pytestmark = pytest.mark.skipif(not all(shutil.which(t) for t in ("Xvfb", "import", "xwininfo", "rviz")),
@@ -52,9 +52,8 @@ def test_rviz_shows_robot_model_and_scan(tmp_path, display):  # noqa: F811
     config.write_text(text.replace("Name: Grid\n      Enabled: true", "Name: Grid\n      Enabled: false"))
     sim = pub = None
     try:
-        sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", "turtlebot3_stage_2.launch", "lockstep:=true",
-                          "rviz:=true", f"rviz_config:={config}"], master, log_name="sim_rviz", env=env)
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        sim = start_simulator(master, 2, launch=True, params={"rviz": True, "rviz_config": config}, log_name="sim_rviz",
+                              env=env)
         deadline = time.monotonic() + 90
         while "RViz" not in subprocess.run(["xwininfo", "-root", "-tree", "-display", display], capture_output=True,
                                            text=True, timeout=10).stdout:
@@ -127,9 +126,7 @@ def test_tf_tree_from_the_urdf(tmp_path):
     master = RosMaster().start()
     sim = None
     try:
-        sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", "turtlebot3_stage_1.launch", "lockstep:=true",
-                          "robot_description:=true"], master, log_name="sim_tf")
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        sim = start_simulator(master, 1, launch=True, params={"robot_description": True}, log_name="sim_tf")
         res = subprocess.run([sys.executable, "-c", TF_PROBE], env=master.env, capture_output=True, text=True,
                              timeout=120)
         assert res.returncode == 0, res.stderr[-2000:]

@@ -8,7 +8,7 @@ import xmlrpc.client
 import pytest
 import yaml
 
-from rosharness import WORKSPACE, free_port, node_output, start_node, stop_process, wait_for_service
+from tb3_sim_bullet.harness import WORKSPACE, free_port, node_output, start_node, start_simulator, stop_process
 
 GOAL_SDF = (WORKSPACE / "src" / "tb3_sim_bullet" / "models" / "goal_box" / "model.sdf").read_text()
 SIM = ["rosrun", "tb3_sim_bullet", "gazebo_sim"]
@@ -61,26 +61,9 @@ def wait_publisher_sees(pub, timeout=30.0):
         time.sleep(0.02)
 
 
-def clear_sim_params(master):
-    """Private parameters outlive their node on the parameter server: drop /gazebo/* so that the next simulator
-    (ours or another test file's) does not inherit lockstep, world or seed."""
-    try:
-        xmlrpc.client.ServerProxy(master.uri).deleteParam("/pytest", "/gazebo")
-    except Exception:
-        pass
-
-
-def start_sim(master, *params, log_name):
-    clear_sim_params(master)
-    proc = start_node(SIM + list(params), master, log_name=log_name)
-    wait_for_service(master, "/gazebo/get_model_state", timeout=30, proc=proc)
-    return proc
-
-
-def stop_sim(master, proc):
+def stop_sim(proc):
     alive = proc.poll() is None
     stop_process(proc)
-    clear_sim_params(master)
     assert alive, f"the simulator died:\n{node_output(proc)[-3000:]}"
 
 
@@ -90,16 +73,16 @@ def run_cli(argv, env, timeout=30):
 
 @pytest.fixture(scope="class")
 def lockstep_sim(ros_master, rospy_node):
-    proc = start_sim(ros_master, "_world:=stage_4", "_lockstep:=true", "_seed:=3", log_name="sim_lockstep")
+    proc = start_simulator(ros_master, 4, seed=3, log_name="sim_lockstep")
     yield proc
-    stop_sim(ros_master, proc)
+    stop_sim(proc)
 
 
 @pytest.fixture(scope="class")
 def realtime_sim(ros_master, rospy_node):
-    proc = start_sim(ros_master, "_world:=stage_3", "_real_time_factor:=4.0", log_name="sim_realtime")
+    proc = start_simulator(ros_master, 3, lockstep=False, params={"real_time_factor": 4.0}, log_name="sim_realtime")
     yield proc
-    stop_sim(ros_master, proc)
+    stop_sim(proc)
 
 
 def services(rospy):
@@ -390,10 +373,8 @@ def test_bad_world_parameter_fails_clearly(ros_master):
 
 
 def test_stage_launch_file(fresh_master):
-    proc = start_node(["roslaunch", "tb3_sim_bullet", "turtlebot3_stage_4.launch", "lockstep:=true", "seed:=2"],
-                      fresh_master, log_name="launch_stage_4")
+    proc = start_simulator(fresh_master, 4, seed=2, launch=True, timeout=40, log_name="launch_stage_4")
     try:
-        wait_for_service(fresh_master, "/gazebo/get_model_state", timeout=40, proc=proc)
         assert fresh_master.get_param("/use_sim_time") is True
         assert fresh_master.get_param("/gazebo/lockstep") is True and fresh_master.get_param("/gazebo/seed") == 2
         r = run_cli(["rosservice", "call", "/gazebo/get_model_state", "{model_name: turtlebot3_burger}"],

@@ -6,8 +6,9 @@ import time
 
 import pytest
 
-from rosharness import WORKSPACE, node_output, start_node, stop_process
-from test_sim_ros import services, start_sim, stop_sim, pose_msg
+from tb3_sim_bullet.harness import WORKSPACE, node_output, start_node, start_simulator, stop_process
+from tb3_sim_bullet.transforms import yaw_from_quat
+from test_sim_ros import services, stop_sim, pose_msg
 
 from tb3_sim_bullet import friction
 
@@ -16,7 +17,7 @@ G = 9.81
 
 def yaw_of(pose):
     q = pose.orientation
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+    return yaw_from_quat((q.x, q.y, q.z, q.w))
 
 
 def measure_rate(get, sim_seconds, wall_timeout):
@@ -39,7 +40,7 @@ def measure_rate(get, sim_seconds, wall_timeout):
 def test_lockstep_scripted_kicks_turn_the_group_at_the_cores_rate(ros_master, rospy_node):
     from geometry_msgs.msg import Twist
     from sensor_msgs.msg import LaserScan
-    sim = start_sim(ros_master, "_world:=stage_3", "_lockstep:=true", log_name="sim_stage3_lockstep")
+    sim = start_simulator(ros_master, 3, log_name="sim_stage3_lockstep")
     try:
         srv = services(rospy_node)
         srv["reset"]()
@@ -61,7 +62,7 @@ def test_lockstep_scripted_kicks_turn_the_group_at_the_cores_rate(ros_master, ro
         sub.unregister()
         pub.unregister()
     finally:
-        stop_sim(ros_master, sim)
+        stop_sim(sim)
     assert r.header.stamp.to_sec() == pytest.approx(30.0)
     from tb3_sim_bullet.simulator import Simulator
     with Simulator("stage_3") as core:
@@ -76,7 +77,8 @@ def test_a_mover_node_takes_over_and_turns_the_group_as_in_gazebo(ros_master, ro
     """Real time at factor 1, the world's script on (as a user who also starts the reference's mover has it): the
     mover takes the group over (one log line) and the two do not add up: ~0.10 rad/s of sim time, as in Gazebo
     (0.5^2 / (2 alpha T), alpha 9.1-11.8 rad/s^2, T ~0.115 s; more latency on a loaded machine means fewer kicks)."""
-    sim = start_sim(ros_master, "_world:=stage_3", "_real_time_factor:=1.0", log_name=f"sim_stage3_rt_{mover}")
+    sim = start_simulator(ros_master, 3, lockstep=False, params={"real_time_factor": 1.0},
+                          log_name=f"sim_stage3_rt_{mover}")
     argv = (["rosrun", "turtlebot3_dqn", "moving_obstacle"] if mover == "ours"
             else [sys.executable, str(WORKSPACE / "tests" / "reference_style_mover.py")])
     node = start_node(argv, ros_master, log_name=f"mover_{mover}")
@@ -90,7 +92,7 @@ def test_a_mover_node_takes_over_and_turns_the_group_as_in_gazebo(ros_master, ro
         rate, covered = measure_rate(get, 12.0, wall_timeout=90)
     finally:
         stop_process(node)
-        stop_sim(ros_master, sim)
+        stop_sim(sim)
     assert node_output(sim).count("now driven by set_model_state") == 1
     lo = friction.kick_mean_rate(0.5, G * 1.2, 0.2)  # a kick every 0.2 s: a heavily loaded machine
     hi = friction.kick_mean_rate(0.5, G * 0.925, 0.1)  # every 0.1 s, cylinders on the axes: the fastest possible
@@ -100,8 +102,7 @@ def test_a_mover_node_takes_over_and_turns_the_group_as_in_gazebo(ros_master, ro
 def test_set_twist_through_the_service_is_braked(ros_master, rospy_node):
     from gazebo_msgs.msg import ModelState
     from geometry_msgs.msg import Twist
-    sim = start_sim(ros_master, "_world:=stage_3", "_lockstep:=true", "_scripted_motion:=false",
-                    log_name="sim_stage3_twist")
+    sim = start_simulator(ros_master, 3, params={"scripted_motion": False}, log_name="sim_stage3_twist")
     try:
         srv = services(rospy_node)
         srv["reset"]()
@@ -121,7 +122,7 @@ def test_set_twist_through_the_service_is_braked(ros_master, rospy_node):
         r = srv["get"]("obstacle", "")
         pub.unregister()
     finally:
-        stop_sim(ros_master, sim)
+        stop_sim(sim)
     assert r.twist.angular.z == 0.0
     assert yaw_of(r.pose) == pytest.approx(0.25 / (2 * G * 1.2), rel=1e-9)
     assert "now driven by" not in node_output(sim)  # nothing to hand over with scripted_motion false

@@ -5,7 +5,7 @@ import importlib
 
 import pytest
 
-from rosharness import RosMaster, WORKSPACE, start_node, stop_process, wait_for_topic
+from tb3_sim_bullet.harness import RosMaster, WORKSPACE, start_node, stop_process, wait_for_topic
 
 # Appendix B of the reference: these sums are what lets Gazebo clients and our simulator interoperate.
 EXPECTED_MD5 = {
@@ -88,3 +88,68 @@ def test_workspace_launch_files_resolve(launch):
     params = subprocess.run(["roslaunch", "--dump-params", str(path), *args], capture_output=True, text=True,
                             timeout=60).stdout
     assert "/gazebo/lockstep: true" in params  # lockstep is the workspace default
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the workspace's Python without a sourced workspace: the .venv's .pth (tools/setup.sh) finds src/*/src
+
+def unsourced_env():
+    """This environment without what `source devel/setup.bash` gives Python (PYTHONPATH)."""
+    import os
+    return {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+
+
+def test_packages_import_from_the_venv_without_sourcing(tmp_path):
+    code = ("import sys, tb3_sim_bullet.harness, turtlebot3_dqn.stages, tb3_eval_gui\n"
+            "mods = [tb3_sim_bullet.harness, turtlebot3_dqn.stages, tb3_eval_gui]\n"
+            "print('\\n'.join(m.__file__ for m in mods)); print('rospy' in sys.modules)\n")
+    res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=unsourced_env(), capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    *files, rospy_loaded = res.stdout.split()
+    assert all(f.startswith(str(WORKSPACE / "src")) for f in files), files
+    assert rospy_loaded == "False"  # the harness is rospy-free
+
+
+SCRIPTS = sorted(p.relative_to(WORKSPACE) for d in ("bench", "tools") for p in (WORKSPACE / d).glob("*.py")
+                 if p.name != "targets.py")
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=str)
+def test_bench_and_tools_scripts_run_from_anywhere_without_sourcing(script, tmp_path):
+    res = subprocess.run([sys.executable, str(WORKSPACE / script), "--help"], cwd=tmp_path, env=unsourced_env(),
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and res.stdout.startswith("usage:"), res.stdout[-1000:] + res.stderr[-2000:]
+
+
+def test_simulator_command():
+    from tb3_sim_bullet.harness import simulator_command
+    assert simulator_command(2, seed=3, params={"real_time_factor": 4.0, "gui": False}) == [
+        "rosrun", "tb3_sim_bullet", "gazebo_sim", "__name:=gazebo", "_world:=stage_2", "_lockstep:=true", "_seed:=3",
+        "_real_time_factor:=4.0", "_gui:=false"]
+    assert simulator_command(3, world="/w/x.yaml", lockstep=False, lidar_beams=360, name="sim_b")[3:] == [
+        "__name:=sim_b", "_world:=/w/x.yaml", "_lockstep:=false", "_seed:=0", "_lidar_beams:=360"]
+    assert simulator_command(4, launch=True, params={"rviz": True}) == [
+        "roslaunch", "--wait", "tb3_sim_bullet", "turtlebot3_stage_4.launch", "lockstep:=true", "seed:=0", "rviz:=true"]
+    with pytest.raises(ValueError, match="gazebo"):
+        simulator_command(1, launch=True, name="other")
+
+
+def test_start_simulator_drops_stale_private_params(fresh_master):
+    """Parameters a previous `gazebo` left on the server are not inherited by the next one."""
+    import time
+    from tb3_sim_bullet.harness import node_output, start_simulator
+    fresh_master.set_param("/gazebo/x_pos", 1.5)
+    fresh_master.set_param("/gazebo/lidar_beams", 7)
+    proc = start_simulator(fresh_master, 1, use_sim_time=True)
+    try:
+        with pytest.raises(KeyError):
+            fresh_master.get_param("/gazebo/x_pos")
+        assert fresh_master.get_param("/gazebo/lockstep") is True and fresh_master.get_param("/use_sim_time") is True
+        deadline = time.monotonic() + 30
+        while "beams" not in node_output(proc):  # the node's start-up line
+            assert time.monotonic() < deadline, node_output(proc)
+            time.sleep(0.1)
+        assert "24 beams" in node_output(proc)  # the node's default, not the stale 7
+    finally:
+        stop_process(proc)

@@ -10,7 +10,7 @@ import subprocess
 import pytest
 import yaml
 
-from rosharness import WORKSPACE, RosMaster, start_lockstep_simulator, stop_process
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_simulator, stop_process
 
 SAVE = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
 STAGE_3_YAML = WORKSPACE / "src" / "tb3_sim_bullet" / "worlds" / "stage_3.yaml"
@@ -19,7 +19,7 @@ STAGE_3_YAML = WORKSPACE / "src" / "tb3_sim_bullet" / "worlds" / "stage_3.yaml"
 @pytest.fixture(scope="module")
 def sim3():
     master = RosMaster().start()
-    proc = start_lockstep_simulator(master, 3)
+    proc = start_simulator(master, 3, launch=True)
     yield master
     stop_process(proc)
     master.stop()

@@ -20,8 +20,7 @@ import threading
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rosproc import WORKSPACE, RosMaster, node_output, start_lockstep_simulator, start_node, stop_process  # noqa: E402
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, node_output, start_simulator, start_node, stop_process
 
 MODELS = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
 MARKER = ".made_by_make_demo"
@@ -65,7 +64,7 @@ def lane(index, jobs, stage, goals, out, lines, errors, extra):
     master = RosMaster(home=str(out / f"ros_home_{index}")).start()
     sim = None
     try:
-        sim = start_lockstep_simulator(master, stage)
+        sim = start_simulator(master, stage, launch=True)
         for label, model in jobs:
             run_dir = out / "runs" / label
             t0 = time.monotonic()

@@ -15,8 +15,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rosproc import WORKSPACE, RosMaster, start_lockstep_simulator, stop_process  # noqa: E402
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_simulator, stop_process
 
 SAVE = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
 
@@ -24,7 +23,7 @@ SAVE = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
 def measure_stage(stage, models, work: Path):
     master = RosMaster(home=str(work / f"ros_{stage}")).start()
     try:
-        sim = start_lockstep_simulator(master, stage)
+        sim = start_simulator(master, stage, launch=True)
     except BaseException:
         master.stop()
         raise

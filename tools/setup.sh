@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# One-command setup: Debian packages (tools/apt-packages.txt), the venv (.venv), pinned PyPI packages.
+# One-command setup: Debian packages (tools/apt-packages.txt), the venv (.venv), pinned PyPI packages, and the
+# workspace's packages on the venv's path (a .pth).
 # Idempotent and a fast no-op when everything is there. Each step says what failed and what to do.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -38,3 +39,18 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
 fi
 .venv/bin/python -c "import rospy, torch, pybullet, PyQt5, pyqtgraph, rosbags" >/dev/null 2>&1 \
   || fail "import check" "the venv cannot import its packages; delete .venv and run make setup again"
+
+# 4. The workspace's own packages (src/*/src) on the venv's sys.path, so that `.venv/bin/python bench/x.py`, tools/
+#    and pytest import them without `source devel/setup.bash` (sourced, PYTHONPATH comes first: the same sources).
+#    The .pth finds the checkout from sys.prefix (<checkout>/.venv), so a .venv shared by several checkouts
+#    through a symlink gives each checkout its own sources.
+pth="$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/tb3_workspace.pth"
+# (one line: site.py runs a .pth's `import` lines, here once per visit of site-packages, hence `not in sys.path`)
+want_pth='import os, sys, glob; sys.path.extend(p for p in sorted(glob.glob(os.path.join(os.path.dirname(sys.prefix), "src", "*", "src"))) if p not in sys.path)'
+if [ "$(cat "$pth" 2>/dev/null)" != "$want_pth" ]; then
+  printf '%s\n' "$want_pth" > "$pth" || fail "workspace .pth" "cannot write $pth"
+fi
+here=$(pwd -P)
+(cd / && env -u PYTHONPATH TB3_CHECKOUT="$here" "$here/.venv/bin/python" -c \
+  'import os, sys, tb3_sim_bullet.harness as h; sys.exit(str(h.WORKSPACE) != os.environ["TB3_CHECKOUT"])') \
+  || fail "workspace .pth" "$here/.venv/bin/python does not import this checkout's src/*/src packages (see $pth)"

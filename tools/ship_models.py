@@ -22,12 +22,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-for pkg in ("turtlebot3_dqn", "tb3_sim_bullet"):
-    sys.path.insert(0, str(ROOT / "src" / pkg / "src"))
+from turtlebot3_dqn import evaluate
+from turtlebot3_dqn.goals import format_goals, generate_goals
 
-from turtlebot3_dqn import evaluate  # noqa: E402
-from turtlebot3_dqn.goals import format_goals, generate_goals  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 SAVE_MODEL = ROOT / "src" / "turtlebot3_dqn" / "save_model"
 

@@ -14,11 +14,11 @@ import math
 import sys
 from pathlib import Path
 
+from tb3_sim_bullet.simulator import Simulator
+from tb3_sim_bullet.transforms import yaw_from_quat
+from tb3_sim_bullet.world import load_world
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src" / "tb3_sim_bullet" / "src"))
-from tb3_sim_bullet.simulator import Simulator  # noqa: E402
-from tb3_sim_bullet.transforms import yaw_from_quat  # noqa: E402
-from tb3_sim_bullet.world import load_world  # noqa: E402
 
 SPEED, COLLISION, LDS_OFFSET, GOAL = 0.15, 0.13, -0.032, 0.195
 

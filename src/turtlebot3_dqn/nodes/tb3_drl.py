@@ -13,17 +13,9 @@ one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched
 """
 import argparse
 import sys
-from pathlib import Path
 
-HERE = Path(__file__).resolve()
-try:
-    import turtlebot3_dqn  # noqa: F401  (in a sourced workspace)
-except ImportError:  # run from the source tree without sourcing: use the package next to this script
-    sys.path.insert(0, str(HERE.parents[1] / "src"))
-    sys.path.insert(0, str(HERE.parents[2] / "tb3_sim_bullet" / "src"))
-
-from turtlebot3_dqn.drl_run import RunSetupError  # noqa: E402
-from turtlebot3_dqn.rosutil import require_master, running_node  # noqa: E402
+from turtlebot3_dqn.drl_run import RunSetupError
+from turtlebot3_dqn.rosutil import require_master, running_node
 
 PARAMS = {  # name: (type, default, help)
     "model": (str, "", "checkpoint .pt (its .json beside it)"),

@@ -1,9 +1,14 @@
-"""A real ROS 1 master and real nodes for tests, benchmarks and the demo, with timeouts on every wait.
+"""A real ROS 1 master and real nodes for the tests, the benchmarks and the demo, with timeouts on every wait.
 
 `RosMaster` starts `rosmaster --core` on a free port with its own ROS_HOME and log dir and stops it by PID.
 `start_node` runs a project node (rosrun / roslaunch / any argv) against that master; `stop_process` ends it
 and its children. `wait_for_topic` / `wait_for_service` poll the master's graph until a deadline and raise
-`TimeoutError` naming what they waited for.
+`TimeoutError` naming what they waited for. `start_simulator` starts the `gazebo` simulator node (rosrun or the
+stage launch file) and returns once its services are up; `simulator_command` is its argv.
+
+No rospy: the master is spoken to over XML-RPC, nodes run as child processes (`rosrun` / `roslaunch` need a sourced
+workspace, as for a user). Import it as `tb3_sim_bullet.harness`: the workspace's .venv finds the package without
+sourcing (tools/setup.sh), and a sourced workspace does too.
 """
 from __future__ import annotations
 
@@ -17,7 +22,8 @@ import xmlrpc.client
 from contextlib import closing
 from pathlib import Path
 
-WORKSPACE = Path(__file__).resolve().parents[1]  # tools/ -> workspace root
+# src/tb3_sim_bullet/src/tb3_sim_bullet/harness.py -> the workspace root (the harness runs from the source tree)
+WORKSPACE = Path(__file__).resolve().parents[4]
 
 
 def free_port() -> int:
@@ -64,6 +70,11 @@ class RosMaster:
 
     def set_param(self, name: str, value) -> None:
         xmlrpc.client.ServerProxy(self.uri).setParam("/harness", name, value)
+
+    def delete_param(self, name: str) -> bool:
+        """Delete a parameter or a whole namespace; False if it was not set."""
+        code, _msg, _ = xmlrpc.client.ServerProxy(self.uri).deleteParam("/harness", name)
+        return code == 1
 
     def get_param(self, name: str):
         code, msg, value = xmlrpc.client.ServerProxy(self.uri).getParam("/harness", name)
@@ -137,11 +148,13 @@ def wait_for_service(master: RosMaster, service: str, timeout: float = 20.0,
 
 def _wait(cond, what: str, timeout: float, proc: subprocess.Popen | None) -> None:
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    while True:  # asks at least once, also with timeout 0
         if cond():
             return
         if proc is not None and proc.poll() is not None:
             raise RuntimeError(f"process exited ({proc.returncode}) while waiting for {what}:\n{node_output(proc)[-3000:]}")
+        if time.monotonic() >= deadline:
+            break
         time.sleep(0.05)
     tail = node_output(proc)[-3000:] if proc is not None else ""
     raise TimeoutError(f"waited {timeout} s for {what}" + (f"; node output:\n{tail}" if tail else ""))
@@ -153,13 +166,69 @@ def use_master_in_this_process(master: RosMaster) -> None:
         os.environ[k] = master.env[k]
 
 
-def start_lockstep_simulator(master: RosMaster, stage: int, timeout: float = 60.0) -> subprocess.Popen:
-    """`roslaunch tb3_sim_bullet turtlebot3_stage_N.launch lockstep:=true` on `master`, returned once its
-    reset service is up (stopped again if it does not come up)."""
-    proc = start_node(["roslaunch", "--wait", "tb3_sim_bullet", f"turtlebot3_stage_{stage}.launch", "lockstep:=true"],
-                      master, log_name=f"simulator_stage_{stage}")
+SIMULATOR_SERVICES = ("reset_simulation", "get_model_state")  # the node's first and last advertised services
+
+
+def _arg(value) -> str:
+    return ("true" if value else "false") if isinstance(value, bool) else str(value)
+
+
+def simulator_command(stage: int = 1, *, world: str | None = None, lockstep: bool = True, seed=0,
+                      lidar_beams: int | None = None, params: dict | None = None, launch: bool = False,
+                      name: str = "gazebo") -> list[str]:
+    """The argv that starts the simulator node (what `start_simulator` runs; for tests that expect it to fail).
+
+    rosrun (default): `rosrun tb3_sim_bullet gazebo_sim __name:=NAME _world:=stage_N _lockstep:=.. _seed:=..
+    [_lidar_beams:=..] [_KEY:=VALUE for params]`; parameters left out take the node's defaults (see the package
+    README). launch=True: `roslaunch --wait tb3_sim_bullet turtlebot3_stage_N.launch lockstep:=.. seed:=.. [world:=..]
+    [lidar_beams:=..] [KEY:=VALUE]` (params must be arguments of the launch file, e.g. rviz, real_time_factor)."""
+    world_name = world if world is not None else f"stage_{stage}"
+    opts = {"lockstep": lockstep, "seed": seed}
+    if lidar_beams is not None:
+        opts["lidar_beams"] = lidar_beams
+    opts.update(params or {})
+    if launch:
+        if name != "gazebo":
+            raise ValueError("the stage launch files name the simulator node `gazebo`")
+        if world is not None:
+            opts["world"] = world
+        return (["roslaunch", "--wait", "tb3_sim_bullet", f"turtlebot3_stage_{stage}.launch"]
+                + [f"{k}:={_arg(v)}" for k, v in opts.items()])
+    return (["rosrun", "tb3_sim_bullet", "gazebo_sim", f"__name:={name}", f"_world:={world_name}"]
+            + [f"_{k}:={_arg(v)}" for k, v in opts.items()])
+
+
+def start_simulator(master: RosMaster, stage: int = 1, *, world: str | None = None, lockstep: bool = True, seed=0,
+                    lidar_beams: int | None = None, use_sim_time: bool | None = None, params: dict | None = None,
+                    launch: bool = False, name: str = "gazebo", timeout: float = 60.0, log_name: str | None = None,
+                    env: dict | None = None) -> subprocess.Popen:
+    """Start the simulator node on `master` and return it once its services are up (/NAME/reset_simulation and
+    /NAME/get_model_state); stopped again, and the error raised, if it does not come up within `timeout` s.
+
+    world: stage_1..stage_4 or a world .yaml (default stage_<stage>); lockstep: each /cmd_vel advances one scan
+    period; seed: lidar noise seed; lidar_beams: None = the node's default (24); params: further node parameters
+    (real_time_factor, scripted_motion, gui, x_pos, y_pos, yaw, noise_seeding, ...; with launch=True: launch file
+    arguments such as rviz, rviz_config, robot_description); use_sim_time: True / False sets /use_sim_time on the
+    master first, None leaves it as it is (the launch files set it true: launch=True refuses False); launch: start
+    through `roslaunch tb3_sim_bullet turtlebot3_stage_<stage>.launch`, as a user does; name: the node's name
+    (its services are /NAME/...); env: extra environment (e.g. DISPLAY for rviz).
+
+    The node's private parameters (/NAME/...) left on the parameter server by an earlier simulator are deleted first,
+    so that nothing given here is inherited from it. Stop it with `stop_process`."""
+    if launch and use_sim_time is False:
+        raise ValueError("the stage launch files set /use_sim_time true; use launch=False for use_sim_time=False")
+    argv = simulator_command(stage, world=world, lockstep=lockstep, seed=seed, lidar_beams=lidar_beams,
+                             params=params, launch=launch, name=name)
+    master.delete_param(f"/{name}")
+    if use_sim_time is not None:
+        master.set_param("/use_sim_time", bool(use_sim_time))
+    label = Path(world).stem if world is not None else f"stage_{stage}"
+    proc = start_node(argv, master, log_name=log_name or f"simulator_{name}_{label}_{int(time.monotonic() * 1000)}",
+                      env=env)
     try:
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=timeout, proc=proc)
+        deadline = time.monotonic() + timeout
+        for service in SIMULATOR_SERVICES:
+            wait_for_service(master, f"/{name}/{service}", timeout=max(0.0, deadline - time.monotonic()), proc=proc)
     except BaseException:
         stop_process(proc)
         raise
