@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tb3_sim_bullet import paths
-from tb3_sim_bullet.clock import TICK, SCAN_PERIOD_TICKS, ticks_to_stamp
+from tb3_sim_bullet.clock import LOCKSTEP_TICKS, TICK, SCAN_PERIOD_TICKS, ticks_to_stamp
 from tb3_sim_bullet.motions import WaypointRunner
 from tb3_sim_bullet.simulator import Simulator, SimError
 from tb3_sim_bullet.transforms import quat_from_yaw, yaw_from_quat
@@ -75,6 +75,12 @@ def assert_ranges(actual, pose, boxes, cylinders):
 def sim1():
     with Simulator("stage_1", seed=3) as s:
         yield s
+
+
+def test_lockstep_step_is_one_scan_period():
+    """The one lockstep rule (the node and turtlebot3_dqn.inprocess): a command advances 0.2 s and ends on a scan."""
+    from tb3_sim_bullet import simulator
+    assert simulator.LOCKSTEP_TICKS == LOCKSTEP_TICKS == SCAN_PERIOD_TICKS and LOCKSTEP_TICKS * TICK == pytest.approx(0.2)
 
 
 def test_lidar_config_matches_gazebo():

@@ -100,15 +100,15 @@ def unsourced_env():
 
 
 def test_packages_import_from_the_venv_without_sourcing(tmp_path):
-    code = ("import sys, tb3_sim_bullet.harness, turtlebot3_dqn.stages, tb3_eval_gui\n"
-            "mods = [tb3_sim_bullet.harness, turtlebot3_dqn.stages, tb3_eval_gui]\n"
+    code = ("import sys, tb3_sim_bullet.harness, tb3_sim_bullet.atomicfile, turtlebot3_dqn.stages, tb3_eval_gui\n"
+            "mods = [tb3_sim_bullet.harness, tb3_sim_bullet.atomicfile, turtlebot3_dqn.stages, tb3_eval_gui]\n"
             "print('\\n'.join(m.__file__ for m in mods)); print('rospy' in sys.modules)\n")
     res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=unsourced_env(), capture_output=True,
                          text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     *files, rospy_loaded = res.stdout.split()
     assert all(f.startswith(str(WORKSPACE / "src")) for f in files), files
-    assert rospy_loaded == "False"  # the harness is rospy-free
+    assert rospy_loaded == "False"  # the harness and the file helper are rospy-free
 
 
 SCRIPTS = sorted(p.relative_to(WORKSPACE) for d in ("bench", "tools") for p in (WORKSPACE / d).glob("*.py")

@@ -13,7 +13,7 @@ import threading
 import time
 import warnings
 
-from .clock import SCAN_PERIOD_TICKS, TICK, ticks_to_stamp
+from .clock import LOCKSTEP_TICKS, SCAN_PERIOD_TICKS, TICK, ticks_to_stamp
 from .errors import SimError
 
 _NO_MASTER = ("gazebo_sim: no ROS master at {uri} (ROS_MASTER_URI); start one with `roscore` first, or use "
@@ -382,9 +382,9 @@ class GazeboNode:
         # client (every rospy node under the launch files) would otherwise parse six clock messages per step
         inner = (False,) + tuple(listeners[1:])
         try:
-            for i in range(self._scan_every):
+            for i in range(LOCKSTEP_TICKS):
                 self.sim.tick()
-                self._publish_tick(listeners if i == self._scan_every - 1 else inner)
+                self._publish_tick(listeners if i == LOCKSTEP_TICKS - 1 else inner)
         finally:
             _uncork(corked)  # the period's messages leave as one burst per connection, before the scan
         self._set_ros_time()

@@ -13,7 +13,7 @@ import pybullet as p
 
 from .bodies import create_body
 from .entity import Entity, ZERO_TWIST as _ZERO_TWIST
-from .clock import TICK, TICK_RATE, SCAN_PERIOD_TICKS
+from .clock import LOCKSTEP_TICKS, TICK, TICK_RATE, SCAN_PERIOD_TICKS
 from .contact import SLOP, ContactMover
 from .errors import SimError
 from .lidar import Lidar, LidarConfig
@@ -24,7 +24,7 @@ from .transforms import (quat_from_yaw, yaw_from_quat, normalize_quat, pose_comp
                          twist_to_frame, twist_from_frame, all_finite)
 from .world import load_world
 
-__all__ = ["Simulator", "SimError", "TICK", "SCAN_PERIOD_TICKS", "NOISE_SEEDINGS"]
+__all__ = ["Simulator", "SimError", "TICK", "SCAN_PERIOD_TICKS", "LOCKSTEP_TICKS", "NOISE_SEEDINGS"]
 
 _WORLD_FRAMES = ("", "world", "map", "/map")
 NOISE_SEEDINGS = ("fixed", "per_reset")

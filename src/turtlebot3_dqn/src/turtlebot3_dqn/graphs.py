@@ -15,6 +15,8 @@ import threading
 import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtWidgets
 
+from tb3_sim_bullet.atomicfile import AtomicFile
+
 ACTION_LABELS = {0: "Left", 2: "Front", 4: "Right"}  # action 0 is the left (CCW) turn
 
 
@@ -122,9 +124,12 @@ def run_graph_node(kind: str) -> int:
             return
         if window.redraw():
             if snapshot:
-                tmp = snapshot + ".tmp.png"
-                if window.grab().save(tmp, "PNG"):
-                    os.replace(tmp, snapshot)
+                try:
+                    with AtomicFile(snapshot, name_only=True, fsync=False) as png:
+                        if not window.grab().save(str(png.tmp), "PNG"):
+                            png.discard()  # the last snapshot stays
+                except OSError:
+                    pass  # as a failed save: no snapshot this time
             n = len(window.scores) if kind == "result" else window.count
             # quiet by default (action_graph redraws about five times a second); with ~snapshot the line says
             # which data the PNG holds
