@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from rosharness import WORKSPACE, RosMaster, start_node, stop_process, wait_for_service
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_simulator, stop_process
 
 from turtlebot3_dqn.task import load_task
 
@@ -37,11 +37,8 @@ def test_seed_preset_trains_runs_through_tb3_drl_and_reports(master, tmp_path, p
     assert meta["preset"] == preset and meta["task"]["lidar"]["beams"] == task.lidar.beams
     assert (meta["state_size"], meta["action_size"]) == (task.state_size, task.action_size)
 
-    sim = start_node(["rosrun", "tb3_sim_bullet", "gazebo_sim", f"_world:={task.world}", "_lockstep:=true",
-                      "_seed:=0", "_real_time_factor:=1.0", f"_lidar_beams:={task.lidar.beams}",
-                      "_scripted_motion:=true", "_gui:=false", "__name:=gazebo"], master, log_name=f"sim_{preset}")
+    sim = start_simulator(master, world=task.world, lidar_beams=task.lidar.beams, log_name=f"sim_{preset}")
     try:
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
         goals = tmp_path / "goals.txt"
         goals.write_text("\n".join(GOALS[task.goals.test_file]) + "\n")
         out = tmp_path / "run"
@@ -68,11 +65,8 @@ def test_seed_preset_trains_runs_through_tb3_drl_and_reports(master, tmp_path, p
 
 def test_tb3_drl_refuses_a_simulator_with_another_beam_count(master, tmp_path):
     model = train("seed001_rmsprop", "dqn", tmp_path / "train", episodes=1)
-    sim = start_node(["rosrun", "tb3_sim_bullet", "gazebo_sim", "_world:=stage_1", "_lockstep:=true", "_seed:=0",
-                      "_real_time_factor:=1.0", "_lidar_beams:=24", "_scripted_motion:=true", "_gui:=false",
-                      "__name:=gazebo"], master, log_name="sim_beams")
+    sim = start_simulator(master, 1, lidar_beams=24, log_name="sim_beams")
     try:
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
         res = subprocess.run(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={model}",
                               f"_out:={tmp_path / 'run'}"], env=master.env, capture_output=True, text=True, timeout=300)
     finally:

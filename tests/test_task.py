@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from rosharness import WORKSPACE
+from tb3_sim_bullet.harness import WORKSPACE
 from turtlebot3_dqn import train as train_cli
 from turtlebot3_dqn.agent import ALGORITHMS, Agent
 from turtlebot3_dqn.checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint

@@ -31,7 +31,7 @@ class InProcessBackend:
                  simulator=None, noise_seeding: str = "fixed"):
         self.sim = simulator or simmod.Simulator(load_world(world), seed=seed, lidar_beams=lidar_beams,
                                                  scripted_motion=scripted_motion, noise_seeding=noise_seeding)
-        self.scan_period_ticks = getattr(simmod, "SCAN_PERIOD_TICKS", 6)
+        self.scan_period_ticks = simmod.LOCKSTEP_TICKS  # what the gazebo node advances per command
         self.goal_xml = goal_box_sdf()
         self._observation = None
         # as the LaserScan message carries it (float32), so -inf/NaN beams map to the same number on both paths
