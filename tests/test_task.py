@@ -206,7 +206,7 @@ def test_overrides_set_dotted_fields_with_yaml_values():
 
 
 def test_a_bad_override_names_the_field():
-    with pytest.raises(TaskError, match=r"stage_1\.yaml: learning\.lr: unknown field"):
+    with pytest.raises(TaskError, match=r"stage_1\.yaml with --set learning\.lr: learning\.lr: unknown field"):
         load_task("stage_1", overrides={"learning.lr": 0.1})
     with pytest.raises(TaskError, match=r"learning\.optimizer\.lr: must be a finite number, got 'fast'"):
         load_task("stage_1", overrides={"learning.optimizer.lr": "fast"})
@@ -233,7 +233,7 @@ def test_train_cli_set_is_recorded_in_the_checkpoint(tmp_path):
 def test_train_cli_bad_set_and_preset(tmp_path, capsys):
     save = tmp_path / "run"
     assert train_cli.main(["--set", "learning.optimiser.lr=0.1", "--save-dir", str(save)]) == 2
-    assert "presets/stage_1.yaml: learning.optimiser: unknown field" in capsys.readouterr().err
+    assert "presets/stage_1.yaml with --set learning.optimiser.lr: learning.optimiser: unknown field" in capsys.readouterr().err
     assert train_cli.main(["--set", "learning.discount", "--save-dir", str(save)]) == 2
     assert "expected FIELD=VALUE" in capsys.readouterr().err
     assert train_cli.main(["--preset", "nope", "--save-dir", str(save)]) == 2
@@ -326,3 +326,31 @@ def test_resuming_through_the_cli_with_another_setting_is_refused(tmp_path, caps
     assert rc == 2
     assert "termination.max_steps (3 vs 501)" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in save.iterdir() if p.name != ".tb3_lock"} == before
+
+
+def test_a_yaml_float_without_a_dot_is_a_number(tmp_path):
+    assert load_task("stage_1", {"learning.optimizer.lr": "1e-3"}).learning.optimizer.lr == 0.001
+    path = tmp_path / "t.yaml"
+    path.write_text("extends: stage_1\nlearning: {optimizer: {lr: 1e-3}}\n")
+    assert load_task(path).learning.optimizer.lr == 0.001
+
+
+def test_a_bad_override_is_reported_as_an_override():
+    with pytest.raises(TaskError, match=r"presets/stage_1.yaml with --set learning.lr: learning.lr: unknown field"):
+        load_task("stage_1", {"learning.lr": "1"})
+
+
+def test_a_format_1_checkpoint_with_other_settings_is_refused(tmp_path):
+    agent = Agent("stage_1", "d3qn", seed=0)
+    path = save_checkpoint(agent, tmp_path / "old", 3)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    for key in ("task", "preset"):
+        meta.pop(key)
+    meta.update(format="turtlebot3_dqn/1", stage=1, hidden=[64, 64], dropout=0.2,
+                agent_config={"learning_rate": 0.001, "discount": 0.99})
+    path.with_suffix(".json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match=r"agent_config.learning_rate = 0.001, but the reference preset stage_1 has learning.optimizer.lr = 0.00025"):
+        load_checkpoint(path)
+    meta["agent_config"] = {"learning_rate": 0.00025}
+    path.with_suffix(".json").write_text(json.dumps(meta))
+    assert load_checkpoint(path)[0].task.name == "stage_1"

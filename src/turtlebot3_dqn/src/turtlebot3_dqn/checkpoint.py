@@ -112,10 +112,30 @@ def checkpoint_task(meta: dict, where):
         except TaskError as e:
             raise CheckpointError(str(e)) from None
     try:
-        return reference_task(meta["stage"])
+        task = reference_task(meta["stage"])
     except (TaskError, ValueError, TypeError, KeyError):
         raise CheckpointError(f"{where}: no task recorded and stage {meta.get('stage')!r} is not a reference stage "
                               f"(1-4)") from None
+    # a /1 file records its network and learning settings: they must be the reference preset's
+    recorded = {"network.hidden": ("hidden", meta.get("hidden")), "network.dropout": ("dropout", meta.get("dropout"))}
+    cfg = meta.get("agent_config") or {}
+    for old, new in (("learning_rate", "learning.optimizer.lr"), ("discount", "learning.discount"),
+                     ("epsilon_decay", "learning.epsilon.decay"), ("epsilon_min", "learning.epsilon.min"),
+                     ("batch_size", "learning.batch_size"), ("memory_size", "learning.memory_size"),
+                     ("train_start", "learning.train_start"), ("target_update", "learning.target.online_until_step"),
+                     ("extra_terminal_rows", "learning.extra_terminal_rows")):
+        recorded[new] = (f"agent_config.{old}", cfg.get(old))
+    plain = task.to_dict()
+    for dotted, (old, value) in recorded.items():
+        if value is None:
+            continue
+        have = plain
+        for k in dotted.split("."):
+            have = have[k]
+        if (list(value) if isinstance(value, (list, tuple)) else value) != have:
+            raise CheckpointError(f"{where}: made before task presets with {old} = {value!r}, but the reference "
+                                  f"preset {task.name} has {dotted} = {have!r}; this file cannot be mapped to a preset")
+    return task
 
 
 def read_checkpoint(path, task=None, algorithm: str | None = None):

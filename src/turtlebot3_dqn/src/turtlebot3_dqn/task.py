@@ -253,9 +253,12 @@ def load_task(name_or_path, overrides: dict | None = None) -> Task:
     path = preset_path(name_or_path)
     data = _resolve(path)
     data.setdefault("name", path.stem)
-    for k, v in (overrides or {}).items():
+    task = task_from_dict(data, _short(path))
+    if not overrides:
+        return task
+    for k, v in overrides.items():
         set_field(data, k, v)
-    return task_from_dict(data, _short(path))
+    return task_from_dict(data, f"{_short(path)} with --set {', '.join(overrides)}")
 
 
 def task_from_dict(data: dict, where: str = "task") -> Task:
@@ -306,6 +309,11 @@ def _value(hint, value, name: str, where: str):
             raise TaskError(f"{where}: {name}: must be an integer, got {value!r}")
         return value
     if hint is float or hint_text == "float":
+        if isinstance(value, str):  # YAML 1.1 reads 1e-3 (no dot) as a string
+            try:
+                value = float(value)
+            except ValueError:
+                pass
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise TaskError(f"{where}: {name}: must be a finite number, got {value!r}")
         return float(value)
