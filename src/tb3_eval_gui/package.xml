@@ -8,6 +8,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <!-- No ROS at run time: Python, the run folders and these libraries (pinned in requirements.txt). -->
   <!-- turtlebot3_dqn: only its pure module run_format (the run-folder format; no rospy, no torch). -->
+  <exec_depend>tb3_sim_bullet</exec_depend>
   <exec_depend>turtlebot3_dqn</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tb3_sim_bullet.transforms import yaw_from_quat
 from turtlebot3_dqn.run_format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, OUTCOMES, RUN_JSON, default_outcome,
                                        episode_line, step_file_name, step_header, step_line)
 
@@ -81,7 +82,7 @@ def _typestore(reader):
 
 
 def _yaw(q) -> float:
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+    return yaw_from_quat((q.x, q.y, q.z, q.w))
 
 
 def _stamp(header) -> float:

@@ -11,6 +11,8 @@ import math
 import numpy as np
 
 DEFAULT_RADIUS = 0.15
+# For run records made before run.json carried `tracked[].model` / `offset` (and bags without run info): where the
+# stage 2/3 cylinders sit on their body (the stage worlds' tracked entries; a test checks they agree).
 BODY_MODEL = "obstacle"  # stages 2 and 3: one body holding four cylinders
 BODY_OFFSETS = {"obstacle_1": (-0.6, -0.6), "obstacle_2": (-0.6, 0.6), "obstacle_3": (0.6, -0.6),
                 "obstacle_4": (0.6, 0.6)}

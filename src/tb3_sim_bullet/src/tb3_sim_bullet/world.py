@@ -57,7 +57,8 @@ class World:
         return [(t.label, t.model, t.offset) for t in self.tracked]
 
     def geometry(self):
-        """JSON-able shapes at their initial pose, for drawing (boxes, cylinders with their model, tracked radii)."""
+        """JSON-able shapes at their initial pose, for drawing (boxes, cylinders with their model, and the tracked
+        obstacles: label, radius, the model carrying it and its offset in that model's frame)."""
         boxes, cylinders = [], []
         for m in self.models:
             for s in m.collision_shapes():
@@ -67,7 +68,8 @@ class World:
                 elif s.kind in ("cylinder", "sphere"):
                     cylinders.append({"center": [p[0], p[1]], "radius": s.radius, "model": m.name})
         return {"boxes": boxes, "cylinders": cylinders,
-                "tracked": [{"label": t.label, "radius": t.radius} for t in self.tracked]}
+                "tracked": [{"label": t.label, "radius": t.radius, "model": t.model, "offset": list(t.offset)}
+                            for t in self.tracked]}
 
     def with_robot_pose(self, x=None, y=None, yaw=None):
         """A copy with another robot spawn pose (the launch files' x_pos / y_pos)."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from tb3_sim_bullet.transforms import yaw_from_quat
 
 DEFAULT_RANGE_MIN = 0.12
 
@@ -35,7 +36,7 @@ def preprocess_scan(ranges, range_min: float = DEFAULT_RANGE_MIN, reference: boo
 
 def yaw_from_quaternion(qx: float, qy: float, qz: float, qw: float) -> float:
     """Yaw (rotation about z) of a quaternion, as tf's euler_from_quaternion gives it."""
-    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return yaw_from_quat((qx, qy, qz, qw))
 
 
 def heading_to_goal(x: float, y: float, yaw: float, goal_x: float, goal_y: float) -> float:
