@@ -61,6 +61,16 @@ def _qt_app():
     return QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
 
 
+def _save(app, win, out_png) -> Path:
+    app.processEvents()
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    if not win.grab().save(str(out_png), "PNG"):
+        raise OSError(f"cannot write {out_png}")
+    win.close()
+    return out_png
+
+
 def draw_curves(csv_paths, out_png, labels=None, window: int = 50, size=(1000, 900)) -> Path:
     """Write a PNG with four panels; returns its path."""
     data = [read_training_csv(p) for p in csv_paths]
@@ -91,13 +101,7 @@ def draw_curves(csv_paths, out_png, labels=None, window: int = 50, size=(1000, 9
                     plot.plot(cols["episode"], y, pen=pg.mkPen(faint, width=1))
                     y = moving_average(y, window)
             plot.plot(cols["episode"], y, pen=pg.mkPen(colour, width=2), name=label)
-    app.processEvents()
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    if not win.grab().save(str(out_png), "PNG"):
-        raise OSError(f"cannot write {out_png}")
-    win.close()
-    return out_png
+    return _save(app, win, out_png)
 
 
 def draw_bands(groups: dict, out_png, window: int = 20, size=(1000, 800)) -> Path:
@@ -128,13 +132,7 @@ def draw_bands(groups: dict, out_png, window: int = 20, size=(1000, 800)) -> Pat
             fill.setAlpha(50)
             plot.addItem(pg.FillBetweenItem(lo, hi, brush=fill))
             plot.plot(x, ys.mean(axis=0), pen=pg.mkPen(colour, width=2), name=f"{label} ({len(runs)} seeds)")
-    app.processEvents()
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    if not win.grab().save(str(out_png), "PNG"):
-        raise OSError(f"cannot write {out_png}")
-    win.close()
-    return out_png
+    return _save(app, win, out_png)
 
 
 def main(argv=None) -> int:

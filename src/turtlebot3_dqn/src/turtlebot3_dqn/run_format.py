@@ -152,15 +152,7 @@ def parse_episode_line(text: str, path, lineno: int | None = None, seen: dict | 
         raise RunFormatError(path, f"episode number {f[0]!r} is not an integer", lineno) from None
     if number < 0:
         raise RunFormatError(path, f"episode number {number} is negative", lineno)
-    vals = []
-    for name, tok in zip(EPISODE_COLUMNS[1:4], f[1:4]):
-        try:
-            v = float(tok)
-        except ValueError:
-            raise RunFormatError(path, f"{name} {tok!r} is not a number", lineno) from None
-        if not math.isfinite(v):
-            raise RunFormatError(path, f"{name} {tok!r} is not finite", lineno)
-        vals.append(v)
+    vals = [_finite(tok, path, lineno, f"{name} ") for name, tok in zip(EPISODE_COLUMNS[1:4], f[1:4])]
     ok = _BOOLS.get(f[4].lower())
     if ok is None:
         raise RunFormatError(path, f"succeeded {f[4]!r} is not True or False", lineno)
@@ -265,18 +257,24 @@ def _columns(path, header, ncols: int, labels) -> tuple[tuple[str, ...], bool]:
     return tuple(default_label(i) for i in range(k)), has_t
 
 
+def _finite(tok: str, path, lineno: int, what: str = "") -> float:
+    """A token as a finite float, or a RunFormatError naming the file, the line and (`what`) the column."""
+    try:
+        v = float(tok)
+    except ValueError:
+        raise RunFormatError(path, f"{what}{tok!r} is not a number", lineno) from None
+    if not math.isfinite(v):
+        raise RunFormatError(path, f"{what}{tok!r} is not finite", lineno)
+    return v
+
+
 def _find_bad_line(path, rows, ncols: int):
     for lineno, s in rows:
         f = s.split()
         if len(f) != ncols:
             raise RunFormatError(path, f"expected {ncols} numbers, got {len(f)}: {s!r}", lineno)
         for tok in f:
-            try:
-                v = float(tok)
-            except ValueError:
-                raise RunFormatError(path, f"{tok!r} is not a number", lineno) from None
-            if not math.isfinite(v):
-                raise RunFormatError(path, f"{tok!r} is not finite", lineno)
+            _finite(tok, path, lineno)
     raise RunFormatError(path, "malformed step file")  # not reached
 
 
