@@ -1,6 +1,6 @@
 <launch>
-  <!-- Stage 4: the plaza with inner walls and two cylinders on waypoint loops. Stands in for turtlebot3_gazebo's turtlebot3_stage_4.launch (Gazebo + spawned Burger). -->
-  <arg name="model" default="$(optenv TURTLEBOT3_MODEL burger)" doc="robot model; only burger is simulated"/>
+  <!-- Stage 4: the plaza with inner walls and two cylinders on waypoint loops. Stands in for turtlebot3_gazebo's turtlebot3_stage_4.launch (Gazebo + the spawned TurtleBot3). -->
+  <arg name="model" default="$(optenv TURTLEBOT3_MODEL)" doc="robot: burger | waffle_pi (robots/*.yaml; the reference's TURTLEBOT3_MODEL); empty: the world's (burger in the stages)"/>
   <arg name="x_pos" default="-0.7"/>
   <arg name="y_pos" default="0.0"/>
   <arg name="z_pos" default="0.0" doc="accepted for compatibility; the robot stays on the ground"/>
@@ -15,7 +15,7 @@
 
   <arg name="rviz" default="false" doc="true: also start rviz with the shipped config (implies robot_description)"/>
   <arg name="rviz_config" default="$(find tb3_sim_bullet)/rviz/turtlebot3_stage.rviz"/>
-  <arg name="robot_description" default="$(arg rviz)" doc="true: load the Burger URDF as robot_description and run robot_state_publisher (tf base_footprint -> base_link -> wheels, base_scan)"/>
+  <arg name="robot_description" default="$(arg rviz)" doc="true: load the robot's URDF as robot_description and run robot_state_publisher (tf base_footprint -> base_link -> wheels, base_scan)"/>
 
   <param name="/use_sim_time" value="true"/>
   <node pkg="tb3_sim_bullet" type="gazebo_sim" name="gazebo" output="screen" required="true">
@@ -34,7 +34,8 @@
     <param name="publish_scan_tf" value="$(eval not robot_description)"/>
   </node>
   <group if="$(arg robot_description)">
-    <param name="robot_description" textfile="$(find tb3_sim_bullet)/urdf/turtlebot3_burger.urdf"/>
+    <!-- the URDF of the robot the node runs (urdf/turtlebot3_<model>.urdf; the world's robot when model is empty) -->
+    <param name="robot_description" command="$(find tb3_sim_bullet)/nodes/robot_urdf --world '$(arg world)' --model '$(arg model)'"/>
     <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
   </group>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>

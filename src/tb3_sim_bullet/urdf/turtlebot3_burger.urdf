@@ -2,7 +2,7 @@
 <!-- TurtleBot3 Burger for rviz and robot_state_publisher: the links, joints and collision sizes of ROBOTIS'
      turtlebot3_burger.urdf.xacro (numbers in docs/reference.md), drawn with simple shapes instead of the meshes.
      The simulator publishes odom -> base_footprint and the wheel joints on /joint_states.
-     A Waffle Pi gets its own file beside this one (turtlebot3_waffle_pi.urdf), with the same frame names. -->
+     The Waffle Pi's is beside this one (turtlebot3_waffle_pi.urdf), with the same frame names. -->
 <robot name="turtlebot3_burger">
   <material name="light_black"><color rgba="0.4 0.4 0.4 1.0"/></material>
   <material name="dark"><color rgba="0.3 0.3 0.3 1.0"/></material>

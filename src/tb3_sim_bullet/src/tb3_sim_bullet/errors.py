@@ -7,3 +7,7 @@ class SimError(RuntimeError):
 
 class WorldError(ValueError):
     """A world file that cannot be loaded; the message names the file and the field."""
+
+
+class RobotError(ValueError):
+    """A robot file that cannot be loaded, or an unknown robot model; the message names the file and the field."""

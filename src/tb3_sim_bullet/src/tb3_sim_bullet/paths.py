@@ -1,4 +1,4 @@
-"""Where the package's data files live (worlds/, models/), in the source tree or an install space."""
+"""Where the package's data files live (worlds/, robots/, urdf/, models/), in the source tree or an install space."""
 import os
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
@@ -26,6 +26,23 @@ def world_file(name):
 
 def world_names():
     return sorted(f[:-5] for f in os.listdir(worlds_dir()) if f.endswith(".yaml"))
+
+
+def robots_dir():
+    return os.path.join(package_dir(), "robots")
+
+
+def robot_file(name):
+    return os.path.join(robots_dir(), name + ".yaml")
+
+
+def robot_names():
+    return sorted(f[:-5] for f in os.listdir(robots_dir()) if f.endswith(".yaml"))
+
+
+def urdf_file(file_name):
+    """A URDF in urdf/ (a robot file's `urdf` field)."""
+    return os.path.join(package_dir(), "urdf", file_name)
 
 
 def goal_box_sdf():

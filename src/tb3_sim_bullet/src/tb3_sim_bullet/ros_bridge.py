@@ -233,7 +233,8 @@ class GazeboNode:
         base = TransformStamped()
         base.header.frame_id, base.child_frame_id, base.header.stamp = "odom", "base_footprint", self._stamp
         scan_tf = TransformStamped()
-        scan_tf.header.frame_id, scan_tf.child_frame_id, scan_tf.header.stamp = "base_footprint", "base_scan", self._stamp
+        lds = sim.robot_model.lds
+        scan_tf.header.frame_id, scan_tf.child_frame_id, scan_tf.header.stamp = "base_footprint", lds.frame, self._stamp
         mx, my, mz = sim.robot_model.scan_offset
         scan_tf.transform.translation.x, scan_tf.transform.translation.y, scan_tf.transform.translation.z = mx, my, mz
         scan_tf.transform.rotation.w = 1.0
@@ -242,7 +243,7 @@ class GazeboNode:
         self._tf = TFMessage(transforms=[base, scan_tf] if publish_scan_tf else [base])
         cfg = sim.lidar
         scan = LaserScan()
-        scan.header.frame_id, scan.header.stamp = "base_scan", self._stamp
+        scan.header.frame_id, scan.header.stamp = lds.frame, self._stamp
         scan.angle_min, scan.angle_max, scan.angle_increment = cfg.angle_min, cfg.angle_max, cfg.angle_increment
         scan.time_increment, scan.scan_time = 0.0, 0.0
         scan.range_min, scan.range_max = cfg.range_min, cfg.range_max
@@ -291,9 +292,9 @@ class GazeboNode:
         world = load_world(rospy.get_param("~world", "stage_1"))
         x, y, yaw = rospy.get_param("~x_pos", None), rospy.get_param("~y_pos", None), rospy.get_param("~yaw", None)
         world = world.with_robot_pose(x, y, yaw)
-        model = rospy.get_param("~model", "burger")
-        if model != world.robot.model:
-            rospy.logwarn(f"gazebo_sim: robot model {model!r} is not simulated; using {world.robot.model!r}")
+        model = str(rospy.get_param("~model", "") or "").strip()
+        if model:  # the launch files' `model` (TURTLEBOT3_MODEL) replaces the world's robot
+            world = world.with_robot_model(model)
         sim = Simulator(world, seed=_param("seed", int, 0), lidar_beams=_param("lidar_beams", int, 24),
                         gui=bool(rospy.get_param("~gui", False)),
                         scripted_motion=bool(rospy.get_param("~scripted_motion", True)),
@@ -306,7 +307,8 @@ class GazeboNode:
             sim.close()
             raise
         mode = "lockstep" if node.lockstep else f"real time x{node.rtf:g}" if node.rtf else "as fast as possible"
-        rospy.loginfo(f"gazebo_sim: world {world.name} ({world.path}), {mode}, seed {sim.seed}, "
+        rospy.loginfo(f"gazebo_sim: world {world.name} ({world.path}), robot {sim.robot_name} "
+                      f"({sim.robot_model.name}), {mode}, seed {sim.seed}, "
                       f"{sim.lidar.beams} beams, scripted motion {'on' if sim.scripted_motion else 'off'}, "
                       f"lidar noise reseeded {sim.noise_seeding.replace('_', ' ')}")
         return node

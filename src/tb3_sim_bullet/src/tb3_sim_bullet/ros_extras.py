@@ -1,8 +1,10 @@
 """What the simulator node announces beyond Gazebo's own interface (rospy; used by ros_bridge.GazeboNode):
 
 - `/gazebo/world` (std_msgs/String, latched) and the parameters `/gazebo/world_name`, `/gazebo/world_path`,
-  `/gazebo/world_sha256`: the world actually loaded, as JSON {name, path, sha256, geometry, tracked}, so that a
-  client (tb3_drl.py) can check that its model's stage and the running world agree.
+  `/gazebo/world_sha256`: the world actually loaded, as JSON {name, path, sha256, geometry, tracked, robot}, so that
+  a client (tb3_drl.py) can check that its model's stage and the running world agree; `robot` is {name, model} (the
+  model after the launch files' `model` override), also in the parameters `/gazebo/robot_name`,
+  `/gazebo/robot_model`.
 - `/joint_states` (sensor_msgs/JointState): the wheel joints (angle integrated from the robot's twist), once per
   scan, for robot_state_publisher (Gazebo's diff drive publishes them too).
 - `/gazebo/markers` (visualization_msgs/MarkerArray), once per scan, stamped with the scan's time, frame `odom`:
@@ -28,7 +30,8 @@ def world_info(world) -> dict:
     except OSError:
         sha = ""
     return {"name": world.name, "path": world.path, "sha256": sha, "geometry": world.geometry(),
-            "tracked": [label for label, _m, _o in world.tracked_obstacles()]}
+            "tracked": [label for label, _m, _o in world.tracked_obstacles()],
+            "robot": {"name": world.robot.name, "model": world.robot.model}}
 
 
 class Announcer:
@@ -43,6 +46,8 @@ class Announcer:
         info = world_info(sim.world)
         for key in ("name", "path", "sha256"):
             rospy.set_param(f"/gazebo/world_{key}", info[key])
+        for key in ("name", "model"):
+            rospy.set_param(f"/gazebo/robot_{key}", info["robot"][key])
         self.pub_world = rospy.Publisher(WORLD_TOPIC, String, queue_size=1, latch=True)
         self.pub_world.publish(String(data=json.dumps(info, sort_keys=True)))
         self.pub_joints = rospy.Publisher(JOINT_TOPIC, JointState, queue_size=5)

@@ -15,7 +15,7 @@ from .bodies import create_body
 from .entity import Entity, ZERO_TWIST as _ZERO_TWIST
 from .clock import TICK, TICK_RATE, SCAN_PERIOD_TICKS
 from .contact import SLOP, ContactMover
-from .errors import SimError
+from .errors import RobotError, SimError
 from .lidar import Lidar, LidarConfig
 from .robot import ROBOT_MODELS
 from .sdf import parse_sdf
@@ -35,8 +35,16 @@ MAX_TWIST = 1e2     # m/s and rad/s
 class Simulator:
     """See docs/design.md. Errors of requests raise SimError; a non-finite command raises ValueError."""
 
-    def __init__(self, world, seed=0, lidar_beams=24, gui=False, scripted_motion=True, noise_seeding="fixed"):
+    def __init__(self, world, seed=0, lidar_beams=24, gui=False, scripted_motion=True, noise_seeding="fixed",
+                 robot=None):
+        """`robot`: a robot model name (robots/*.yaml: burger, waffle_pi) replacing the world's
+        (World.with_robot_model); None keeps the world's. `lidar_beams` of the LDS's samples are cast over its angles."""
         self.world = load_world(world)
+        if robot is not None:
+            try:
+                self.world = self.world.with_robot_model(robot)
+            except RobotError as e:
+                raise SimError(str(e)) from None
         self.seed = int(seed)
         if noise_seeding not in NOISE_SEEDINGS:
             raise SimError(f"noise_seeding must be one of {', '.join(NOISE_SEEDINGS)}, got {noise_seeding!r}")
@@ -67,7 +75,9 @@ class Simulator:
         self._robot_body, _ = create_body(self._client, self._robot_model.shapes, (0, 0, 0, 0, 0, 0, 1),
                                           visuals=self.gui)
         self._mover = ContactMover(self._client, self._robot_body, self._robot_model.reach())
-        self.lidar = LidarConfig(beams=beams)
+        lds = self._robot_model.lds
+        self.lidar = LidarConfig(beams=beams, angle_min=lds.angle_min, angle_max=lds.angle_max,
+                                 range_min=lds.range_min, range_max=lds.range_max, noise_std=lds.noise_stddev)
         self._lidar = Lidar(self._ray_client, self.lidar, self._robot_model.scan_offset)
         self._handed_over = set()  # models whose script was switched off by an external set_model_state
         self._models = []   # load order, then spawn order; None marks the robot's place
@@ -93,7 +103,8 @@ class Simulator:
 
     @property
     def robot_model(self):
-        """The robot's RobotModel (collision shapes, base_scan mount)."""
+        """The robot's RobotModel (robot.py: collision shapes, LDS, wheels, limits; the collision range functions
+        take it)."""
         return self._robot_model
 
     # -- time ----------------------------------------------------------------------------------------------------

@@ -8,12 +8,11 @@ import os
 import re
 from dataclasses import dataclass, replace
 
-import yaml
-
 from . import paths
-from .errors import WorldError
+from .datafile import Reader, read_yaml
+from .errors import RobotError, WorldError
 from .motions import Kicks, Rotate, Waypoints
-from .robot import ROBOT_MODELS
+from .robot import ROBOT_MODELS, get_robot
 from .clock import seconds_to_ticks
 from .shapes import Shape, ModelSpec, DEFAULT_COLOR
 from .transforms import quat_from_yaw, yaw_from_quat, pose_compose
@@ -69,6 +68,20 @@ class World:
         return {"boxes": boxes, "cylinders": cylinders,
                 "tracked": [{"label": t.label, "radius": t.radius} for t in self.tracked]}
 
+    def with_robot_model(self, model):
+        """A copy with another robot model (the launch files' `model`, TURTLEBOT3_MODEL). The robot's name follows
+        the model when it is the old model's Gazebo name (turtlebot3_burger -> turtlebot3_waffle_pi); a name the
+        world gave otherwise is kept. RobotError for an unknown model."""
+        r = self.robot
+        new = get_robot(model)
+        if new.name == r.model:
+            return self
+        name = new.gazebo_name if r.name == get_robot(r.model).gazebo_name else r.name
+        if any(m.name == name for m in self.models):
+            raise RobotError(f"{os.path.basename(self.path)}: robot {new.name!r}: a world model is already named "
+                             f"{name!r}")
+        return replace(self, robot=replace(r, model=new.name, name=name))
+
     def with_robot_pose(self, x=None, y=None, yaw=None):
         """A copy with another robot spawn pose (the launch files' x_pos / y_pos)."""
         r = self.robot
@@ -93,95 +106,12 @@ def load_world(name_or_path):
     else:
         path = s
     fname = os.path.basename(path)
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except OSError as e:
-        raise WorldError(f"{path}: cannot read world file: {e.strerror}") from None
-    except UnicodeDecodeError as e:
-        raise WorldError(f"{path}: not a UTF-8 text file (byte {e.start}); a world file is YAML") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise WorldError(f"{fname}: not valid YAML: {e}") from None
+    data = read_yaml(path, WorldError, "world file")
     return _Parser(fname, path).world(data, variant)
 
 
-class _Parser:
-    def __init__(self, fname, path):
-        self.fname = fname
-        self.path = path
-
-    def fail(self, field, msg):
-        raise WorldError(f"{self.fname}: {field}: {msg}")
-
-    # -- generic readers ------------------------------------------------------------------------------------------
-    def mapping(self, node, field, required=(), optional=()):
-        if not isinstance(node, dict):
-            self.fail(field, f"must be a mapping, got {type(node).__name__}")
-        for k in required:
-            if k not in node:
-                self.fail(f"{field}.{k}" if field else k, "missing")
-        unknown = sorted(set(node) - set(required) - set(optional), key=str)
-        if unknown:
-            self.fail(f"{field}.{unknown[0]}" if field else str(unknown[0]),
-                      f"unknown field (allowed: {', '.join(sorted(set(required) | set(optional)))})")
-        return node
-
-    def number(self, node, key, field, default=None, positive=False, nonneg=False):
-        f = f"{field}.{key}" if field else key
-        if key not in node:
-            if default is None:
-                self.fail(f, "missing")
-            return float(default)
-        v = node[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            self.fail(f, f"must be a finite number, got {v!r}")
-        if positive and v <= 0:
-            self.fail(f, f"must be a number > 0, got {v!r}")
-        if nonneg and v < 0:
-            self.fail(f, f"must be a number >= 0, got {v!r}")
-        return float(v)
-
-    def vector(self, node, key, field, n, default=None, positive=False):
-        f = f"{field}.{key}"
-        if key not in node:
-            if default is None:
-                self.fail(f, "missing")
-            return tuple(default)
-        v = node[key]
-        if not isinstance(v, (list, tuple)) or len(v) != n:
-            self.fail(f, f"must be a list of {n} numbers, got {v!r}")
-        out = []
-        for i, x in enumerate(v):
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-                self.fail(f"{f}[{i}]", f"must be a finite number, got {x!r}")
-            if positive and x <= 0:
-                self.fail(f"{f}[{i}]", f"must be a number > 0, got {x!r}")
-            out.append(float(x))
-        return tuple(out)
-
-    def name(self, node, key, field, default=None):
-        f = f"{field}.{key}" if field else key
-        v = node.get(key, default)
-        if v is None:
-            self.fail(f, "missing")
-        if not isinstance(v, str) or not v.strip():
-            self.fail(f, f"must be a non-empty string, got {v!r}")
-        return v
-
-    def boolean(self, node, key, field, default):
-        v = node.get(key, default)
-        if not isinstance(v, bool):
-            self.fail(f"{field}.{key}", f"must be true or false, got {v!r}")
-        return v
-
-    def yaw(self, node, field):
-        if "yaw" in node and "yaw_deg" in node:
-            self.fail(f"{field}.yaw", "give yaw (rad) or yaw_deg, not both")
-        if "yaw_deg" in node:
-            return math.radians(self.number(node, "yaw_deg", field))
-        return self.number(node, "yaw", field, default=0.0)
+class _Parser(Reader):
+    error = WorldError
 
     # -- the schema -----------------------------------------------------------------------------------------------
     def world(self, data, variant=None):
@@ -235,7 +165,8 @@ class _Parser:
         if model not in ROBOT_MODELS:
             self.fail("robot.model", f"unknown robot model {model!r} (known: {', '.join(sorted(ROBOT_MODELS))})")
         pose = self.mapping(node["pose"], "robot.pose", optional=("x", "y", "yaw", "yaw_deg"))
-        return RobotSpec(name=self.name(node, "name", "robot", default="turtlebot3_burger"), model=model,
+        default_name = ROBOT_MODELS[model].gazebo_name
+        return RobotSpec(name=self.name(node, "name", "robot", default=default_name), model=model,
                          x=self.number(pose, "x", "robot.pose", default=0.0),
                          y=self.number(pose, "y", "robot.pose", default=0.0), yaw=self.yaw(pose, "robot.pose"))
 
