@@ -7,6 +7,7 @@
   <arg name="goals" default="$(find turtlebot3_dqn)/../../goals.txt"/>
   <arg name="max_steps" default="0" doc="0: the task's step limit (termination.max_steps)"/>
   <arg name="preset" default="" doc="task preset; empty: the one the model was trained on"/>
+  <arg name="robot" default="burger" doc="burger | waffle_pi: the task's robot (the simulator's model:=)"/>
   <arg name="lidar_beams" default="24" doc="the task's lidar.beams (11 for seed001_*, 37 for seed004*)"/>
   <arg name="reset_each_episode" default="false"/>
   <arg name="bag" default="false"/>
@@ -23,6 +24,7 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="lidar_beams" value="$(arg lidar_beams)"/>
+    <arg name="model" value="$(arg robot)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>

@@ -4,6 +4,7 @@
        real_time:=true runs the simulator at real_time_factor (Gazebo-like)
        resume:=PATH.pt continues from a checkpoint (weights, epsilon, episode). -->
   <arg name="preset" default="stage_1" doc="task preset trained (its world must be stage_1's)"/>
+  <arg name="robot" default="burger" doc="burger | waffle_pi: the task's robot (the simulator's model:=)"/>
   <arg name="lidar_beams" default="24" doc="the preset's lidar.beams"/>
   <arg name="algorithm" default="d3qn"/>
   <arg name="episodes" default="3000"/>
@@ -23,6 +24,7 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="noise_seeding" value="$(arg noise_seeding)"/>
     <arg name="lidar_beams" value="$(arg lidar_beams)"/>
+    <arg name="model" value="$(arg robot)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="scripted_motion" value="true"/>

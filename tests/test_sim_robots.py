@@ -12,7 +12,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from rosharness import WORKSPACE, RosMaster, node_output, start_node, stop_process, wait_for_service
+from tb3_sim_bullet.harness import WORKSPACE, RosMaster, node_output, start_node, start_simulator, stop_process
 from tb3_sim_bullet import paths
 from tb3_sim_bullet.errors import RobotError, SimError, WorldError
 from tb3_sim_bullet.lidar import LidarConfig
@@ -448,9 +448,8 @@ def test_launch_model_waffle_pi():
     master = RosMaster().start()
     sim = None
     try:
-        sim = start_node(["roslaunch", "--wait", "tb3_sim_bullet", "turtlebot3_stage_1.launch", "lockstep:=true",
-                          "model:=waffle_pi", "robot_description:=true"], master, log_name="sim_waffle_pi")
-        wait_for_service(master, "/gazebo/reset_simulation", timeout=60, proc=sim)
+        sim = start_simulator(master, 1, launch=True, params={"model": "waffle_pi", "robot_description": True},
+                              log_name="sim_waffle_pi")
         res = subprocess.run([sys.executable, "-c", PROBE], env=master.env, capture_output=True, text=True,
                              timeout=120)
         assert res.returncode == 0, res.stderr[-2000:]

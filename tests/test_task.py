@@ -354,3 +354,26 @@ def test_a_format_1_checkpoint_with_other_settings_is_refused(tmp_path):
     meta["agent_config"] = {"learning_rate": 0.00025}
     path.with_suffix(".json").write_text(json.dumps(meta))
     assert load_checkpoint(path)[0].task.name == "stage_1"
+
+
+def test_a_null_collision_range_comes_from_the_robot(tmp_path):
+    from tb3_sim_bullet.robot import collision_range
+    from turtlebot3_dqn.inprocess import make_env
+    path = tmp_path / "waffle.yaml"
+    path.write_text("extends: stage_1\nstage: null\nrobot: waffle_pi\ntermination: {collision_range: null}\n")
+    task = load_task(path)
+    assert task.collision_range == collision_range("waffle_pi") and 0.2 < task.collision_range < 0.22
+    assert load_task("stage_1").collision_range == 0.13  # the reference presets keep the reference's number
+    env = make_env(task, seed=0)
+    try:
+        assert env.backend.sim.robot_model.name == "waffle_pi" and env.collision_range == task.collision_range
+        env.reset()
+        for _ in range(200):  # straight ahead into the wall at x = 1.8: the collision ends the episode
+            env.step(2)
+            if env.ended:
+                break
+        assert env.outcome == "collision"
+    finally:
+        env.backend.close()
+    with pytest.raises(TaskError, match=r"robot: must be one of burger, waffle_pi"):
+        load_task("stage_1", {"robot": "waffle"})

@@ -139,7 +139,8 @@ def simulator_settings() -> dict:
     lockstep = bool(rospy.get_param("/gazebo/lockstep", False))
     return {"mode": "ros-lockstep" if lockstep else "ros-realtime", "lockstep": lockstep,
             "real_time_factor": float(rospy.get_param("/gazebo/real_time_factor", 1.0)),
-            "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24))}
+            "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24)),
+            "robot": str(rospy.get_param("/gazebo/robot_model", "burger"))}
 
 
 RECORDER_PREFIX = "/record"  # `rosbag record` names itself /record_<pid>_<time>
@@ -215,6 +216,10 @@ def run_on_ros(opts: RunOptions, log=print, command: str = "") -> int:
 
 
 def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
+    if settings.get("robot") and settings["robot"] != prep.task.robot:
+        raise RunSetupError(f"the simulator runs a {settings['robot']} but task {prep.task.name} is for a "
+                            f"{prep.task.robot}; start the simulator with model:={prep.task.robot} (or unset "
+                            f"TURTLEBOT3_MODEL)")
     if settings["lidar_beams"] != prep.task.lidar.beams:
         raise RunSetupError(f"the simulator's lidar has {settings['lidar_beams']} beams but task {prep.task.name} "
                             f"states hold {prep.task.lidar.beams}; start the simulator with "

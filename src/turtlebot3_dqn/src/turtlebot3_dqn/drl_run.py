@@ -163,7 +163,7 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
                   "episode": meta.get("episode"), "seed": meta.get("seed")},
         "stage": task.stage,
         "goals": {"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)},
-        "settings": dict({"lidar_beams": task.lidar.beams}, **settings, preset=task.name, max_steps=task.termination.max_steps,
+        "settings": dict({"lidar_beams": task.lidar.beams, "robot": task.robot}, **settings, preset=task.name, max_steps=task.termination.max_steps,
                          reset_each_episode=opts.reset_each_episode),
         "software": software_versions(),
         "started": now_iso(),

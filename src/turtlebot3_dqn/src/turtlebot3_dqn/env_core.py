@@ -62,6 +62,7 @@ class Env:
         self.stamp = self.step_stamp = 0.0
         self.step_pose = (0.0, 0.0, 0.0)
         self._scan = None
+        self.collision_range = self.task.collision_range
         self.state_size = self.task.state_size
         self.action_size = self.task.action_size
 
@@ -81,7 +82,7 @@ class Env:
         t = self.task
         self.range_min = getattr(self.backend, "range_min", self.range_min)  # the LaserScan's own, once one came
         ranges = sr.preprocess_scan(scan, self.range_min, reference=self.reference_scan, clip=t.state.clip)
-        done = sr.is_collision(ranges, t.termination.collision_range)
+        done = sr.is_collision(ranges, self.collision_range)
         distance = self.getGoalDistace()
         if sr.is_goal(distance, t.termination.goal_range):
             self.get_goalbox = True

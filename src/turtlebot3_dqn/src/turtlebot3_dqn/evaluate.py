@@ -40,7 +40,8 @@ def run(opts, seed: int = 0, log=print, command: str = "") -> int:
         nonlocal backend
         for w in arena_warnings(prep.goals, prep.world):
             log("warning: " + w)
-        backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams)
+        backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams,
+                                   robot=prep.task.robot)
         runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
                             in_process_obstacles(backend.sim, prep.tracked), prep.folder,
                             reset_each_episode=opts.reset_each_episode, log=log, deferred=intr.deferred)

@@ -28,9 +28,10 @@ def goal_box_sdf() -> str:
 
 class InProcessBackend:
     def __init__(self, world="stage_1", seed: int = 0, lidar_beams: int = 24, scripted_motion: bool = True,
-                 simulator=None, noise_seeding: str = "fixed"):
+                 simulator=None, noise_seeding: str = "fixed", robot: str | None = None):
         self.sim = simulator or simmod.Simulator(load_world(world), seed=seed, lidar_beams=lidar_beams,
-                                                 scripted_motion=scripted_motion, noise_seeding=noise_seeding)
+                                                 scripted_motion=scripted_motion, noise_seeding=noise_seeding,
+                                                 robot=robot)
         self.scan_period_ticks = simmod.LOCKSTEP_TICKS  # what the gazebo node advances per command
         self.goal_xml = goal_box_sdf()
         self._observation = None
@@ -73,10 +74,10 @@ class InProcessBackend:
 
 def make_env(task, seed: int = 0, noise_seeding: str = "fixed", world=None, **env_kw):
     """An `env_core.Env` of a task (preset name, path or Task) over a fresh in-process simulator: the task's world
-    (or `world`: a name, variant or .yaml path) with the task's lidar beams, seeded."""
+    (or `world`: a name, variant or .yaml path) with the task's robot and lidar beams, seeded."""
     from .env_core import Env
     from .task import load_task
     task = load_task(task)
     backend = InProcessBackend(world or task.world, seed=seed, lidar_beams=task.lidar.beams,
-                               noise_seeding=noise_seeding)
+                               noise_seeding=noise_seeding, robot=task.robot)
     return Env(task, backend, seed=seed, range_min=backend.range_min, **env_kw)

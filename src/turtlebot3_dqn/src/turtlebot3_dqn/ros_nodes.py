@@ -89,6 +89,10 @@ def train_node(stage: int) -> int:
     try:
         task = cfg.resolved_task()
         agent, first = make_agent(cfg)
+        sim_robot = str(rospy.get_param("/gazebo/robot_model", "burger"))
+        if sim_robot != task.robot:
+            raise ValueError(f"the simulator runs a {sim_robot} but task {task.name} is for a {task.robot}; start it "
+                             f"with model:={task.robot} (or unset TURTLEBOT3_MODEL)")
         env = Env(task=task, seed=cfg.seed, scan_timeout=scan_timeout)
         rospy.loginfo("training %s on task %s, episodes %d..%d, save dir %s", cfg.algorithm, task.name, first,
                       cfg.episodes, cfg.save_dir)

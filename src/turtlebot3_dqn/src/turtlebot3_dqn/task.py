@@ -60,7 +60,7 @@ class Reward:
 
 @dataclass(frozen=True)
 class Termination:
-    collision_range: float = 0.13  # collision when 0 < min(scan) < this
+    collision_range: float | None = 0.13  # collision when 0 < min(scan) < this; null: from the robot's footprint
     goal_range: float = 0.2  # goal when the distance rounded to 2 dp < this
     max_steps: int = 501  # an episode that neither collides nor ends at a goal ends after this many steps
     goal_ends_episode: bool = False  # the reference respawns the goal and goes on
@@ -147,6 +147,15 @@ class Task:
     @property
     def action_size(self) -> int:
         return len(self.actions)
+
+    @property
+    def collision_range(self) -> float:
+        """termination.collision_range, or when null the robot's: the distance from its LDS to the farthest point of
+        its body plus a 0.02 m margin (tb3_sim_bullet.robot.collision_range; Burger 0.130, Waffle Pi 0.208)."""
+        if self.termination.collision_range is not None:
+            return self.termination.collision_range
+        from tb3_sim_bullet.robot import collision_range
+        return collision_range(self.robot)
 
     @property
     def max_angular(self) -> float:
@@ -300,6 +309,8 @@ def _value(hint, value, name: str, where: str):
         return _build(Dueling, value, name + ".", where)
     if value is None and "None" in hint_text:
         return None
+    if hint_text == "float | None":
+        hint_text = "float"
     if hint is bool or hint_text == "bool":
         if not isinstance(value, bool):
             raise TaskError(f"{where}: {name}: must be true or false, got {value!r}")
@@ -339,7 +350,9 @@ def _is_num(x) -> bool:
 
 def _check(t: Task, where: str) -> None:
     """Value checks that the types alone do not give."""
-    _need(t.robot in ("burger",), where, "robot", "must be burger (the robots the simulator has)", t.robot)
+    from tb3_sim_bullet.robot import ROBOT_MODELS
+    _need(t.robot in ROBOT_MODELS, where, "robot", f"must be one of {', '.join(sorted(ROBOT_MODELS))} (the robots "
+          f"the simulator has)", t.robot)
     _need(bool(t.world), where, "world", "must name a world", t.world)
     _need(1 <= t.lidar.beams <= 1440, where, "lidar.beams", "must be an integer 1..1440", t.lidar.beams)
     _need(t.state.kind in STATE_KINDS, where, "state.kind", f"must be one of {', '.join(STATE_KINDS)}", t.state.kind)
@@ -356,7 +369,8 @@ def _check(t: Task, where: str) -> None:
     _need(r.distance_term in ("reference", "paper"), where, "reward.distance_term", "must be reference or paper",
           r.distance_term)
     k = t.termination
-    _need(k.collision_range > 0, where, "termination.collision_range", "must be > 0", k.collision_range)
+    _need(k.collision_range is None or k.collision_range > 0, where, "termination.collision_range",
+          "must be > 0, or null (from the robot's footprint)", k.collision_range)
     _need(k.goal_range > 0, where, "termination.goal_range", "must be > 0", k.goal_range)
     _need(k.max_steps >= 1, where, "termination.max_steps", "must be >= 1", k.max_steps)
     g = t.goals
