@@ -14,6 +14,7 @@ import tempfile
 from pathlib import Path
 
 import torch
+from tb3_sim_bullet.atomicfile import AtomicFile
 
 from .agent import ALGORITHMS, Agent, build_network
 from .task import TaskError, load_task, reference_task, task_from_dict
@@ -47,20 +48,6 @@ def check_writable(directory) -> Path:
     return directory
 
 
-def _atomic_write(path: Path, write) -> str:
-    """Write to a temp file beside `path` via write(fileobj); return the temp name (caller replaces it)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    return tmp
-
-
 def save_checkpoint(agent: Agent, path, episode: int, training_command: str = "", extra=None) -> Path:
     """Write `<path>.pt` + `<path>.json` atomically; returns the .pt path. The .json holds the resolved task."""
     pt, js = checkpoint_paths(path)
@@ -83,23 +70,22 @@ def save_checkpoint(agent: Agent, path, episode: int, training_command: str = ""
     if extra:
         meta.update(extra)
     check_writable(pt.parent)
-    tmp_pt = tmp_js = None
+    new_pt = new_js = None
     try:
-        tmp_pt = _atomic_write(pt, lambda f: torch.save(agent.online.state_dict(), f))
-        tmp_js = _atomic_write(js, lambda f: f.write((json.dumps(meta, indent=2) + "\n").encode()))
-        os.replace(tmp_pt, pt)
-        tmp_pt = None
-        os.replace(tmp_js, js)
-        tmp_js = None
+        new_pt, new_js = AtomicFile(pt), AtomicFile(js)
+        torch.save(agent.online.state_dict(), new_pt.file)
+        new_js.file.write((json.dumps(meta, indent=2) + "\n").encode())
+        new_pt.commit()  # the weights first: a .json always describes weights that are there
+        new_js.commit()
     except OSError as exc:
         raise CheckpointError(f"cannot write checkpoint {pt}: {exc.strerror or exc}") from None
     except RuntimeError as exc:  # torch's zip writer reports a short write (full disk, ulimit -f) this way
         raise CheckpointError(f"cannot write checkpoint {pt}: the write was cut short (a full disk or a file-size "
                               f"limit, ulimit -f?): {' '.join(str(exc).split())}") from None
     finally:
-        for tmp in (tmp_pt, tmp_js):
-            if tmp and os.path.exists(tmp):
-                os.unlink(tmp)
+        for new in (new_pt, new_js):
+            if new is not None:
+                new.discard()
     return pt
 
 

@@ -15,6 +15,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from tb3_sim_bullet.atomicfile import atomic_write
+
 from .guard import FolderLock, GuardError, describe, foreign_files, remove_owned
 from .run_format import (BAG_NAME, EPISODES_FILE, EPISODES_HEADER, FORMAT, IDENTITY_KEYS, OUTCOMES, RUN_JSON,
                          STEP_SUFFIX, RunFormatError, episode_line, identity_diffs, numbered_episodes,
@@ -23,7 +25,7 @@ from .run_format import (BAG_NAME, EPISODES_FILE, EPISODES_HEADER, FORMAT, IDENT
 __all__ = ["BAG_NAME", "EPISODES_HEADER", "FORMAT", "IDENTITY_KEYS", "OUTCOMES", "EpisodeResult", "RunFolder",
            "RunFolderError", "StepWriter", "now_iso", "owns_run_file", "read_episodes", "sha256_of"]
 _OWNED = re.compile(rf"({re.escape(EPISODES_FILE)}|{re.escape(RUN_JSON)}(\.tmp)?|\d+{re.escape(STEP_SUFFIX)}(\.part)?"
-                    rf"|\.write_test|{re.escape(BAG_NAME)}(\.tmp)?)")
+                    rf"|\.{re.escape(RUN_JSON)}\..*\.tmp|\.write_test|{re.escape(BAG_NAME)}(\.tmp)?)")
 
 
 def owns_run_file(name: str) -> bool:
@@ -182,9 +184,7 @@ class RunFolder:
         self._write_meta()
 
     def _write_meta(self) -> None:
-        tmp = self.path / (RUN_JSON + ".tmp")
-        tmp.write_text(json.dumps(self.meta, indent=2, sort_keys=True) + "\n")
-        os.replace(tmp, self.path / RUN_JSON)
+        atomic_write(self.path / RUN_JSON, json.dumps(self.meta, indent=2, sort_keys=True) + "\n", fsync=False)
 
     def steps(self, episode: int) -> StepWriter:
         return StepWriter(self.path, episode, self.meta.get("obstacles", []))

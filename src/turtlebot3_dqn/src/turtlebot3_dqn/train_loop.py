@@ -24,7 +24,6 @@ import csv
 import io
 import os
 import re
-import tempfile
 import threading
 import time
 from collections import deque
@@ -32,6 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from tb3_sim_bullet.atomicfile import atomic_write
 
 from .agent import Agent, check_algorithm
 from .checkpoint import CheckpointError, check_writable, checkpoint_paths, load_checkpoint, save_checkpoint
@@ -208,10 +209,7 @@ def _open_csv(path: Path, first_episode: int):
     writer = csv.DictWriter(buf, CSV_COLUMNS, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
     writer.writerows(kept)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        f.write(buf.getvalue())
-    os.replace(tmp, path)
+    atomic_write(path, buf.getvalue(), fsync=False)
     return CsvLog(path)
 
 
