@@ -298,7 +298,7 @@ def trained(tmp_path_factory):
     ([], 2, "holds a training"),
     (["--episodes", "0"], 2, "--episodes 0: nothing to train"),
     (["--save-every", "-1"], 2, "--save-every -1 must be >= 0"),
-    (["--set", "lidar.beams=0"], 2, "presets/stage_1.yaml: lidar.beams: must be an integer 1..1440, got 0"),
+    (["--set", "lidar.beams=0"], 2, "presets/stage_1.yaml with --set lidar.beams: lidar.beams: must be an integer 1..1440, got 0"),
     (["--set", "learning.optimiser.lr=0.1"], 2, "learning.optimiser: unknown field"),
     (["--resume", "{d}/stage_1_latest.pt", "--set", "learning.discount=0.9"], 2,
      "differs from task stage_1 in learning.discount (0.99 vs 0.9)"),
