@@ -127,9 +127,12 @@ def draw_bands(groups: dict, out_png, window: int = 20, size=(1000, 800)) -> Pat
             ys = np.array([(goal_rate(c, window) if key == "goal_rate" else moving_average(c[key], window))[:n]
                            for c in runs])
             x = runs[0]["episode"][:n]
-            lo, hi = plot.plot(x, ys.min(axis=0), pen=None), plot.plot(x, ys.max(axis=0), pen=None)
             fill = pg.mkColor(colour)
             fill.setAlpha(50)
+            lo = pg.PlotCurveItem(x, ys.min(axis=0), pen=pg.mkPen(fill))
+            hi = pg.PlotCurveItem(x, ys.max(axis=0), pen=pg.mkPen(fill))
+            plot.addItem(lo)
+            plot.addItem(hi)
             plot.addItem(pg.FillBetweenItem(lo, hi, brush=fill))
             plot.plot(x, ys.mean(axis=0), pen=pg.mkPen(colour, width=2), name=f"{label} ({len(runs)} seeds)")
     return _save(app, win, out_png)

@@ -318,26 +318,29 @@ def write_report(spec: Spec, work: Path, report: Path, errors: dict) -> Path:
 
 
 def claim_verdict(spec: Spec, aggs: dict, comps: list) -> str:
-    """`holds` when the claimed configuration is better on test success than every other (significant after Holm and
-    above the practical threshold); `refuted` when another one is better than it; else not shown."""
+    """`holds` when the claimed configuration is better on test success than every other (the pooled paired test
+    significant after Holm and the difference above the practical threshold); `refuted` when another one is better
+    than it; else not shown. Either way it says when the interval across seeds still includes no difference."""
     best = spec.claim_best
     if best not in aggs or len(aggs) < 2:
         return "not tested (the claimed configuration has no evaluated trial)"
-    wins, losses = [], []
+    wins, losses, wide = [], [], []
     for cmp in comps:
         if best not in (cmp.a, cmp.b):
             continue
         other = cmp.b if cmp.a == best else cmp.a
         e = cmp.effect("success_rate")
-        if e.better == best:
-            wins.append(other)
-        elif e.better == other:
-            losses.append(other)
+        if e.better in (best, other):
+            (wins if e.better == best else losses).append(other)
+            if not (e.ci_low > 0 or e.ci_high < 0):  # the interval across seeds includes no difference
+                wide.append(other)
     rates = ", ".join(f"{k} {100 * a.success_seeds.mean:.1f} %" for k, a in aggs.items())
+    caveat = (f"; but the 95 % interval across seeds includes no difference for {', '.join(wide)}, so this holds for "
+              f"these trained models on these goals, not yet for the method in general" if wide else "")
     if losses:
-        return f"refuted: {', '.join(losses)} beat {best} on test-goal success ({rates})"
+        return f"refuted: {', '.join(losses)} beat {best} on test-goal success ({rates}){caveat}"
     if len(wins) == len(aggs) - 1:
-        return f"holds: {best} beats every other configuration on test-goal success ({rates})"
+        return f"holds: {best} beats every other configuration on test-goal success ({rates}){caveat}"
     return (f"not shown: {best} is not better than {', '.join(k for k in aggs if k != best and k not in wins)} "
             f"beyond seed noise on test-goal success ({rates})")
 
