@@ -54,6 +54,9 @@ def parse_args(argv=None):
     p.add_argument("--extra-terminal-rows", action="store_true",
                    help="reproduce the reference's extra s'->[r]*5 training rows (= --set "
                         "learning.extra_terminal_rows=true)")
+    p.add_argument("--no-tensorboard", dest="tensorboard", action="store_false",
+                   help="no TensorBoard event files (default: written beside training.csv; "
+                        "tensorboard --logdir SAVE_DIR shows them)")
     p.add_argument("--list-presets", action="store_true", help="print the preset names and exit")
     p.add_argument("--quiet", action="store_true", help="no progress line per episode")
     if argv is None:
@@ -91,7 +94,7 @@ def main(argv=None) -> int:
     cfg = TrainConfig(task=task, algorithm=args.algorithm, episodes=args.episodes, seed=args.seed,
                       save_dir=args.save_dir, save_every=args.save_every, resume=args.resume,
                       stop_at_success=args.stop_at_success, success_window=args.success_window,
-                      plateau=args.plateau, command=command, overwrite=args.overwrite)
+                      plateau=args.plateau, command=command, overwrite=args.overwrite, tensorboard=args.tensorboard)
     try:
         check_config(cfg)
         agent, first = make_agent(cfg)

@@ -65,6 +65,7 @@ class TrainConfig:
                                      "for N episodes")
     command: str = ""  # recorded in every checkpoint
     overwrite: bool = _opt(False, "replace a training already in the save dir (deletes only its own files)")
+    tensorboard: bool = _opt(True, "also write TensorBoard event files beside training.csv")
 
     def resolved_task(self) -> Task:
         try:
@@ -81,7 +82,39 @@ def owns_training_file(name: str, prefix: str = r"stage_\d+") -> bool:
     """The names a training of checkpoint prefix `prefix` (a regex) writes in its save dir (and `overwrite` may
     delete); anything else is the user's."""
     return bool(re.fullmatch(rf"training\.csv|\.training\.csv\..*\.tmp|{prefix}_(\d+|latest)\.(pt|json)|"
-                             rf"\.{prefix}_(\d+|latest)\.(pt|json)\..*\.tmp|\.probe-.*", name))
+                             rf"\.{prefix}_(\d+|latest)\.(pt|json)\..*\.tmp|\.probe-.*|"
+                             rf"events\.out\.tfevents\.[^/]*", name))
+
+
+class EventLog:
+    """TensorBoard event files beside training.csv (torch's SummaryWriter): one scalar per CSV column that is a number,
+    plus the last loss, per episode. A resumed training purges the later steps of the earlier files. Without the
+    tensorboard package it says so once and writes nothing."""
+
+    TAGS = {"score": "reward/total", "goals": "episode/goals", "max_q": "q/average_max", "epsilon": "exploration/epsilon",
+            "steps": "episode/steps", "steps_per_s": "speed/env_steps_per_s", "loss": "learning/last_loss"}
+
+    def __init__(self, save_dir: Path, first_episode: int, log):
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+        except ImportError as exc:
+            log(f"warning: no TensorBoard event files ({exc}); pip install tensorboard")
+            self.writer = None
+            return
+        self.writer = SummaryWriter(str(save_dir), purge_step=first_episode if first_episode > 1 else None,
+                                    flush_secs=10)
+
+    def write(self, episode: int, values: dict) -> None:
+        if self.writer is None:
+            return
+        for key, tag in self.TAGS.items():
+            v = values.get(key)
+            if v is not None:
+                self.writer.add_scalar(tag, float(v), episode)
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
 
 
 def check_config(cfg: TrainConfig, first_episode: int = 1) -> None:
@@ -295,6 +328,7 @@ def _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_epis
     csv_path = save_dir / CSV_NAME
     try:
         csv_log = _open_csv(csv_path, first_episode)
+        events = EventLog(save_dir, first_episode, log) if cfg.tensorboard else None
     except OSError as exc:
         raise CheckpointError(f"cannot write {csv_path}: {exc.strerror or exc}") from None
     window = deque(maxlen=cfg.success_window)
@@ -333,6 +367,8 @@ def _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_epis
                            score=round(row["score"], 4), max_q=round(row["max_q"], 4),
                            sim_seconds=round(row["sim_seconds"], 3))
                 csv_log.writerow(row)
+                if events is not None:
+                    events.write(e, dict(row, steps_per_s=row["steps"] / max(wall, 1e-9), loss=agent.last_loss))
                 episode_done = e
                 window.append((row["goals"], 1))
                 rate = success_rate(window)
@@ -363,6 +399,8 @@ def _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_epis
         stopped, fault = "failed", exc
     finally:
         csv_log.close()
+        if events is not None:
+            events.close()
     if episode_done >= first_episode and (not checkpoints or checkpoints[-1] != checkpoint_name(
             save_dir, task, episode_done)):
         try:
