@@ -63,6 +63,7 @@ class Env:
         self.step_pose = (0.0, 0.0, 0.0)
         self._scan = None
         self.collision_range = self.task.collision_range
+        self._wants_angle = "obstacle_angle" in self.task.state.extras
         self.state_size = self.task.state_size
         self.action_size = self.task.action_size
 
@@ -82,11 +83,12 @@ class Env:
         t = self.task
         self.range_min = getattr(self.backend, "range_min", self.range_min)  # the LaserScan's own, once one came
         ranges = sr.preprocess_scan(scan, self.range_min, reference=self.reference_scan, clip=t.state.clip)
-        done = sr.is_collision(ranges, self.collision_range)
+        m = float(ranges.min())
+        done = sr.collided(m, self.collision_range)
         distance = self.getGoalDistace()
         if sr.is_goal(distance, t.termination.goal_range):
             self.get_goalbox = True
-        self._feats = sr.features(ranges, self.heading, distance)
+        self._feats = sr.features(ranges, self.heading, distance, m, self._wants_angle)
         return sr.build_state(ranges, self._feats, t), done
 
     def setReward(self, state, done, action) -> float:  # noqa: N802

@@ -56,20 +56,27 @@ def goal_distance(x: float, y: float, goal_x: float, goal_y: float) -> float:
 
 def is_collision(scan: np.ndarray, collision_range: float = 0.13) -> bool:
     """The reference test 0 < min(scan) < collision_range on the preprocessed scan."""
-    m = float(np.min(scan))
-    return 0.0 < m < collision_range
+    return collided(float(np.min(scan)), collision_range)
+
+
+def collided(min_range: float, collision_range: float = 0.13) -> bool:
+    """The same test on the scan's minimum (computed once per step by the engine)."""
+    return 0.0 < min_range < collision_range
 
 
 def is_goal(distance: float, goal_range: float = 0.2) -> bool:
     return distance < goal_range
 
 
-def features(scan: np.ndarray, heading: float, distance: float) -> dict:
+def features(scan: np.ndarray, heading: float, distance: float, min_range: float | None = None,
+             angle: bool = True) -> dict:
     """The named values a state may append to its beams (task.state.extras).
 
-    obstacle_min_range = min(scan) rounded to 2 dp; obstacle_angle is the *index* of that minimum (reference 4.2)."""
-    return {"heading": heading, "distance": distance, "obstacle_min_range": round(float(np.min(scan)), 2),
-            "obstacle_angle": float(np.argmin(scan))}
+    obstacle_min_range = min(scan) rounded to 2 dp; obstacle_angle is the *index* of that minimum (reference 4.2),
+    left out (None) with angle=False when the state does not hold it."""
+    m = float(np.min(scan)) if min_range is None else min_range
+    return {"heading": heading, "distance": distance, "obstacle_min_range": round(m, 2),
+            "obstacle_angle": float(np.argmin(scan)) if angle else None}
 
 
 def build_state(scan: np.ndarray, feats: dict, task) -> np.ndarray:

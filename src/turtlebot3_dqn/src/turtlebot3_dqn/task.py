@@ -15,6 +15,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import get_type_hints
 
@@ -157,13 +158,17 @@ class Task:
         from tb3_sim_bullet.robot import collision_range
         return collision_range(self.robot)
 
-    @property
+    @cached_property
     def max_angular(self) -> float:
         return max(abs(w) for _v, w in self.actions) or 1.0
 
+    @cached_property
+    def _target_angles(self) -> tuple:
+        return tuple(w / self.max_angular * (math.pi / 4) for _v, w in self.actions)
+
     def target_angle(self, action: int) -> float:
         """The heading the heading reward favours for an action: w / max|w| * pi/4 (reference: (2 - a) * pi/8)."""
-        return self.actions[action][1] / self.max_angular * (math.pi / 4)
+        return self._target_angles[action]
 
     def to_dict(self) -> dict:
         return _to_plain(self)

@@ -311,6 +311,7 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     except ValueError as e:
         raise CheckpointError(str(e)) from None
     save_dir, lock = open_save_dir(cfg)
+    agent.optimizer  # made here, before the clock starts (torch's first optimizer import takes seconds)
     signals = Interrupts() if threading.current_thread() is threading.main_thread() else None
     try:
         if signals is None:
