@@ -24,6 +24,7 @@ import csv
 import io
 import os
 import re
+import socket
 import threading
 import time
 from collections import deque
@@ -87,34 +88,61 @@ def owns_training_file(name: str, prefix: str = r"stage_\d+") -> bool:
 
 
 class EventLog:
-    """TensorBoard event files beside training.csv (torch's SummaryWriter): one scalar per CSV column that is a number,
-    plus the last loss, per episode. A resumed training purges the later steps of the earlier files. Without the
-    tensorboard package it says so once and writes nothing."""
+    """TensorBoard event files beside training.csv: per episode the total reward, goals, average max Q, epsilon, steps,
+    env steps per second and the last loss. Written synchronously (tensorboard's record writer, no thread), and best
+    effort: without the tensorboard package, or when a write fails (a full disk), it says so once and stops; the CSV
+    and the checkpoints are the training's record. A resumed training marks its first episode, so TensorBoard drops
+    the later steps of the earlier files."""
 
     TAGS = {"score": "reward/total", "goals": "episode/goals", "max_q": "q/average_max", "epsilon": "exploration/epsilon",
             "steps": "episode/steps", "steps_per_s": "speed/env_steps_per_s", "loss": "learning/last_loss"}
 
     def __init__(self, save_dir: Path, first_episode: int, log):
+        self.log, self._file, self._writer = log, None, None
         try:
-            from torch.utils.tensorboard import SummaryWriter
+            from tensorboard.compat.proto.event_pb2 import Event, SessionLog
+            from tensorboard.compat.proto.summary_pb2 import Summary
+            from tensorboard.summary.writer.record_writer import RecordWriter
         except ImportError as exc:
             log(f"warning: no TensorBoard event files ({exc}); pip install tensorboard")
-            self.writer = None
             return
-        self.writer = SummaryWriter(str(save_dir), purge_step=first_episode if first_episode > 1 else None,
-                                    flush_secs=10)
+        self._Event, self._Summary = Event, Summary
+        name = f"events.out.tfevents.{int(time.time())}.{socket.gethostname()}.{os.getpid()}.0"
+        try:
+            self._file = open(save_dir / name, "ab")
+            self._writer = RecordWriter(self._file)
+            self._put(Event(wall_time=time.time(), file_version="brain.Event:2"))
+            if first_episode > 1:  # what SummaryWriter(purge_step=...) writes
+                self._put(Event(wall_time=time.time(), step=first_episode,
+                                session_log=SessionLog(status=SessionLog.START)))
+        except OSError as exc:
+            self._fail(exc)
+
+    def _put(self, event) -> None:
+        self._writer.write(event.SerializeToString())
+        self._writer.flush()
+
+    def _fail(self, exc: OSError) -> None:
+        self.log(f"warning: TensorBoard event files stopped: {exc.strerror or exc}")
+        self.close()
 
     def write(self, episode: int, values: dict) -> None:
-        if self.writer is None:
+        if self._writer is None:
             return
-        for key, tag in self.TAGS.items():
-            v = values.get(key)
-            if v is not None:
-                self.writer.add_scalar(tag, float(v), episode)
+        summary = self._Summary(value=[self._Summary.Value(tag=tag, simple_value=float(values[key]))
+                                       for key, tag in self.TAGS.items() if values.get(key) is not None])
+        try:
+            self._put(self._Event(wall_time=time.time(), step=episode, summary=summary))
+        except OSError as exc:
+            self._fail(exc)
 
     def close(self) -> None:
-        if self.writer is not None:
-            self.writer.close()
+        f, self._file, self._writer = self._file, None, None
+        if f is not None:
+            try:
+                f.close()
+            except OSError:
+                pass
 
 
 def check_config(cfg: TrainConfig, first_episode: int = 1) -> None:
