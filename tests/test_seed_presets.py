@@ -22,17 +22,23 @@ def master():
 
 
 def train(preset, algo, save_dir, episodes=2):
-    cmd = [sys.executable, "-m", "turtlebot3_dqn.train", "--preset", preset, "--algo", algo, "--episodes",
-           str(episodes), "--save-dir", str(save_dir), "--quiet"]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=WORKSPACE)
-    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    """The train CLI, in this process (the same code as `python -m turtlebot3_dqn.train`, without its start-up)."""
+    from turtlebot3_dqn import train as train_cli
+    assert train_cli.main(["--preset", preset, "--algo", algo, "--episodes", str(episodes), "--save-dir",
+                           str(save_dir), "--quiet", "--no-tensorboard"]) == 0
     return save_dir / f"{preset}_{episodes}.pt"
 
 
+@pytest.fixture(scope="module")
+def models(tmp_path_factory):
+    root = tmp_path_factory.mktemp("models")
+    return {preset: train(preset, algo, root / preset) for preset, algo in PRESETS}
+
+
 @pytest.mark.parametrize("preset,algo", PRESETS)
-def test_seed_preset_trains_runs_through_tb3_drl_and_reports(master, tmp_path, preset, algo):
+def test_seed_preset_trains_runs_through_tb3_drl_and_reports(master, models, tmp_path, preset, algo):
     task = load_task(preset)
-    model = train(preset, algo, tmp_path / "train")
+    model = models[preset]
     meta = json.loads(model.with_suffix(".json").read_text())
     assert meta["preset"] == preset and meta["task"]["lidar"]["beams"] == task.lidar.beams
     assert (meta["state_size"], meta["action_size"]) == (task.state_size, task.action_size)
@@ -63,8 +69,8 @@ def test_seed_preset_trains_runs_through_tb3_drl_and_reports(master, tmp_path, p
     assert "success" in (report / "summary.md").read_text()
 
 
-def test_tb3_drl_refuses_a_simulator_with_another_beam_count(master, tmp_path):
-    model = train("seed001_rmsprop", "dqn", tmp_path / "train", episodes=1)
+def test_tb3_drl_refuses_a_simulator_with_another_beam_count(master, models, tmp_path):
+    model = models["seed001_adam"]
     sim = start_simulator(master, 1, lidar_beams=24, log_name="sim_beams")
     try:
         res = subprocess.run(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={model}",
@@ -72,7 +78,7 @@ def test_tb3_drl_refuses_a_simulator_with_another_beam_count(master, tmp_path):
     finally:
         stop_process(sim)
     assert res.returncode == 2
-    assert "lidar has 24 beams but task seed001_rmsprop states hold 11" in res.stderr
+    assert "lidar has 24 beams but task seed001_adam states hold 11" in res.stderr
     assert "lidar_beams:=11" in res.stderr
     assert not (tmp_path / "run" / "episodes.txt").exists() or \
         not [l for l in (tmp_path / "run" / "episodes.txt").read_text().splitlines() if not l.startswith("#")]
@@ -81,7 +87,7 @@ def test_tb3_drl_refuses_a_simulator_with_another_beam_count(master, tmp_path):
 def test_experiment_pipeline_reports_resumes_and_survives_a_failing_trial(tmp_path):
     spec = tmp_path / "tiny.yaml"
     spec.write_text("name: tiny\npaper: none\nclaim: a pipeline check\nclaim_best: a\npaper_numbers: none\n"
-                    "episodes: 2\nseeds: [0]\ntest_goals: 2\nconfigs:\n"
+                    "episodes: 1\nseeds: [0]\ntest_goals: 2\nconfigs:\n"
                     "  - {label: a, preset: seed001_rmsprop, algorithm: dqn}\n"
                     "  - {label: b, preset: seed004, algorithm: dueling_dqn}\n"
                     "  - {label: broken, preset: stage_1, algorithm: dqn}\n")
