@@ -45,6 +45,15 @@ def _layout(width: int, height: int):
     return app, win
 
 
+def dispose(app, win) -> None:
+    """Take an offscreen window down now, items first: left to the garbage collector, its items could be deleted
+    while Qt still delivers their pending resize events, which crashes the process (seen with LabelItem)."""
+    win.clear()
+    win.close()
+    win.deleteLater()
+    app.processEvents()
+
+
 def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=None) -> list[str]:
     """One plot per episode number with every model's path, the world and the obstacles at the end; returns
     messages about what could not be drawn."""
@@ -77,7 +86,7 @@ def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=No
         view.fit()
     app.processEvents()
     export_png(win.scene(), path)
-    win.close()
+    dispose(app, win)
     for label, problems in undrawn.items():
         messages.append(f"paths.png: {label}: {len(problems)} path(s) not drawn, first: {problems[0]}")
     return messages
@@ -124,4 +133,4 @@ def distributions_png(models, path, subset: str = "success", cols: int = 4, cell
                 _box(plot, j, v, colours[j] if colours else colour(j), rng)
     app.processEvents()
     export_png(win.scene(), path)
-    win.close()
+    dispose(app, win)

@@ -65,9 +65,14 @@ def _save(app, win, out_png) -> Path:
     app.processEvents()
     out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
-    if not win.grab().save(str(out_png), "PNG"):
-        raise OSError(f"cannot write {out_png}")
-    win.close()
+    try:
+        if not win.grab().save(str(out_png), "PNG"):
+            raise OSError(f"cannot write {out_png}")
+    finally:  # items first, now: left to the garbage collector they can crash Qt's pending events
+        win.clear()
+        win.close()
+        win.deleteLater()
+        app.processEvents()
     return out_png
 
 
