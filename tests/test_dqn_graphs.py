@@ -17,10 +17,25 @@ def _image_array(widget):
     return fn.ndarray_from_qimage(img)[..., :3].copy()
 
 
-def test_result_graph_widget_draws(qtbot):
+_KEPT = []  # shown graph windows, hidden and kept after their test
+
+
+@pytest.fixture
+def keep_hidden():
+    """A window to show during a test, then hidden and kept alive instead of closed and deleted: pytest-qt's
+    deleteLater of a pyqtgraph window with plot titles and curves let a later test's event processing crash in
+    LabelItem.resizeEvent / PlotCurveItem.paint on the freed items."""
+    shown = []
+    yield shown.append
+    for w in shown:
+        w.hide()
+        _KEPT.append(w)
+
+
+def test_result_graph_widget_draws(qtbot, keep_hidden):
     from turtlebot3_dqn.graphs import ResultGraph
     w = ResultGraph()
-    qtbot.addWidget(w)
+    keep_hidden(w)
     w.show()
     before = _image_array(w)
     assert not w.redraw()   # nothing new
@@ -38,10 +53,10 @@ def test_result_graph_widget_draws(qtbot):
     assert w.windowTitle() == "Result"
 
 
-def test_action_graph_widget_draws(qtbot):
+def test_action_graph_widget_draws(qtbot, keep_hidden):
     from turtlebot3_dqn.graphs import ActionGraph
     w = ActionGraph()
-    qtbot.addWidget(w)
+    keep_hidden(w)
     w.show()
     w.add([0.0, 12.345, -1.239])
     assert w.redraw()

@@ -45,13 +45,16 @@ def _layout(width: int, height: int):
     return app, win
 
 
+_RETIRED = []  # rendered windows, hidden and kept: see dispose()
+
+
 def dispose(app, win) -> None:
-    """Take an offscreen window down now, items first: left to the garbage collector, its items could be deleted
-    while Qt still delivers their pending resize events, which crashes the process (seen with LabelItem)."""
-    win.clear()
-    win.close()
-    win.deleteLater()
+    """Hide an offscreen window once its PNG is written, and keep it. Deleting it (or leaving it to the garbage
+    collector) can free its items while Qt still has paint or resize events queued for them, which crashed a later
+    event loop in the tests (LabelItem.resizeEvent, PlotCurveItem.paint); a hidden widget gets no such events."""
+    win.hide()
     app.processEvents()
+    _RETIRED.append(win)
 
 
 def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=None) -> list[str]:

@@ -61,6 +61,9 @@ def _qt_app():
     return QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
 
 
+_RETIRED = []
+
+
 def _save(app, win, out_png) -> Path:
     app.processEvents()
     out_png = Path(out_png)
@@ -68,11 +71,10 @@ def _save(app, win, out_png) -> Path:
     try:
         if not win.grab().save(str(out_png), "PNG"):
             raise OSError(f"cannot write {out_png}")
-    finally:  # items first, now: left to the garbage collector they can crash Qt's pending events
-        win.clear()
-        win.close()
-        win.deleteLater()
+    finally:  # hidden and kept: freed, its items could still get queued paint events (see tb3_eval_gui.render)
+        win.hide()
         app.processEvents()
+        _RETIRED.append(win)
     return out_png
 
 
