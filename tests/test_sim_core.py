@@ -348,8 +348,11 @@ def test_world_geometry_and_tracked():
     assert w4.tracked_obstacles() == [("obstacle_1", "obstacle_1", (0.0, 0.0)), ("obstacle_2", "obstacle_2", (0.0, 0.0))]
     assert load_world("stage_1").tracked_obstacles() == []
     g = w4.geometry()
-    assert len(g["boxes"]) == 12 and g["tracked"] == [{"label": "obstacle_1", "radius": 0.12},
-                                                      {"label": "obstacle_2", "radius": 0.12}]
+    assert len(g["boxes"]) == 12 and g["tracked"] == [
+        {"label": "obstacle_1", "radius": 0.12, "model": "obstacle_1", "offset": [0.0, 0.0]},
+        {"label": "obstacle_2", "radius": 0.12, "model": "obstacle_2", "offset": [0.0, 0.0]}]
+    assert {"label": "obstacle_3", "radius": 0.15, "model": "obstacle", "offset": [0.6, -0.6]} in \
+        w2.geometry()["tracked"]  # run.json says where each tracked point sits on its body
     for box, (xs, ys) in zip(g["boxes"], STAGE4_BOXES):  # the world file reproduces the reference extents
         c, s = abs(math.cos(box["yaw"])), abs(math.sin(box["yaw"]))
         hx = 0.5 * (box["size"][0] * c + box["size"][1] * s)

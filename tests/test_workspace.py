@@ -60,9 +60,18 @@ def test_packages_found_by_rospack():
     assert {"gazebo_msgs", "tb3_sim_bullet", "turtlebot3_dqn", "tb3_eval_gui"} <= names
 
 
+NOT_NODES = {"robot_urdf"}  # tb3_sim_bullet's launch-file helper: prints a URDF, talks to no master
 NODES = sorted(
     (p.parent.parent.name, p.name) for p in (WORKSPACE / "src").glob("*/nodes/*")
-    if p.is_file() and p.stat().st_mode & 0o111 and p.parent.parent.name != "tb3_eval_gui")
+    if p.is_file() and p.stat().st_mode & 0o111 and p.parent.parent.name != "tb3_eval_gui" and p.name not in NOT_NODES)
+
+
+def test_robot_urdf_needs_no_master(tmp_path):
+    import os
+    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9", ROS_HOME=str(tmp_path))
+    res = subprocess.run(["rosrun", "tb3_sim_bullet", "robot_urdf", "--model", "waffle_pi"], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and '<robot name="turtlebot3_waffle_pi">' in res.stdout, res.stderr
 
 
 @pytest.mark.parametrize("pkg,node", NODES)
