@@ -29,7 +29,7 @@ build: setup
 	@test -f devel/setup.bash
 
 test: build
-	@$(RUN) $(PY) -m pytest tests $(PYTEST_ARGS)
+	@$(RUN) $(PY) -m pytest tests --durations=25 $(PYTEST_ARGS)
 
 demo: build
 	@$(RUN) $(PY) tools/demo.py $(DEMO_ARGS)
