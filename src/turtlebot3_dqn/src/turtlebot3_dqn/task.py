@@ -310,8 +310,6 @@ def _value(hint, value, name: str, where: str):
     hint_text = str(hint)
     if isinstance(hint, type) and is_dataclass(hint):
         return _build(hint, value, name + ".", where)
-    if hint is Dueling or "Dueling" in hint_text:
-        return _build(Dueling, value, name + ".", where)
     if value is None and "None" in hint_text:
         return None
     if hint_text == "float | None":

@@ -39,7 +39,7 @@ def parse_args(argv=None):
                    help=d["algorithm"][1])
     for name in ("seed", "episodes"):
         p.add_argument("--" + name, type=int, default=d[name][0], help=f"{d[name][1]} (default {d[name][0]})")
-    p.add_argument("--save-dir", required=True, help=d["save_dir"][1])
+    p.add_argument("--save-dir", help=d["save_dir"][1] + " (required)")
     p.add_argument("--save-every", type=int, default=d["save_every"][0], help=d["save_every"][1])
     p.add_argument("--resume", help=d["resume"][1])
     p.add_argument("--stop-at-success", type=float, metavar="RATE", help=d["stop_at_success"][1])
@@ -59,11 +59,10 @@ def parse_args(argv=None):
                         "tensorboard --logdir SAVE_DIR shows them)")
     p.add_argument("--list-presets", action="store_true", help="print the preset names and exit")
     p.add_argument("--quiet", action="store_true", help="no progress line per episode")
-    if argv is None:
-        argv = sys.argv[1:]
-    if "--list-presets" in argv:
-        return p.parse_args(["--list-presets", "--save-dir", "-"])
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if not args.save_dir and not args.list_presets:
+        p.error("the following arguments are required: --save-dir")
+    return args
 
 
 def overrides_of(pairs, extra_terminal_rows: bool = False) -> dict:
