@@ -282,6 +282,37 @@ def test_two_writers_on_one_run_folder_and_interrupt_exit_codes(tmp_path):
     assert episodes_done(tmp_path / "X130") == 198
 
 
+def test_a_signal_that_library_code_turns_into_its_own_error_is_still_the_interrupt(tmp_path):
+    """SIGINT landing inside rospy's publish (between its lock acquire and its `finally: release()`) surfaces as
+    RuntimeError('cannot release un-acquired lock') with our Interrupted as its context: run_guarded must report the
+    interrupt (130 and the stopped line), not a crash. Reproduced here with a real signal and the same shape."""
+    from types import SimpleNamespace
+    from turtlebot3_dqn.drl_run import run_guarded
+    import threading
+
+    def body(_intr):
+        lock = threading.Lock()
+        try:
+            os.kill(os.getpid(), signal.SIGINT)  # delivered before the next bytecode: Interrupted raises here
+            time.sleep(5)
+            lock.acquire()
+        finally:
+            lock.release()  # RuntimeError: release unlocked lock, raised while Interrupted unwinds
+
+    said = []
+    closed = []
+    folder = SimpleNamespace(done=[1, 2], path=tmp_path, close=lambda finished: closed.append(finished))
+    prep = SimpleNamespace(folder=folder, goals=[0] * 5)
+    assert run_guarded(prep, "tb3_drl.py", said.append, body) == 130
+    assert said and "stopped by SIGINT after 2 of 5 episodes" in said[0]
+    assert closed == [False]  # the folder is closed as unfinished, so the run resumes
+
+    def faulty(_intr):
+        raise RuntimeError("a real fault")
+    with pytest.raises(RuntimeError, match="a real fault"):  # without a signal, an error stays an error
+        run_guarded(prep, "tb3_drl.py", said.append, faulty)
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # training save dirs
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .checkpoint import CheckpointError, load_checkpoint
 from .goals import GoalsFileError, load_goals
-from .guard import Interrupted, Interrupts
+from .guard import Interrupted, Interrupts, raised_by_interrupt
 from .options import OptionError, RunOptions
 from .run_folder import RunFolder, RunFolderError, now_iso, sha256_of
 from .task import Task, TaskError, load_task
@@ -209,10 +209,15 @@ def run_guarded(prep: PreparedRun, prog: str, log, body) -> int:
     except Interrupted:
         log(stopped_line(prog, intr.name, prep.folder, len(prep.goals)))
         return intr.exit_code
-    except RunFolderError as e:
-        raise RunSetupError(str(e)) from None
-    except OSError as e:
-        raise RunSetupError(write_error(e, prep.folder)) from None
+    except Exception as e:
+        if raised_by_interrupt(e):
+            log(stopped_line(prog, intr.name, prep.folder, len(prep.goals)))
+            return intr.exit_code
+        if isinstance(e, RunFolderError):
+            raise RunSetupError(str(e)) from None
+        if isinstance(e, OSError):
+            raise RunSetupError(write_error(e, prep.folder)) from None
+        raise
     finally:
         prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
 

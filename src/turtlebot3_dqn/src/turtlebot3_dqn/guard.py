@@ -102,6 +102,19 @@ class Interrupted(KeyboardInterrupt):
         self.signum = signum
 
 
+def raised_by_interrupt(exc: BaseException) -> bool:
+    """Whether `exc` is an Interrupted or was raised while one unwound: a signal that lands inside library code
+    (rospy's publish lock, for one) can turn into that code's own error in its `finally`, with our Interrupted as
+    the error's context; such an error is the interrupt, not a fault."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, Interrupted):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 class Interrupts:
     """Install with `with Interrupts() as intr:`; `intr.signum` is the first signal received (or None)."""
 

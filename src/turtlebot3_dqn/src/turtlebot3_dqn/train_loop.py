@@ -38,7 +38,7 @@ from tb3_sim_bullet.atomicfile import atomic_write
 from .agent import Agent, check_algorithm
 from .checkpoint import CheckpointError, check_writable, checkpoint_paths, load_checkpoint, save_checkpoint
 from .env_core import Shutdown
-from .guard import FolderLock, GuardError, Interrupts, describe, remove_owned
+from .guard import FolderLock, GuardError, Interrupts, describe, raised_by_interrupt, remove_owned
 from .task import Task, TaskError, load_task
 
 CSV_NAME = "training.csv"
@@ -425,7 +425,11 @@ def _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_epis
         stopped = "interrupted"
         log(f"interrupted during episode {episode_done + 1}; saving episode {episode_done}")
     except Exception as exc:  # a write error, a lost simulator or master: keep what is finished, then report
-        stopped, fault = "failed", exc
+        if raised_by_interrupt(exc):
+            stopped = "interrupted"
+            log(f"interrupted during episode {episode_done + 1}; saving episode {episode_done}")
+        else:
+            stopped, fault = "failed", exc
     finally:
         csv_log.close()
         if events is not None:
