@@ -31,7 +31,8 @@ def world_info(world) -> dict:
         sha = ""
     return {"name": world.name, "path": world.path, "sha256": sha, "geometry": world.geometry(),
             "tracked": [label for label, _m, _o in world.tracked_obstacles()],
-            "robot": {"name": world.robot.name, "model": world.robot.model}}
+            "robot": {"name": world.robot.name, "model": world.robot.model,
+                      "pose": {"x": world.robot.x, "y": world.robot.y, "yaw": world.robot.yaw}}}
 
 
 class Announcer:

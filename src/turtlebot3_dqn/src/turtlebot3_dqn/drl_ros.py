@@ -140,7 +140,8 @@ def simulator_settings() -> dict:
     return {"mode": "ros-lockstep" if lockstep else "ros-realtime", "lockstep": lockstep,
             "real_time_factor": float(rospy.get_param("/gazebo/real_time_factor", 1.0)),
             "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24)),
-            "robot": str(rospy.get_param("/gazebo/robot_model", "burger"))}
+            "robot": str(rospy.get_param("/gazebo/robot_model", "burger")),
+            "noise_seeding": str(rospy.get_param("/gazebo/noise_seeding", "fixed"))}  # kept for wander runs only
 
 
 RECORDER_PREFIX = "/record"  # `rosbag record` names itself /record_<pid>_<time>
@@ -226,6 +227,10 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
                             f"lidar_beams:={prep.task.lidar.beams}")
     for w in arena_warnings(prep.goals, prep.world):
         log("warning: " + w)
+    if not prep.task.has_goal and len(prep.goals) > 1 and settings.get("noise_seeding") == "fixed":
+        log("warning: the simulator reseeds its lidar noise identically at every reset (noise_seeding fixed): "
+            "every wander episode starts at the spawn pose and will repeat the first; launch it with "
+            "noise_seeding:=per_reset")
     if prep.folder.done and not settings["lockstep"]:
         log("warning: resuming in real-time mode: the finished episodes are replayed, which only reproduces "
             "them in lockstep")

@@ -11,7 +11,7 @@ from pathlib import Path
 from .checkpoint import CheckpointError, load_checkpoint
 from .goals import GoalsFileError, load_goals
 from .guard import Interrupted, Interrupts, raised_by_interrupt
-from .options import OptionError, RunOptions
+from .options import DEFAULT_WANDER_EPISODES, OptionError, RunOptions
 from .run_folder import RunFolder, RunFolderError, now_iso, sha256_of
 from .task import Task, TaskError, load_task
 
@@ -51,7 +51,14 @@ def run_task(opts: RunOptions, model_task: Task) -> Task:
         raise RunSetupError(str(e)) from None
     if opts.max_steps:
         task = dataclasses.replace(task, termination=dataclasses.replace(task.termination, max_steps=opts.max_steps))
+    if opts.world:
+        task = dataclasses.replace(task, world=opts.world)
     return task
+
+
+def wander_episodes(opts: RunOptions) -> list:
+    """The 'goals' of a wander run: one (nan, nan) per episode (episodes.txt writes them as `nan nan`)."""
+    return [(math.nan, math.nan)] * (opts.episodes or DEFAULT_WANDER_EPISODES)
 
 
 def recorded_path(path) -> str:
@@ -94,7 +101,7 @@ def arena_warnings(goals, world) -> list[str]:
     """A goal outside the arena's free interior is warned about (and still run)."""
     half = world_half_extent(world)
     return [f"goal {i} ({x:.2f}, {y:.2f}) lies outside the arena interior (|x|, |y| < {half:.2f} m)"
-            for i, (x, y) in enumerate(goals) if not (abs(x) < half and abs(y) < half)]
+            for i, (x, y) in enumerate(goals) if not (abs(x) < half and abs(y) < half) and not math.isnan(x)]
 
 
 def world_half_extent(world) -> float:
@@ -145,9 +152,12 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
     except CheckpointError as e:
         raise RunSetupError(str(e)) from None
     task = run_task(opts, agent.task)
-    goals_path = Path(opts.goals).expanduser() if opts.goals else default_goals(task)
+    if not task.has_goal and opts.goals:
+        raise RunSetupError(f"task {task.name} is a wander task (no goals): give episodes and max_steps, not a goals "
+                            f"file ({opts.goals})")
+    goals_path = None if not task.has_goal else Path(opts.goals).expanduser() if opts.goals else default_goals(task)
     try:
-        goals = load_goals(goals_path)
+        goals = load_goals(goals_path) if goals_path else wander_episodes(opts)
         world = load_world(task.world)
         if announced_world and Path(announced_world.get("path", "")).is_file() and \
                 announced_world.get("sha256") == sha256_of(announced_world["path"]):
@@ -155,6 +165,10 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
     except (GoalsFileError, WorldError) as e:
         raise RunSetupError(str(e)) from None
     tracked = world.tracked_obstacles()
+    settings = dict(settings)
+    noise_seeding = settings.pop("noise_seeding", "fixed")
+    if not task.has_goal:  # wander episodes all start at the spawn pose: only the noise makes them differ
+        settings.update(episodes=len(goals), noise_seeding=noise_seeding)
     pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
     run_meta = {
         "label": opts.label or meta["algorithm"],
@@ -162,9 +176,10 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
                   "trained_preset": agent.task.name, "trained_stage": agent.task.stage,
                   "episode": meta.get("episode"), "seed": meta.get("seed")},
         "stage": task.stage,
-        "goals": {"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)},
-        "settings": dict({"lidar_beams": task.lidar.beams, "robot": task.robot}, **settings, preset=task.name, max_steps=task.termination.max_steps,
-                         reset_each_episode=opts.reset_each_episode),
+        "goals": ({"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)}
+                  if goals_path else {"kind": "wander", "count": len(goals)}),
+        "settings": dict({"lidar_beams": task.lidar.beams, "robot": task.robot}, **settings, preset=task.name,
+                         max_steps=task.termination.max_steps, reset_each_episode=opts.reset_each_episode),
         "software": software_versions(),
         "started": now_iso(),
         "obstacles": [label for label, _m, _o in tracked],
@@ -178,7 +193,7 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
                                   else None, "source": "simulator (/gazebo/world)"}
     try:
         folder = RunFolder(Path(opts.out).expanduser(), run_meta, overwrite=opts.overwrite,
-                           keep=(goals_path, pt, pt.with_suffix(".json")))
+                           keep=(goals_path or "", pt, pt.with_suffix(".json")))
     except RunFolderError as e:
         raise RunSetupError(str(e)) from None
     if folder.removed:

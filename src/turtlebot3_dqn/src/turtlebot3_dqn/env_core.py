@@ -7,6 +7,8 @@ Backend interface (docs/design.md); both `inprocess.InProcessBackend` and `envir
                                         the first scan after the last command / reset, the pose matched to it,
                                         and its sim time stamp
     spawn_goal(x, y), delete_goal()     the goal marker (model `goal`); delete_goal tolerates a missing goal
+    world_layout() -> (geometry, (x, y)) the running world's World.geometry() and robot spawn point (only asked
+                                        for by tasks with exploration points)
 
 Call sequence (the same on every backend, which is what makes the ROS and in-process paths give identical numbers):
     reset():       reset_simulation, wait_observation, [first call: delete a stale goal, spawn the first goal], d0
@@ -16,6 +18,12 @@ Call sequence (the same on every backend, which is what makes the ROS and in-pro
                    on goal, unless it ends the episode: delete_goal, spawn_goal(next sample), d0 from the stopped pose
     An episode ends on a collision, on a goal when task.termination.goal_ends_episode (always in inference, where
     each goal is one episode), or after task.termination.max_steps steps (a timeout: not terminal for learning).
+
+A wander task (task.objective "wander", seed 003) has no goal: no marker is spawned, reset() / start_wander() begin
+an episode from the current pose, and it ends by a collision or the step limit. With reward.exploration_points,
+each episode draws that many points in the free space reachable from the spawn point (tb3_sim_bullet.free_space,
+cells farther than the collision range from every obstacle); a point pays reward.exploration_reward once, on the
+step the robot comes within reward.exploration_radius of it.
 """
 from __future__ import annotations
 
@@ -25,6 +33,8 @@ from . import state_reward as sr
 from .goals import make_sampler
 from .rewards import StepInfo, step_reward
 from .task import load_task
+
+EXPLORATION_SEED_OFFSET = 3003  # the exploration points' generator: seed + this (independent of the goal sampler)
 
 
 class Shutdown(Exception):
@@ -66,6 +76,11 @@ class Env:
         self._wants_angle = "obstacle_angle" in self.task.state.extras
         self.state_size = self.task.state_size
         self.action_size = self.task.action_size
+        self.has_goal = self.task.has_goal
+        self._exploration_rng = np.random.default_rng(seed + EXPLORATION_SEED_OFFSET)
+        self._free_space = None
+        self.exploration_points = np.empty((0, 2))  # this episode's points not reached yet
+        self.explored = 0  # points reached since the episode began
 
     # ---- reference helpers
     def getGoalDistace(self) -> float:  # noqa: N802 - the reference's spelling
@@ -86,7 +101,7 @@ class Env:
         m = float(ranges.min())
         done = sr.collided(m, self.collision_range)
         distance = self.getGoalDistace()
-        if sr.is_goal(distance, t.termination.goal_range):
+        if self.has_goal and sr.is_goal(distance, t.termination.goal_range):
             self.get_goalbox = True
         self._feats = sr.features(ranges, self.heading, distance, m, self._wants_angle)
         return sr.build_state(ranges, self._feats, t), done
@@ -94,7 +109,7 @@ class Env:
     def setReward(self, state, done, action) -> float:  # noqa: N802
         f = self._feats
         info = StepInfo(int(action), f["heading"], f["distance"], self.goal_distance, (self.goal_x, self.goal_y),
-                        f["obstacle_min_range"])
+                        f["obstacle_min_range"], self._reach_exploration_points())
         reward = step_reward(self.task, info, bool(done), self.get_goalbox)
         self.last_event = "goal" if self.get_goalbox else "collision" if done else None  # goal wins (quirk 7)
         if self.last_event == "goal":
@@ -106,6 +121,30 @@ class Env:
             if not self.goal_ends_episode:
                 self._place_goal(*self.sampler.next())
         return reward
+
+    def _reach_exploration_points(self) -> int:
+        """Remove this episode's points within the radius of the robot; how many there were."""
+        pts = self.exploration_points
+        if not len(pts):
+            return 0
+        near = np.hypot(pts[:, 0] - self.position[0], pts[:, 1] - self.position[1]) < \
+            self.task.reward.exploration_radius
+        hits = int(near.sum())
+        if hits:
+            self.exploration_points = pts[~near]
+            self.explored += hits
+        return hits
+
+    def _draw_exploration_points(self) -> None:
+        n = self.task.reward.exploration_points
+        self.explored = 0
+        if not n:
+            return
+        if self._free_space is None:
+            from tb3_sim_bullet.free_space import FreeSpace
+            geometry, spawn = self.backend.world_layout()
+            self._free_space = FreeSpace(geometry, spawn, clearance=self.collision_range)
+        self.exploration_points = self._free_space.sample(self._exploration_rng, n)
 
     # ---- episode API
     def _observe(self):
@@ -165,6 +204,8 @@ class Env:
         """A training episode: reset the simulation; the first call places the preset's first goal, later ones keep
         the goal where it is (as the reference does)."""
         scan = self.restart()
+        if not self.has_goal:
+            return self.start_wander()
         if self.initGoal:
             self.sampler.initial()
             self._place_goal(*self.task.goals.first)
@@ -172,6 +213,17 @@ class Env:
         self.goals_reached = 0
         self._begin()
         state, _ = self.getState(scan)
+        return state
+
+    def start_wander(self):
+        """A wander episode from where the robot stands (after reset(): the spawn pose), with fresh exploration
+        points. A collision already in the scan ends it at once (0 steps)."""
+        self._draw_exploration_points()
+        self.goals_reached = 0
+        self._begin()
+        state, collided = self.getState(self._scan)
+        if collided:
+            self.ended, self.outcome = True, "collision"
         return state
 
     def start_goal(self, x: float, y: float):

@@ -212,6 +212,19 @@ class RosBackend:
     def delete_goal(self) -> None:
         self.respawn.delete_goal()
 
+    def world_layout(self):
+        """The running world's geometry and spawn point, from the simulator's latched /gazebo/world."""
+        import json
+        from std_msgs.msg import String
+        try:
+            msg = rospy.wait_for_message("/gazebo/world", String, timeout=self.service_timeout)
+        except rospy.ROSException:
+            raise SimulatorTimeout(f"no /gazebo/world within {self.service_timeout:.0f} s: the wander task's "
+                                            f"exploration points need the simulator's world") from None
+        info = json.loads(msg.data)
+        pose = info.get("robot", {}).get("pose", {})
+        return info["geometry"], (float(pose.get("x", 0.0)), float(pose.get("y", 0.0)))
+
 
 class Env(env_core.Env):
     """env_core.Env over ROS. `task` (a preset name or Task) defaults to stage_<N> of the `/stage_number` parameter

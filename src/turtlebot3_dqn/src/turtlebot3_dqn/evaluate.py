@@ -32,8 +32,9 @@ def run(opts, seed: int = 0, log=print, command: str = "") -> int:
         opts = opts if isinstance(opts, RunOptions) else RunOptions.from_mapping(opts)
     except OptionError as e:
         raise RunSetupError(str(e)) from None
-    prep = prepare_run(opts, {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed},
-                       command)
+    # noise_seeding is recorded (and used) for wander runs only: their episodes all start at the spawn pose
+    prep = prepare_run(opts, {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed,
+                              "noise_seeding": "per_reset"}, command)
     backend = None
 
     def body(intr):
@@ -41,7 +42,8 @@ def run(opts, seed: int = 0, log=print, command: str = "") -> int:
         for w in arena_warnings(prep.goals, prep.world):
             log("warning: " + w)
         backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams,
-                                   robot=prep.task.robot)
+                                   robot=prep.task.robot,
+                                   noise_seeding=prep.folder.meta["settings"].get("noise_seeding", "fixed"))
         runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
                             in_process_obstacles(backend.sim, prep.tracked), prep.folder,
                             reset_each_episode=opts.reset_each_episode, log=log, deferred=intr.deferred)

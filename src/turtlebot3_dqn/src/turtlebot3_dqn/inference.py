@@ -28,19 +28,26 @@ class Summary:
     timeouts: int
     mean_travel_time: float  # over successful episodes, sim seconds
     wall_seconds: float
+    wander: bool = False  # episodes without goals: `goals` counts those that ended without a collision
 
     def line(self) -> str:
         rate = 100.0 * self.goals / self.episodes if self.episodes else 0.0
+        if self.wander:
+            return (f"{self.episodes} wander episodes: collision-free {rate:.1f} % ({self.goals}), collisions "
+                    f"{self.collisions}, mean episode length {self.mean_travel_time:.2f} s (sim time); the whole "
+                    f"run took {self.wall_seconds:.1f} s of wall time")
         return (f"{self.episodes} episodes: success {rate:.1f} % ({self.goals}), collisions {self.collisions}, "
                 f"timeouts {self.timeouts}, mean travel time of successes {self.mean_travel_time:.2f} s (sim time); "
                 f"the whole run took {self.wall_seconds:.1f} s of wall time")
 
 
 def summarize(results: Sequence[EpisodeResult], wall_seconds: float = 0.0) -> Summary:
+    wander = bool(results) and all(math.isnan(r.goal_x) for r in results)
     ok = [r.travel_time for r in results if r.succeeded]
+    lengths = [r.travel_time for r in results] if wander else ok
     return Summary(len(results), len(ok), sum(r.outcome == "collision" for r in results),
-                   sum(r.outcome == "timeout" for r in results), sum(ok) / len(ok) if ok else float("nan"),
-                   wall_seconds)
+                   sum(r.outcome == "timeout" for r in results),
+                   sum(lengths) / len(lengths) if lengths else float("nan"), wall_seconds, wander)
 
 
 def tracked_positions(tracked, model_pose: Callable[[str], tuple]) -> list[tuple[float, float]]:
@@ -104,7 +111,7 @@ class GoalRunner:
     def _episode(self, ep, goal, write: bool):
         env = self.env
         gx, gy = float(goal[0]), float(goal[1])
-        state = env.start_goal(gx, gy)
+        state = env.start_goal(gx, gy) if env.has_goal else env.start_wander()
         t0 = env.stamp
         if write and self.on_goal:
             self.on_goal(ep, gx, gy, t0)
@@ -135,6 +142,10 @@ class GoalRunner:
 
     def _progress(self, r: EpisodeResult, total: int) -> str:
         done = self.folder.done
+        if not self.env.has_goal:
+            hits = sum(x.outcome == "collision" for x in done)
+            return (f"[{r.episode + 1}/{total}] wander: {r.outcome:9s} {r.travel_time:6.1f} s | collisions so far "
+                    f"{hits}/{len(done)}")
         ok = sum(x.succeeded for x in done)
         return (f"[{r.episode + 1}/{total}] goal ({r.goal_x:+.2f}, {r.goal_y:+.2f}): {r.outcome:9s} "
                 f"{r.travel_time:6.1f} s | success so far {ok}/{len(done)}")

@@ -66,6 +66,10 @@ class InProcessBackend:
         if self.sim.has_model(GOAL_NAME):
             self.sim.delete_model(GOAL_NAME)
 
+    def world_layout(self):
+        world = self.sim.world
+        return world.geometry(), (world.robot.x, world.robot.y)
+
     def close(self) -> None:
         close = getattr(self.sim, "close", None)
         if close:

@@ -8,6 +8,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 
 
+DEFAULT_WANDER_EPISODES = 10
+
+
 class OptionError(ValueError):
     pass
 
@@ -24,6 +27,10 @@ class RunOptions:
     preset: str = _o("", "task preset to run; default: the one the model was trained on (it must fit the model)")
     stage: int = _o(0, "reference stage 1-4: the same as preset stage_N; 0: the model's")
     max_steps: int = _o(0, "steps before a timeout; 0: the task's step limit (termination.max_steps)")
+    episodes: int = _o(0, f"wander tasks: episodes to run, each from the spawn pose for at most max_steps steps "
+                          f"(1 with a large max_steps: one long run); 0: {DEFAULT_WANDER_EPISODES}")
+    world: str = _o("", "world the run drives in (a name in tb3_sim_bullet/worlds or a .yaml path); default: the "
+                        "task's (a wander model is tested in a world it was not trained in, e.g. wander_test)")
     reset_each_episode: bool = _o(False, "reset the simulation before every goal, not only after a failure")
     overwrite: bool = _o(False, "replace a run folder that holds a different run")
     label: str = _o("", "name of the model in the evaluation (default: its algorithm)")
@@ -40,6 +47,9 @@ class RunOptions:
         if self.max_steps < 0:
             raise OptionError(f"max_steps {self.max_steps} must be >= 1 (steps of 0.2 s before a timeout), or 0 for "
                               f"the task's limit")
+        if self.episodes < 0:
+            raise OptionError(f"episodes {self.episodes} must be >= 1 (wander episodes to run), or 0 for "
+                              f"{DEFAULT_WANDER_EPISODES}")
         if not self.timeout > 0:
             raise OptionError(f"timeout {self.timeout} must be > 0 (seconds to wait for the simulator)")
         return self

@@ -10,6 +10,11 @@ same step, reference quirk 7), else the collision reward on a collision, else a 
   seed002    yaw_scale * 2^(d / d0) * cos(heading)                         seed 002 Eq. 6 (r_d as in the reference)
   seed004    v_a * cos(heading) - step_cost                               seed 004 Eq. 6
 
+seed003 (the wander task, no goal) is a sum instead, on every step including the collision's:
+  r_a + r_l + r_e + r_c with r_a = action_rewards[a], r_l = laser_scale * l_min + laser_offset (l_min: the smallest
+  sector minimum, +inf read as state.clip), r_e = exploration_reward per exploration point reached on this step,
+  r_c = collision on a collision, else 0                                 seed 003 Eq. 4.9-4.13
+
 theta_a is the action's target angle (task.target_angle). d0 is the distance to the goal when it was set (floored
 at 0.01 m, as Dc is).
 """
@@ -29,6 +34,7 @@ class StepInfo:
     d0: float
     goal: tuple
     obstacle_min_range: float
+    explored: int = 0  # exploration points reached on this step (seed003)
 
 
 def _reference(task, s: StepInfo) -> float:
@@ -60,7 +66,15 @@ def _seed004(task, s: StepInfo) -> float:
 SHAPED = {"reference": _reference, "seed001": _seed001, "seed002": _seed002, "seed004": _seed004}
 
 
+def _seed003(task, s: StepInfo, collided: bool) -> float:
+    r = task.reward
+    return (r.action_rewards[s.action] + r.laser_scale * s.obstacle_min_range + r.laser_offset
+            + r.exploration_reward * s.explored + (r.collision if collided else 0.0))
+
+
 def step_reward(task, info: StepInfo, collided: bool, reached: bool) -> float:
+    if task.reward.name == "seed003":
+        return _seed003(task, info, collided)
     if reached:
         return task.reward.goal
     if collided:

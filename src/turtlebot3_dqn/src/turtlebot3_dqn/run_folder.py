@@ -10,6 +10,7 @@ from __future__ import annotations
 import datetime as _dt
 import hashlib
 import json
+import math
 import os
 import re
 from dataclasses import dataclass
@@ -59,7 +60,8 @@ class EpisodeResult:
 
     @property
     def succeeded(self) -> bool:
-        return self.outcome == "goal"
+        """A goal reached; in a wander episode (no goal: NaN goal_x) the step limit reached without a collision."""
+        return self.outcome == "goal" or (self.outcome == "timeout" and math.isnan(self.goal_x))
 
     def line(self) -> str:
         return episode_line(self.episode, self.goal_x, self.goal_y, self.travel_time, self.succeeded, self.outcome)

@@ -84,7 +84,14 @@ def build_state(scan: np.ndarray, feats: dict, task) -> np.ndarray:
     if scan.shape[0] != task.lidar.beams:
         raise StateError(f"the scan has {scan.shape[0]} beams but task {task.name!r} states hold "
                          f"{task.lidar.beams}; start the simulator with lidar_beams:={task.lidar.beams}")
-    return np.concatenate([scan, np.array([feats[e] for e in task.state.extras], dtype=np.float64)])
+    values = sector_minima(scan, task.state.sectors) if task.state.kind == "sectors" else scan
+    return np.concatenate([values, np.array([feats[e] for e in task.state.extras], dtype=np.float64)])
+
+
+def sector_minima(scan: np.ndarray, sectors: int) -> np.ndarray:
+    """The minimum of each of `sectors` equal, consecutive index ranges of the beams (seed 003: 360 beams, 8 sectors
+    l0-l44, l45-l89, ..., l315-l359; sector 0 starts at the forward beam and runs counter-clockwise)."""
+    return scan.reshape(sectors, -1).min(axis=1)
 
 
 def yaw_reward(heading: float, theta: float) -> float:

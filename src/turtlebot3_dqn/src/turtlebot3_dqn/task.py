@@ -22,9 +22,10 @@ from typing import get_type_hints
 import yaml
 
 PRESET_DIR = Path(__file__).resolve().parents[2] / "presets"
-STATE_KINDS = ("beams",)
+STATE_KINDS = ("beams", "sectors")
+OBJECTIVES = ("goal", "wander")
 EXTRAS = ("heading", "distance", "obstacle_min_range", "obstacle_angle")
-REWARDS = ("reference", "seed001", "seed002", "seed004")
+REWARDS = ("reference", "seed001", "seed002", "seed003", "seed004")
 SAMPLERS = ("grid", "list")
 ACTIVATIONS = ("relu", "elu")
 AGGREGATIONS = ("mean", "sum")
@@ -42,8 +43,9 @@ class Lidar:
 
 @dataclass(frozen=True)
 class State:
-    kind: str = "beams"
+    kind: str = "beams"  # beams: every beam; sectors: the minimum of each of `sectors` equal index ranges (seed 003)
     clip: float = 3.5  # a +inf beam (nothing within range) reads as this
+    sectors: int = 8  # sectors: beams 0..n/s-1 are sector 0 (starting at the forward beam, counter-clockwise), ...
     extras: tuple = ("heading", "distance")  # appended after the beams, in this order
 
 
@@ -57,6 +59,12 @@ class Reward:
     proximity_range: float = 0.5
     distance_term: str = "reference"  # seed001: "paper" 2^(Da/Dc) or "reference" 2^(Dc/d0)
     step_cost: float = 0.01  # seed004: v cos(theta) - step_cost
+    action_rewards: tuple = ()  # seed003: r_a, one per action (Tables 5.1-5.3)
+    laser_scale: float = 0.127  # seed003: r_l = laser_scale * min(state) + laser_offset (Eq. 4.11)
+    laser_offset: float = -0.0345
+    exploration_points: int = 0  # seed003 case 3: points sampled per episode in the free space (Eq. 4.12)
+    exploration_reward: float = 10.0  # paid once per point, on the step the robot comes within the radius
+    exploration_radius: float = 0.3  # m, from the robot's position (base_footprint)
 
 
 @dataclass(frozen=True)
@@ -129,6 +137,7 @@ class Learning:
 class Task:
     name: str
     description: str = ""
+    objective: str = "goal"  # goal: reach goals (the reference); wander: drive without colliding (seed 003)
     robot: str = "burger"
     world: str = "stage_1"
     lidar: Lidar = field(default_factory=Lidar)
@@ -143,7 +152,12 @@ class Task:
 
     @property
     def state_size(self) -> int:
-        return self.lidar.beams + len(self.state.extras)
+        values = self.state.sectors if self.state.kind == "sectors" else self.lidar.beams
+        return values + len(self.state.extras)
+
+    @property
+    def has_goal(self) -> bool:
+        return self.objective == "goal"
 
     @property
     def action_size(self) -> int:
@@ -360,6 +374,24 @@ def _check(t: Task, where: str) -> None:
     _need(1 <= t.lidar.beams <= 1440, where, "lidar.beams", "must be an integer 1..1440", t.lidar.beams)
     _need(t.state.kind in STATE_KINDS, where, "state.kind", f"must be one of {', '.join(STATE_KINDS)}", t.state.kind)
     _need(t.state.clip > 0, where, "state.clip", "must be > 0", t.state.clip)
+    _need(t.objective in OBJECTIVES, where, "objective", f"must be one of {', '.join(OBJECTIVES)}", t.objective)
+    if t.state.kind == "sectors":
+        _need(1 <= t.state.sectors <= t.lidar.beams and t.lidar.beams % t.state.sectors == 0, where, "state.sectors",
+              f"must divide lidar.beams ({t.lidar.beams}) into equal sectors", t.state.sectors)
+    if not t.has_goal:
+        goal_extras = [e for e in t.state.extras if e in ("heading", "distance")]
+        _need(not goal_extras, where, "state.extras", "must not hold heading or distance: a wander task has no goal",
+              t.state.extras)
+        _need(t.reward.name == "seed003", where, "reward.name", "must be seed003 (the wander reward) for objective "
+              "wander", t.reward.name)
+    if t.reward.name == "seed003":
+        _need(len(t.reward.action_rewards) == len(t.actions) and all(_is_num(x) for x in t.reward.action_rewards),
+              where, "reward.action_rewards", f"must give one number per action ({len(t.actions)})",
+              t.reward.action_rewards)
+    _need(t.reward.exploration_points >= 0, where, "reward.exploration_points", "must be >= 0",
+          t.reward.exploration_points)
+    _need(t.reward.exploration_radius > 0, where, "reward.exploration_radius", "must be > 0",
+          t.reward.exploration_radius)
     for i, e in enumerate(t.state.extras):
         _need(e in EXTRAS, where, f"state.extras[{i}]", f"must be one of {', '.join(EXTRAS)}", e)
     _need(len(set(t.state.extras)) == len(t.state.extras), where, "state.extras", "must not repeat", t.state.extras)

@@ -1,0 +1,210 @@
+"""Seed 003's wander task: the sector state, each reward term, the exploration points, the free space they are drawn
+from, the task's checks, and wander episodes end to end (in-process training and evaluation into a run folder)."""
+import math
+import textwrap
+
+import numpy as np
+import pytest
+
+from tb3_sim_bullet.free_space import FreeSpace, obstacle_distance
+from turtlebot3_dqn import state_reward as sr
+from turtlebot3_dqn.rewards import StepInfo, step_reward
+from turtlebot3_dqn.task import TaskError, load_task
+
+ROOM = {"boxes": [  # a closed 2 x 2 m room (inner faces at +-1), walls 0.1 thick
+    {"center": [0.0, 1.05], "size": [2.2, 0.1], "yaw": 0.0}, {"center": [0.0, -1.05], "size": [2.2, 0.1], "yaw": 0.0},
+    {"center": [1.05, 0.0], "size": [0.1, 2.2], "yaw": 0.0}, {"center": [-1.05, 0.0], "size": [0.1, 2.2], "yaw": 0.0}],
+    "cylinders": []}
+
+
+def case(n):
+    return load_task(f"seed003_case{n}")
+
+
+# ---------------------------------------------------------------- the presets
+def test_the_three_cases_are_the_reports_tables():
+    c1, c2, c3 = case(1), case(2), case(3)
+    for t in (c1, c2, c3):
+        assert t.objective == "wander" and not t.has_goal and t.robot == "waffle_pi"
+        assert t.lidar.beams == 360 and t.state.kind == "sectors" and t.state_size == 8 and t.action_size == 6
+        assert t.collision_range == 0.2 and t.reward.collision == -100.0
+        assert t.network.hidden == (32, 32) and t.network.activation == "elu"
+        L = t.learning
+        assert (L.optimizer.name, L.optimizer.lr, L.discount, L.batch_size, L.memory_size) == ("adam", 1e-3, 0.8, 64,
+                                                                                               20000)
+        assert (L.epsilon.start, L.epsilon.decay, L.epsilon.min) == (1.0, 0.998, 0.3)
+        assert L.target.copy_every_episodes == 10
+    assert c1.reward.action_rewards == (0.5,) * 6  # Table 5.1
+    assert c2.reward.action_rewards == (0.5, 0.25, 0.25, -0.25, -0.25, -0.5) == c3.reward.action_rewards  # 5.2, 5.3
+    assert c1.reward.exploration_points == c2.reward.exploration_points == 0
+    assert (c3.reward.exploration_points, c3.reward.exploration_reward) == (40, 10.0)
+    assert [a for a, _w in c1.actions] == [0.26, 0.1, 0.1, 0.0, 0.0, 0.0]  # forward capped at the Waffle Pi's max
+
+
+@pytest.mark.parametrize("body,message", [
+    ("state: {extras: [heading]}\n", "state.extras: must not hold heading or distance: a wander task has no goal"),
+    ("reward: {action_rewards: [0.5, 0.5]}\n", "reward.action_rewards: must give one number per action (6)"),
+    ("state: {sectors: 7}\n", "state.sectors: must divide lidar.beams (360) into equal sectors"),
+    ("objective: explore\n", "objective: must be one of goal, wander"),
+    ("reward: {name: reference}\n", "reward.name: must be seed003 (the wander reward) for objective wander"),
+    ("reward: {exploration_radius: 0}\n", "reward.exploration_radius: must be > 0"),
+])
+def test_bad_wander_fields_are_named(tmp_path, body, message):
+    f = tmp_path / "bad.yaml"
+    f.write_text("extends: seed003_case3\n" + textwrap.dedent(body))
+    with pytest.raises(TaskError) as e:
+        load_task(f)
+    assert str(e.value).startswith(f"{f}: ") and message in str(e.value), str(e.value)
+
+
+# ---------------------------------------------------------------- state and reward
+def test_the_state_is_the_minimum_of_each_45_degree_sector():
+    t = case(1)
+    scan = np.full(360, np.inf)
+    scan[10], scan[44], scan[45] = 1.0, 0.5, 2.0  # sector 0 holds beams 0-44, sector 1 starts at beam 45
+    scan[359] = 0.7  # the last beam belongs to the last sector
+    ranges = sr.preprocess_scan(scan, 0.12, clip=t.state.clip)
+    state = sr.build_state(ranges, {}, t)
+    assert state.tolist() == [0.5, 2.0, 6.0, 6.0, 6.0, 6.0, 6.0, 0.7]  # +inf reads as 6 m (Table 4.2)
+
+
+def info(action, l_min, explored=0):
+    return StepInfo(action, 0.0, 0.0, 0.0, (0.0, 0.0), l_min, explored)
+
+
+def test_each_reward_term():
+    c1, c2, c3 = case(1), case(2), case(3)
+    r_l = lambda l: 0.127 * l - 0.0345  # noqa: E731 - Eq. 4.11
+    # r_a: case 1 pays 0.5 for everything, cases 2 and 3 rank forward > turn > rotate > stop
+    assert step_reward(c1, info(5, 6.0), False, False) == pytest.approx(0.5 + r_l(6.0))
+    for a, r_a in enumerate((0.5, 0.25, 0.25, -0.25, -0.25, -0.5)):
+        assert step_reward(c2, info(a, 2.0), False, False) == pytest.approx(r_a + r_l(2.0))
+    # r_l at the report's own points: 0.7275 at 6 m, -0.0345 at 0
+    assert step_reward(c2, info(0, 6.0), False, False) - 0.5 == pytest.approx(0.7275)
+    assert step_reward(c2, info(0, 0.0), False, False) - 0.5 == pytest.approx(-0.0345)
+    # r_e: +10 per point reached on this step (case 3's exploration term)
+    assert step_reward(c3, info(0, 2.0, explored=2), False, False) == pytest.approx(0.5 + r_l(2.0) + 20.0)
+    # r_c: -100 on the collision's step, added to the other terms (Eq. 4.9 is a sum)
+    assert step_reward(c3, info(0, 0.15), True, False) == pytest.approx(0.5 + r_l(0.15) - 100.0)
+
+
+# ---------------------------------------------------------------- free space and exploration points
+def test_free_space_of_a_closed_room():
+    space = FreeSpace(ROOM, start=(0.0, 0.0), clearance=0.2)
+    assert space.area == pytest.approx(1.6 * 1.6, rel=0.08)  # the 2 x 2 m room shrunk by 0.2 m on each side
+    assert np.all(obstacle_distance(space.cells, ROOM) > 0.2)
+    pts = space.sample(np.random.default_rng(0), 500)
+    assert np.all(np.abs(pts) < 0.85)
+    again = space.sample(np.random.default_rng(0), 500)
+    assert np.array_equal(pts, again)
+
+
+def test_free_space_keeps_to_the_start_points_side_and_refuses_open_or_blocked_starts():
+    walled = {"boxes": ROOM["boxes"] + [{"center": [0.0, 0.0], "size": [0.1, 2.0], "yaw": 0.0}], "cylinders": []}
+    left = FreeSpace(walled, start=(-0.5, 0.0), clearance=0.1)
+    assert np.all(left.cells[:, 0] < 0)  # the right half is not reachable
+    with pytest.raises(ValueError, match="not enclosed"):
+        FreeSpace({"boxes": ROOM["boxes"][:3], "cylinders": []}, start=(0.0, 0.0), clearance=0.1)
+    with pytest.raises(ValueError, match="within 0.1 m of an obstacle"):
+        FreeSpace(walled, start=(0.0, 0.0), clearance=0.1)
+
+
+class StillBackend:
+    """A hand-made backend: the robot at a pose the test sets, a scan with the nearest wall at `near` m."""
+
+    def __init__(self, near=2.0):
+        self.pose, self.near = (0.0, 0.0, 0.0), near
+        self.range_min = 0.12
+        self.commands = []
+
+    def reset_simulation(self):
+        self.pose = (0.0, 0.0, 0.0)
+
+    def send_cmd(self, v, w):
+        self.commands.append((v, w))
+
+    def wait_observation(self):
+        return np.full(360, self.near), self.pose, 0.0
+
+    def world_layout(self):
+        return ROOM, (0.0, 0.0)
+
+    def spawn_goal(self, x, y):
+        raise AssertionError("a wander task spawns no goal")
+
+    delete_goal = spawn_goal
+
+
+def test_exploration_points_pay_once_within_the_radius():
+    from turtlebot3_dqn.env_core import Env
+    backend = StillBackend()
+    env = Env(case(3), backend, seed=0)
+    env.reset()
+    pts = env.exploration_points.copy()
+    assert pts.shape == (40, 2) and np.all(np.abs(pts) < 1.0)
+    target = pts[0]
+    near = np.hypot(pts[:, 0] - target[0], pts[:, 1] - target[1]) < 0.3
+    backend.pose = (float(target[0]), float(target[1]), 0.0)
+    _s, r, done = env.step(0)
+    assert not done and env.explored == int(near.sum()) >= 1
+    assert r == pytest.approx(0.5 + 0.127 * 2.0 - 0.0345 + 10.0 * near.sum())
+    _s, r, _done = env.step(0)  # the same place again: nothing more to collect
+    assert r == pytest.approx(0.5 + 0.127 * 2.0 - 0.0345)
+    assert len(env.exploration_points) == 40 - near.sum()
+    env.reset()  # a new episode draws 40 new points
+    assert len(env.exploration_points) == 40 and not np.array_equal(env.exploration_points, pts)
+    assert Env(case(3), StillBackend(), seed=0).reset() is not None  # same seed: same first points
+    env2 = Env(case(3), StillBackend(), seed=0)
+    env2.reset()
+    assert np.array_equal(env2.exploration_points, pts)
+
+
+def test_a_wander_episode_ends_by_collision_or_step_limit():
+    from turtlebot3_dqn.env_core import Env
+    backend = StillBackend(near=1.0)
+    env = Env(load_task("seed003_case1", {"termination.max_steps": 5}), backend, seed=0)
+    env.reset()
+    for _ in range(5):
+        assert not env.ended
+        env.step(1)
+    assert env.ended and env.outcome == "timeout" and env.goals_reached == 0
+    backend.near = 0.15  # within the 0.2 m collision range
+    env.reset()
+    _s, r, done = env.step(0)
+    assert done and env.ended and env.outcome == "collision" and r < -99
+
+
+# ---------------------------------------------------------------- end to end, in process
+def test_wander_training_and_evaluation_write_a_run_folder(tmp_path):
+    import json
+    import subprocess
+    import sys
+    save = tmp_path / "train"
+    res = subprocess.run([sys.executable, "-m", "turtlebot3_dqn.train", "--preset", "seed003_case3", "--algo", "dqn",
+                          "--seed", "0", "--episodes", "3", "--save-dir", str(save), "--quiet",
+                          "--set", "termination.max_steps=60"], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    model = save / "seed003_case3_3.pt"
+    assert model.is_file()
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "turtlebot3_dqn.evaluate", "--model", str(model), "--out", str(out),
+           "--world", "wander_test", "--episodes", "3", "--max-steps", "40"]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert "3 wander episodes: collision-free" in res.stdout
+    lines = [l.split() for l in (out / "episodes.txt").read_text().splitlines() if not l.startswith("#")]
+    assert len(lines) == 3 and all(l[1:3] == ["nan", "nan"] and l[5] in ("collision", "timeout") for l in lines)
+    assert all((l[4] == "True") == (l[5] == "timeout") for l in lines)  # collision-free counts as succeeded
+    info = json.loads((out / "run.json").read_text())
+    assert info["task"]["objective"] == "wander" and info["task"]["world"] == "wander_test"
+    assert info["goals"] == {"kind": "wander", "count": 3}
+    assert info["settings"]["episodes"] == 3 and info["settings"]["noise_seeding"] == "per_reset"
+    steps = (out / "0.txt").read_text().splitlines()
+    assert steps[0].startswith("# robot_x robot_y") and len(steps) >= 2
+    # a finished run resumes as complete; a goals file for a wander model is refused by name
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    bad = subprocess.run(cmd[:-4] + ["--goals", "goals.txt"] + ["--out", str(tmp_path / "other")],
+                         capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "is a wander task (no goals)" in bad.stderr
+    assert math.isfinite(float(lines[0][3]))
