@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 from . import paths
 from .datafile import Reader, read_yaml
 from .errors import RobotError, WorldError
+from .generate import expand
 from .motions import Kicks, Rotate, Waypoints
 from .robot import ROBOT_MODELS, get_robot
 from .clock import seconds_to_ticks
@@ -56,14 +57,18 @@ class World:
         return [(t.label, t.model, t.offset) for t in self.tracked]
 
     def geometry(self):
-        """JSON-able shapes at their initial pose, for drawing (boxes, cylinders with their model, and the tracked
-        obstacles: label, radius, the model carrying it and its offset in that model's frame)."""
+        """JSON-able shapes at their initial pose, for drawing (boxes, the boxes of a non-static model and every
+        cylinder with their model, and the tracked obstacles: label, radius, the model carrying it and its offset in
+        that model's frame)."""
         boxes, cylinders = [], []
         for m in self.models:
             for s in m.collision_shapes():
                 p = pose_compose(m.pose, s.pos + s.quat)
                 if s.kind == "box":
-                    boxes.append({"center": [p[0], p[1]], "size": [s.size[0], s.size[1]], "yaw": yaw_from_quat(p[3:7])})
+                    box = {"center": [p[0], p[1]], "size": [s.size[0], s.size[1]], "yaw": yaw_from_quat(p[3:7])}
+                    if not m.static:  # a box that may move names its model, as cylinders do (static ones do not)
+                        box["model"] = m.name
+                    boxes.append(box)
                 elif s.kind in ("cylinder", "sphere"):
                     cylinders.append({"center": [p[0], p[1]], "radius": s.radius, "model": m.name})
         return {"boxes": boxes, "cylinders": cylinders,
@@ -91,16 +96,21 @@ class World:
                                            yaw=r.yaw if yaw is None else float(yaw)))
 
 
-def load_world(name_or_path):
+def load_world(name_or_path, generate_seed=None):
     """Load `stage_1`..`stage_4` (or any name in worlds/) or a path to a YAML world file; `NAME:VARIANT` (or
-    `PATH:VARIANT`) applies one of the file's named `variants` (e.g. `stage_3:kinematic`)."""
+    `PATH:VARIANT`) applies one of the file's named `variants` (e.g. `stage_3:kinematic`). A world with a `generate`
+    block takes another seed as `NAME:seed=N` (after a variant: `NAME:VARIANT:seed=N`) or `generate_seed=N`; its name
+    then ends in `:seed=N`."""
     if isinstance(name_or_path, World):
+        if generate_seed is not None:
+            raise WorldError(f"{name_or_path.name}: generate_seed: a loaded World cannot be generated again")
         return name_or_path
-    s = str(name_or_path)
-    variant = None
-    m = re.fullmatch(r"(.+?):([A-Za-z0-9_\-]+)", s)
-    if m and not os.path.exists(s):
-        s, variant = m.group(1), m.group(2)
+    s, variant, seed = _split_world_name(str(name_or_path))
+    if generate_seed is not None:
+        given = _check_seed(generate_seed, s)
+        if seed is not None and seed != given:
+            raise WorldError(f"{s}: seed={seed} in the name and generate_seed={given} disagree")
+        seed = given
     if re.fullmatch(r"[A-Za-z0-9_\-]+", s):
         path = paths.world_file(s)
         if not os.path.isfile(path):
@@ -109,24 +119,52 @@ def load_world(name_or_path):
         path = s
     fname = os.path.basename(path)
     data = read_yaml(path, WorldError, "world file")
-    return _Parser(fname, path).world(data, variant)
+    return _Parser(fname, path).world(data, variant, seed)
+
+
+def _split_world_name(s):
+    """`NAME[:VARIANT][:seed=N]` -> (NAME, VARIANT or None, N or None); a path that exists is taken whole."""
+    if os.path.exists(s):
+        return s, None, None
+    seed = None
+    m = re.fullmatch(r"(.+):seed=(.*)", s)
+    if m:
+        s, seed = m.group(1), _check_seed(m.group(2), m.group(1))
+    variant = None
+    m = re.fullmatch(r"(.+?):([A-Za-z0-9_\-]+)", s)
+    if m and not os.path.exists(s):
+        s, variant = m.group(1), m.group(2)
+    return s, variant, seed
+
+
+def _check_seed(value, where):
+    """A generate seed: an integer >= 0 (an int, or its decimal digits in a world name)."""
+    if isinstance(value, str) and re.fullmatch(r"[0-9]+", value):
+        return int(value)
+    if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
+        return value
+    raise WorldError(f"{where}: seed: the generate seed must be an integer >= 0, got {value!r}")
 
 
 class _Parser(Reader):
     error = WorldError
 
     # -- the schema -----------------------------------------------------------------------------------------------
-    def world(self, data, variant=None):
+    def world(self, data, variant=None, seed=None):
         if data is None:
             self.fail("(top level)", "the file is empty")
-        self.mapping(data, "", required=("robot", "models"), optional=("name", "description", "tracked", "variants"))
+        self.mapping(data, "", required=("robot", "models"),
+                     optional=("name", "description", "tracked", "variants", "generate"))
         name = self.name(data, "name", "", default=os.path.splitext(self.fname)[0])
         robot = self.robot(data["robot"])
         if not isinstance(data["models"], list):
             self.fail("models", f"must be a list, got {type(data['models']).__name__}")
+        data = self.generated(data, robot, seed)
         overrides = self.variant(data, variant)
         if variant is not None:
             name = f"{name}:{variant}"
+        if seed is not None:
+            name = f"{name}:seed={seed}"
         models = []
         seen = {robot.name: "robot.name"}
         for i, m in enumerate(data["models"]):
@@ -139,6 +177,15 @@ class _Parser(Reader):
             models.append(spec)
         tracked = self.tracked(data.get("tracked", []), models)
         return World(name=name, path=os.path.abspath(self.path), models=tuple(models), robot=robot, tracked=tracked)
+
+    def generated(self, data, robot, seed):
+        """`data` with the models its `generate` block makes appended (generate.py); the block's seed, or `seed`."""
+        if "generate" not in data:
+            if seed is not None:
+                self.fail("generate", f"missing: seed={seed} is given, but the world generates nothing")
+            return data
+        model = expand(self, data["generate"], (robot.x, robot.y), seed)
+        return dict(data, models=list(data["models"]) + [model])
 
     def variant(self, data, variant):
         """{model name: {field: value}} of the chosen variant ({} for none); each variant overrides model fields."""
@@ -274,15 +321,29 @@ class _Parser(Reader):
             mname = self.name(t, "model", f)
             if mname not in by_name:
                 self.fail(f"{f}.model", f"no model named {mname!r} in models")
-            m = by_name[mname]
-            shapes = [s for s in m.collision_shapes() if s.kind in ("cylinder", "sphere")]
-            if "shape" in t:
-                sname = self.name(t, "shape", f)
-                shapes = [s for s in shapes if s.name == sname]
-                if not shapes:
-                    self.fail(f"{f}.shape", f"model {mname!r} has no cylinder or sphere named {sname!r}")
-            elif len(shapes) != 1:
-                self.fail(f"{f}.shape", f"model {mname!r} has {len(shapes)} round shapes: name one")
-            s = shapes[0]
-            out.append(Tracked(label=label, model=mname, offset=(s.pos[0], s.pos[1]), radius=s.radius))
+            s = self.tracked_shape(t, f, by_name[mname])
+            out.append(Tracked(label=label, model=mname, offset=(s.pos[0], s.pos[1]), radius=_plan_radius(s)))
         return tuple(out)
+
+    def tracked_shape(self, t, f, m):
+        """The shape a tracked entry names, else the model's one round shape, else (no round shape) its one box."""
+        round_shapes = [s for s in m.collision_shapes() if s.kind in ("cylinder", "sphere")]
+        boxes = [s for s in m.collision_shapes() if s.kind == "box"]
+        if "shape" in t:
+            sname = self.name(t, "shape", f)
+            shapes = [s for s in round_shapes + boxes if s.name == sname]
+            if not shapes:
+                self.fail(f"{f}.shape", f"model {m.name!r} has no cylinder, sphere or box named {sname!r}")
+            return shapes[0]
+        if len(round_shapes) == 1:
+            return round_shapes[0]
+        if not round_shapes and len(boxes) == 1:
+            return boxes[0]
+        self.fail(f"{f}.shape", f"model {m.name!r} has {len(round_shapes)} round shapes: name one")
+
+
+def _plan_radius(s):
+    """A tracked shape's radius in plan view: a box's is its half diagonal (the circle around it)."""
+    if s.kind == "box":
+        return 0.5 * math.hypot(s.size[0], s.size[1])
+    return s.radius
