@@ -1,8 +1,9 @@
 """run.json `world` geometry (pure, no Qt): validation, wall corners, bounds, which models are tracked.
 
-`world` = `World.geometry()` of tb3_sim_bullet: `boxes` [{center, size, yaw}], `cylinders` [{center, radius, model}]
-(every cylinder at its initial pose) and `tracked` [{label, radius[, model, offset]}] (the obstacles whose positions
-the step files carry). Cylinders of tracked models are left to the per-step drawing.
+`world` = `World.geometry()` of tb3_sim_bullet: `boxes` [{center, size, yaw[, model]}] (a box of a non-static
+model names it), `cylinders` [{center, radius, model}] (every cylinder at its initial pose) and `tracked` [{label,
+radius[, model, offset]}] (the obstacles whose positions the step files carry). Cylinders and boxes of tracked models
+are left to the per-step drawing (a tracked box is drawn as the circle of its `radius`).
 """
 from __future__ import annotations
 
@@ -55,8 +56,8 @@ def box_corners(box: dict) -> np.ndarray:
 
 
 def clean_world(world, labels=()) -> tuple[dict, list[str]]:
-    """The drawable part of run.json's `world` (cylinders of tracked models dropped) and a message for each entry
-    that was left out because it is malformed."""
+    """The drawable part of run.json's `world` (cylinders and boxes of tracked models dropped) and a message for each
+    entry that was left out because it is malformed."""
     out = {"boxes": [], "cylinders": [], "tracked": []}
     problems = []
     if world is None:
@@ -78,7 +79,8 @@ def clean_world(world, labels=()) -> tuple[dict, list[str]]:
             except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
                 problems.append(f"run.json world.{key}[{i}] left out: {exc!r}")
     moving = tracked_models(world, labels)
-    out["cylinders"] = [c for c in out["cylinders"] if c.get("model") not in moving]
+    for key in ("cylinders", "boxes"):
+        out[key] = [e for e in out[key] if e.get("model") not in moving]
     return out, problems
 
 
