@@ -70,7 +70,7 @@ def test_world_errors_name_file_and_field(tmp_path, text, field, msg):
 
 
 def test_world_file_level_errors(tmp_path):
-    with pytest.raises(WorldError, match=r"stage_9: no such world \(known: stage_1, stage_2, stage_3, stage_4"):
+    with pytest.raises(WorldError, match=r"stage_9: no such world \(known: (\w+, )*stage_1, stage_2, stage_3, stage_4"):
         load_world("stage_9")
     with pytest.raises(WorldError, match="cannot read world file"):
         load_world(str(tmp_path / "missing.yaml"))
