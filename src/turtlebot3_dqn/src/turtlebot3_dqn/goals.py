@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 
+WORKSPACE = Path(__file__).resolve().parents[4]  # src/turtlebot3_dqn/src/turtlebot3_dqn/goals.py -> the workspace
 FIRST_GOAL = (0.6, 0.0)  # the reference's first goal (tasks may set goals.first)
 # Stages 1-3: centres of the axis-aligned exclusion squares (|dx| <= 0.4 and |dy| <= 0.4), the four cylinders'
 # initial positions and the spawn point; applied in stage 1 too, as in the reference (quirk 15).
@@ -65,7 +66,8 @@ class GridGoals:
 
 
 class ListGoals:
-    """Stage 4: a uniform index into STAGE4_GOALS, redrawn while it equals the previous index (starts at 0)."""
+    """Stage 4: a uniform index into STAGE4_GOALS (or goals.train_file's list), redrawn while it equals the previous
+    index (starts at 0: entry 0 is taken to be the first goal)."""
 
     def __init__(self, seed=0, goals=STAGE4_GOALS, first=FIRST_GOAL):
         self.rng = _rng(seed)
@@ -109,8 +111,23 @@ def make_sampler(task, seed=0):
     """The training goal sampler of a task (a `task.Task`, a preset name, or a reference stage number), seeded."""
     from .task import load_task, reference_task
     task = reference_task(task) if isinstance(task, int) else load_task(task)
-    cls = ListGoals if task.goals.sampler == "list" else GridGoals
-    return cls(seed, first=task.goals.first)
+    if task.goals.sampler == "list":
+        return ListGoals(seed, goals=train_goals(task), first=task.goals.first)
+    return GridGoals(seed, first=task.goals.first)
+
+
+def train_goals(task) -> tuple:
+    """The goals the list sampler draws from: goals.train_file (a goals file, relative to the workspace) or, when it
+    is null, the reference stage-4 list."""
+    if task.goals.train_file is None:
+        return STAGE4_GOALS
+    return tuple(load_goals(workspace_path(task.goals.train_file)))
+
+
+def workspace_path(name) -> Path:
+    """A goals file named relative to the workspace (as goals.test_file and goals.train_file are); absolute as is."""
+    path = Path(name).expanduser()
+    return path if path.is_absolute() else WORKSPACE / path
 
 
 class GoalsFileError(ValueError):
@@ -166,11 +183,19 @@ def main(argv=None) -> int:
     parser.add_argument("--count", type=int, default=99)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--stage", type=int, default=1)
+    parser.add_argument("--train-file", default="", help="draw with the list sampler from this goals file (relative "
+                                                         "to the workspace), as goals.train_file; --stage is unused")
     args = parser.parse_args(argv)
-    goals = generate_goals(args.count, args.seed, args.stage)
+    if args.train_file:
+        sampler = ListGoals(args.seed, goals=load_goals(workspace_path(args.train_file)))
+        sampler.initial()
+        goals = [sampler.next() for _ in range(args.count)]
+        what = f"list sampler over {args.train_file}"
+    else:
+        goals = generate_goals(args.count, args.seed, args.stage)
+        what = f"reference stage-{args.stage} sampler"
     command = "python -m turtlebot3_dqn.goals " + " ".join(sys.argv[1:] if argv is None else argv)
-    sys.stdout.write(format_goals(goals, f"{args.count} goals, reference stage-{args.stage} sampler, seed {args.seed}\n"
-                                         f"made by: {command.strip()}"))
+    sys.stdout.write(format_goals(goals, f"{args.count} goals, {what}, seed {args.seed}\nmade by: {command.strip()}"))
     return 0
 
 

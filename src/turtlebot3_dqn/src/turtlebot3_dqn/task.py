@@ -72,6 +72,7 @@ class Goals:
     sampler: str = "grid"  # training goals: grid (stages 1-3) or list (stage 4), see goals.py
     first: tuple = (0.6, 0.0)
     test_file: str = "goals.txt"  # tb3_drl's default goals, relative to the workspace
+    train_file: str | None = None  # the list sampler's goals (a goals file, relative to the workspace); null: stage 4's
 
 
 @dataclass(frozen=True)
@@ -312,8 +313,8 @@ def _value(hint, value, name: str, where: str):
         return _build(hint, value, name + ".", where)
     if value is None and "None" in hint_text:
         return None
-    if hint_text == "float | None":
-        hint_text = "float"
+    if hint_text in ("float | None", "str | None"):
+        hint_text = hint_text[:-len(" | None")]
     if hint is bool or hint_text == "bool":
         if not isinstance(value, bool):
             raise TaskError(f"{where}: {name}: must be true or false, got {value!r}")
@@ -379,6 +380,8 @@ def _check(t: Task, where: str) -> None:
     g = t.goals
     _need(g.sampler in SAMPLERS, where, "goals.sampler", f"must be one of {', '.join(SAMPLERS)}", g.sampler)
     _need(len(g.first) == 2 and all(_is_num(x) for x in g.first), where, "goals.first", "must be [x, y]", g.first)
+    _need(g.train_file is None or (g.sampler == "list" and bool(g.train_file)), where, "goals.train_file",
+          "must be null, or a goals file for the list sampler", g.train_file)
     n = t.network
     for name, layers in (("network.hidden", n.hidden), ("network.dueling.value", n.dueling.value),
                          ("network.dueling.advantage", n.dueling.advantage),
