@@ -87,6 +87,13 @@ def _param(name, typ, default):
         raise ValueError(f"_{name}:={value!r} is not {'an integer' if typ is int else 'a number'}") from None
 
 
+def _pose_param(name):
+    """A spawn-pose param as a float; None when unset or empty (turtlebot3_world.launch's default: the world's)."""
+    import rospy
+    value = rospy.get_param("~" + name, None)
+    return None if value is None or value == "" else _param(name, float, None)
+
+
 def _low_latency_sockets():
     """Publish with TCP_NODELAY on every connection, not only for subscribers that ask for it.
 
@@ -290,8 +297,7 @@ class GazeboNode:
         from .simulator import Simulator
         from .world import load_world
         world = load_world(rospy.get_param("~world", "stage_1"))
-        x, y, yaw = rospy.get_param("~x_pos", None), rospy.get_param("~y_pos", None), rospy.get_param("~yaw", None)
-        world = world.with_robot_pose(x, y, yaw)
+        world = world.with_robot_pose(_pose_param("x_pos"), _pose_param("y_pos"), _pose_param("yaw"))
         model = str(rospy.get_param("~model", "") or "").strip()
         if model:  # the launch files' `model` (TURTLEBOT3_MODEL) replaces the world's robot
             world = world.with_robot_model(model)

@@ -1,0 +1,42 @@
+<launch>
+  <!-- Any world (worlds/*.yaml), spawned where the world file says: turtlebot3_world.launch world:=wander_test model:=waffle_pi. Stands in for turtlebot3_gazebo's turtlebot3_world.launch (its default world is wander_test, shaped like turtlebot3_world). -->
+  <arg name="model" default="$(optenv TURTLEBOT3_MODEL)" doc="robot: burger | waffle_pi (robots/*.yaml; the reference's TURTLEBOT3_MODEL); empty: the world's (waffle_pi in wander_*, burger in seed004_* and the stages)"/>
+  <arg name="x_pos" default="" doc="empty: the world's spawn point (ROBOTIS' launch file says -2.0: see worlds/wander_test.yaml)"/>
+  <arg name="y_pos" default="" doc="empty: the world's spawn point"/>
+  <arg name="z_pos" default="0.0" doc="accepted for compatibility; the robot stays on the ground"/>
+  <arg name="lockstep" default="false" doc="true: each /cmd_vel advances exactly one scan period (0.2 s)"/>
+  <arg name="real_time_factor" default="1.0" doc="without lockstep: 1 = real time, N = N times faster, 0 = as fast as possible"/>
+  <arg name="seed" default="0" doc="seed of the lidar noise"/>
+  <arg name="noise_seeding" default="fixed" doc="fixed: every reset reseeds the noise from seed (runs repeat whatever ran before); per_reset: reset k reseeds from (seed, k), varied noise for training"/>
+  <arg name="gui" default="false" doc="open PyBullet's viewer"/>
+  <arg name="scripted_motion" default="true" doc="false when the reference mover nodes drive the obstacles"/>
+  <arg name="lidar_beams" default="24"/>
+  <arg name="world" default="wander_test" doc="a name in worlds/ (wander_test, wander_train, seed004_simple, seed004_complex, stage_1..stage_4), NAME:VARIANT, NAME:seed=N (a generated world's seed), or a path to a world .yaml"/>
+
+  <arg name="rviz" default="false" doc="true: also start rviz with the shipped config (implies robot_description)"/>
+  <arg name="rviz_config" default="$(find tb3_sim_bullet)/rviz/turtlebot3_stage.rviz"/>
+  <arg name="robot_description" default="$(arg rviz)" doc="true: load the robot's URDF as robot_description and run robot_state_publisher (tf base_footprint -> base_link -> wheels, base_scan)"/>
+
+  <param name="/use_sim_time" value="true"/>
+  <node pkg="tb3_sim_bullet" type="gazebo_sim" name="gazebo" output="screen" required="true">
+    <param name="world" value="$(arg world)"/>
+    <param name="model" value="$(arg model)"/>
+    <param name="x_pos" value="$(arg x_pos)"/>
+    <param name="y_pos" value="$(arg y_pos)"/>
+    <param name="lockstep" value="$(arg lockstep)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="noise_seeding" value="$(arg noise_seeding)"/>
+    <param name="gui" value="$(arg gui)"/>
+    <param name="scripted_motion" value="$(arg scripted_motion)"/>
+    <param name="lidar_beams" value="$(arg lidar_beams)"/>
+    <!-- robot_state_publisher publishes base_link -> base_scan from the URDF: the simulator then leaves it out -->
+    <param name="publish_scan_tf" value="$(eval not robot_description)"/>
+  </node>
+  <group if="$(arg robot_description)">
+    <!-- the URDF of the robot the node runs (urdf/turtlebot3_<model>.urdf; the world's robot when model is empty) -->
+    <param name="robot_description" command="$(find tb3_sim_bullet)/nodes/robot_urdf --world '$(arg world)' --model '$(arg model)'"/>
+    <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
+  </group>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>
+</launch>
