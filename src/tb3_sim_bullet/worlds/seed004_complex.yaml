@@ -30,7 +30,7 @@ models:
       - {name: coffee_table, type: box, size: [0.5, 1.0, 0.45], pos: [-1.2, -0.2, 0.225], color: [0.6, 0.5, 0.35, 1]} # x -1.45..-0.95, y -0.7..0.3
       - {name: dining_table, type: box, size: [1.4, 0.8, 0.75], pos: [1.0, -1.7, 0.375], color: [0.6, 0.5, 0.35, 1]}  # x 0.3..1.7, y -2.1..-1.3
       - {name: kitchen_counter, type: box, size: [2.0, 0.6, 0.9], pos: [-1.6, -2.5, 0.45], color: [0.7, 0.7, 0.7, 1]} # x -2.6..-0.6, y -2.8..-2.2
-      - {name: tv_stand, type: box, size: [0.4, 1.2, 0.6], pos: [2.6, -0.6, 0.3], color: [0.3, 0.3, 0.3, 1]}          # x 2.4..2.8, y -1.2..0.0
+      - {name: tv_stand, type: box, size: [0.4, 1.2, 0.6], pos: [2.6, -0.7, 0.3], color: [0.3, 0.3, 0.3, 1]}          # x 2.4..2.8, y -1.3..-0.1
   - name: mover
     pose: {x: -0.4, y: -0.75}
     shapes:
