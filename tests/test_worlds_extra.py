@@ -345,6 +345,15 @@ def test_bad_generate_fields_are_named(tmp_path, edit, field, msg):
     assert str(e.value).startswith(f"gen.yaml: {field}: ") and msg in str(e.value), str(e.value)
 
 
+def test_the_readme_generate_example_is_wander_trains_block(tmp_path):
+    from tb3_sim_bullet import paths
+    readme = open(paths.worlds_dir() + "/README.md").read()
+    block = readme.split("```yaml\ngenerate:", 1)[1].split("```", 1)[0]
+    p = tmp_path / "example.yaml"
+    p.write_text("robot: {model: waffle_pi, pose: {x: 0.0, y: 0.0}}\nmodels: []\ngenerate:" + block)
+    assert load_world(str(p)).model("blocks") == load_world("wander_train").model("blocks")
+
+
 def test_a_placement_that_cannot_succeed_stops_with_an_error(tmp_path):
     p = tmp_path / "crowded.yaml"
     p.write_text(GEN.replace("count: 2,", "count: 40,").replace("  seed: 1\n", "  seed: 1\n  max_tries: 50\n"))

@@ -4,7 +4,7 @@
 # free-standing (sizes of common furniture, all taller than the LDS plane so the scan sees them), and a 0.4 x 0.4 x
 # 0.5 m box (a walking person or a pushed cart) shuttling along x between (-0.4, -0.75) and ~(0.95, -0.75) at
 # 0.1 m/s (the reference waypoint loop: 0.01 m per 0.1 s of sim time), tracked so that step files carry it. The
-# robot starts at the origin, 0.4 m from the box's path. Training goals: goals_seed004_complex_train.txt; test
+# robot starts at the origin, 0.55 m from the box's path. Training goals: goals_seed004_complex_train.txt; test
 # goals: goals_seed004_complex.txt.
 name: seed004_complex
 robot:
