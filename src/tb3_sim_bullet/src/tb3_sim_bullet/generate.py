@@ -6,8 +6,8 @@ The loader (world.py) expands the block into an ordinary `models` entry before a
 the cylinders), the block's size, a box's yaw, then candidate centres until one keeps the clearances; a block that
 finds no place in `max_tries` candidates starts a new layout from the first block (the stream goes on), at most
 `max_layouts` times, then the loader gives up with a WorldError. Every value is rounded (1 mm, 0.1 mrad) before it
-is checked, so one seed gives byte-identical geometry. Clearances are measured
-between the blocks' bounding circles (a square box: its half diagonal), which bounds the true gaps from below.
+is checked, so one seed gives byte-identical geometry. Clearances are measured between the blocks' bounding circles
+(a square box: its half diagonal), which bounds the true gaps from below.
 """
 import math
 from dataclasses import dataclass
@@ -16,7 +16,6 @@ import numpy as np
 
 FIELDS_REQUIRED = ("seed", "area")
 FIELDS_OPTIONAL = ("model", "height", "boxes", "cylinders", "gap", "spawn_clearance", "max_tries", "max_layouts")
-KIND_FIELDS = ("count", "size", "color")
 DEFAULTS = {"model": "blocks", "height": 0.5, "gap": 0.45, "spawn_clearance": 0.6, "max_tries": 200,
             "max_layouts": 50}
 COLORS = {"box": (0.55, 0.4, 0.25, 1.0), "cylinder": (0.85, 0.85, 0.85, 1.0)}
@@ -48,13 +47,13 @@ def read_spec(reader, node, seed=None):
     kinds = {kind: _kind(reader, node, key, f) for key, kind in KINDS}
     if not any(k["count"] for k in kinds.values()):
         reader.fail(f, "generates nothing: give boxes.count or cylinders.count > 0")
-    return GenerateSpec(seed=file_seed if seed is None else seed, model=reader.name(node, "model", f, DEFAULTS["model"]),
-                 bounds=bounds, kinds=kinds,
-                 height=reader.number(node, "height", f, DEFAULTS["height"], positive=True),
-                 gap=reader.number(node, "gap", f, DEFAULTS["gap"], nonneg=True),
-                 spawn_clearance=reader.number(node, "spawn_clearance", f, DEFAULTS["spawn_clearance"], nonneg=True),
-                 max_tries=reader.integer(node, "max_tries", f, DEFAULTS["max_tries"], minimum=1),
-                 max_layouts=reader.integer(node, "max_layouts", f, DEFAULTS["max_layouts"], minimum=1))
+    return GenerateSpec(
+        seed=file_seed if seed is None else seed, model=reader.name(node, "model", f, DEFAULTS["model"]),
+        bounds=bounds, kinds=kinds, height=reader.number(node, "height", f, DEFAULTS["height"], positive=True),
+        gap=reader.number(node, "gap", f, DEFAULTS["gap"], nonneg=True),
+        spawn_clearance=reader.number(node, "spawn_clearance", f, DEFAULTS["spawn_clearance"], nonneg=True),
+        max_tries=reader.integer(node, "max_tries", f, DEFAULTS["max_tries"], minimum=1),
+        max_layouts=reader.integer(node, "max_layouts", f, DEFAULTS["max_layouts"], minimum=1))
 
 
 def _interval(reader, node, key, field):
