@@ -4,6 +4,10 @@ The format itself (names, columns, the parsers of each file) is turtlebot3_dqn.r
 this module opens folders. Every problem raises `RunFormatError` naming the file and, where there is one, the line,
 with one exception: a malformed LAST line of episodes.txt without its newline is a line torn by a killed writer (the
 writer itself drops it on resume), so it is left out with a warning. The files are only read, never changed.
+
+`Run.objective` is "goal" or "wander" (seed 003: no goal, episodes end by collision or timeout): run.json's
+`task.objective`, or, without one, "wander" when every episode has the goal `nan nan`. `Run.robot` is the robot model
+run.json names (`settings.robot`), None when it names none.
 """
 from __future__ import annotations
 
@@ -12,7 +16,7 @@ from pathlib import Path
 
 from turtlebot3_dqn.run_format import (EPISODES_FILE, FORMAT, OUTCOMES, RUN_JSON, Episode, RunFormatError, Steps,
                                        is_known_format, parse_episodes, parse_run_json, parse_steps, read_text,
-                                       step_file_name)
+                                       run_objective, run_robot, step_file_name)
 
 __all__ = ["FORMAT", "OUTCOMES", "Episode", "Run", "RunFormatError", "Steps", "is_run_folder", "read_episodes",
            "read_run", "read_run_json", "read_steps"]
@@ -27,7 +31,16 @@ class Run:
     episodes: list[Episode]
     obstacle_labels: tuple[str, ...] | None
     warnings: list[str] = field(default_factory=list)
+    objective: str = "goal"  # "goal" or "wander"
     _steps: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def is_wander(self) -> bool:
+        return self.objective == "wander"
+
+    @property
+    def robot(self) -> str | None:
+        return run_robot(self.info)
 
     @property
     def world(self) -> dict | None:
@@ -106,4 +119,20 @@ def read_run(path) -> Run:
     if labels is not None and not (isinstance(labels, list) and all(isinstance(x, str) for x in labels)):
         raise RunFormatError(path / RUN_JSON, "'obstacles' must be a list of labels")
     label = info.get("label") or path.name
-    return Run(path, str(label), info, episodes, tuple(labels) if labels is not None else None, warnings)
+    objective = _objective(path, info, episodes, warnings)
+    return Run(path, str(label), info, episodes, tuple(labels) if labels is not None else None, warnings, objective)
+
+
+def _objective(path: Path, info: dict, episodes: list[Episode], warnings: list[str]) -> str:
+    """run.json's task.objective (or, when it gives none, "wander" if no episode has a goal); a warning for
+    episodes that do not fit it."""
+    if isinstance(info.get("task"), dict) and "objective" in info["task"]:
+        objective = run_objective(info, path / RUN_JSON)
+    else:
+        objective = "wander" if episodes and not any(e.has_goal for e in episodes) else "goal"
+    odd = [e.number for e in episodes if e.has_goal == (objective == "wander")]
+    if odd:
+        what = "have a goal" if objective == "wander" else "have no goal (nan nan)"
+        shown = ", ".join(map(str, odd[:5])) + (", ..." if len(odd) > 5 else "")
+        warnings.append(f"{path / EPISODES_FILE}: a {objective} run, but {len(odd)} episode(s) {what}: {shown}")
+    return objective

@@ -3,11 +3,13 @@
 Written by turtlebot3_dqn.run_folder (tb3_drl.py, evaluate) and tb3_eval_gui.bag_import, read by tb3_eval_gui.runfolder
 (and by run_folder on resume). See docs/design.md, "Run folders":
 - `episodes.txt`: EPISODES_HEADER, then one `episode_line` per finished episode. The five-column form of seed 000
-  (no outcome) is read too; its outcome is `default_outcome(succeeded)` (the paper's reading).
+  (no outcome) is read too; its outcome is `default_outcome(succeeded)` (the paper's reading). A wander episode
+  (seed 003: no goal) has `nan nan` as its goal, outcome `collision` or `timeout`, and succeeded = no collision.
 - `<episode>.txt` (`step_file_name`): `step_header(labels)`, then one `step_line` per step. Without `t` the times
   are unknown.
 - `run.json`: `format` (FORMAT), label, model, stage, settings, `obstacles` (labels in step-file order), `world`
-  (geometry for drawing); IDENTITY_KEYS must match for a run to resume in an existing folder.
+  (geometry for drawing), `task` (the resolved task: `run_objective` reads its `objective`, "goal" or "wander"),
+  `settings.robot` (`run_robot`); IDENTITY_KEYS must match for a run to resume in an existing folder.
 `#` lines and blank lines are skipped anywhere; a missing trailing newline is fine. Every problem raises
 RunFormatError naming the file and, where there is one, the line.
 """
@@ -27,6 +29,9 @@ RUN_JSON = "run.json"
 BAG_NAME = "run.bag"
 STEP_SUFFIX = ".txt"
 OUTCOMES = ("goal", "collision", "timeout")
+WANDER_OUTCOMES = ("collision", "timeout")  # a wander episode has no goal to reach
+OBJECTIVES = ("goal", "wander")  # run.json task.objective; absent = "goal"
+NO_GOAL = "nan"  # goal_x and goal_y of a wander episode
 EPISODE_COLUMNS = ("episode", "goal_x", "goal_y", "travel_time", "succeeded", "outcome")
 EPISODES_HEADER = "# " + " ".join(EPISODE_COLUMNS)
 # run.json keys (dotted paths) that must match for a resume to continue an existing run
@@ -74,6 +79,30 @@ def get_key(info: dict, dotted: str):
 def identity_diffs(old: dict, new: dict) -> list[tuple[str, object, object]]:
     """(key, old value, new value) of each IDENTITY_KEYS entry in which two run.json contents differ."""
     return [(k, get_key(old, k), get_key(new, k)) for k in IDENTITY_KEYS if get_key(old, k) != get_key(new, k)]
+
+
+def run_objective(info: dict, path=RUN_JSON) -> str:
+    """What the run's episodes are for: "goal" (reach a goal; also when run.json has no task or no
+    `task.objective`) or "wander" (drive without a collision until the step limit). RunFormatError naming `path`
+    and the field for any other value."""
+    task = info.get("task") if isinstance(info, dict) else None
+    if task is None:
+        return "goal"
+    if not isinstance(task, dict):
+        raise RunFormatError(path, f"'task' must be an object, got {type(task).__name__}")
+    objective = task.get("objective", "goal")
+    if objective not in OBJECTIVES:
+        raise RunFormatError(path, f"task.objective {objective!r} is not one of {', '.join(OBJECTIVES)}")
+    return objective
+
+
+def run_robot(info: dict) -> str | None:
+    """The robot model of the run (`settings.robot`, else `task.robot`), None when run.json names none."""
+    for dotted in ("settings.robot", "task.robot"):
+        v = get_key(info if isinstance(info, dict) else {}, dotted)
+        if isinstance(v, str) and v:
+            return v
+    return None
 
 
 def parse_run_json(text: str, path) -> dict:
@@ -128,6 +157,11 @@ class Episode:
     succeeded: bool
     outcome: str
 
+    @property
+    def has_goal(self) -> bool:
+        """False for a wander episode (goal `nan nan`)."""
+        return not (math.isnan(self.goal_x) and math.isnan(self.goal_y))
+
 
 def default_outcome(succeeded: bool) -> str:
     """The outcome of an episode whose record has none (seed 000's five columns, a bag's result without it)."""
@@ -135,8 +169,17 @@ def default_outcome(succeeded: bool) -> str:
 
 
 def episode_line(number: int, goal_x: float, goal_y: float, travel_time: float, succeeded: bool, outcome: str) -> str:
-    """One line of episodes.txt (without its newline), e.g. `0 0.500 -1.200 12.400 True goal`."""
-    return f"{number} {goal_x:.3f} {goal_y:.3f} {travel_time:.3f} {succeeded} {outcome}"
+    """One line of episodes.txt (without its newline), e.g. `0 0.500 -1.200 12.400 True goal`; a wander episode
+    (goal_x and goal_y NaN) is `3 nan nan 40.000 True timeout`. ValueError for a goal the parser would refuse
+    (infinite, or only one coordinate NaN)."""
+    gx, gy = float(goal_x), float(goal_y)
+    if math.isnan(gx) and math.isnan(gy):
+        goal = f"{NO_GOAL} {NO_GOAL}"
+    elif math.isfinite(gx) and math.isfinite(gy):
+        goal = f"{gx:.3f} {gy:.3f}"
+    else:
+        raise ValueError(f"episode {number}: goal ({goal_x}, {goal_y}) must be finite, or NaN in both (no goal)")
+    return f"{number} {goal} {travel_time:.3f} {succeeded} {outcome}"
 
 
 def parse_episode_line(text: str, path, lineno: int | None = None, seen: dict | None = None) -> Episode:
@@ -152,7 +195,11 @@ def parse_episode_line(text: str, path, lineno: int | None = None, seen: dict | 
         raise RunFormatError(path, f"episode number {f[0]!r} is not an integer", lineno) from None
     if number < 0:
         raise RunFormatError(path, f"episode number {number} is negative", lineno)
-    vals = [_finite(tok, path, lineno, f"{name} ") for name, tok in zip(EPISODE_COLUMNS[1:4], f[1:4])]
+    wander = _no_goal(f[1], f[2], path, lineno)
+    if wander:
+        vals = [math.nan, math.nan, _finite(f[3], path, lineno, "travel_time ")]
+    else:
+        vals = [_finite(tok, path, lineno, f"{name} ") for name, tok in zip(EPISODE_COLUMNS[1:4], f[1:4])]
     ok = _BOOLS.get(f[4].lower())
     if ok is None:
         raise RunFormatError(path, f"succeeded {f[4]!r} is not True or False", lineno)
@@ -160,8 +207,14 @@ def parse_episode_line(text: str, path, lineno: int | None = None, seen: dict | 
         outcome = f[5].lower()
         if outcome not in OUTCOMES:
             raise RunFormatError(path, f"outcome {f[5]!r} is not one of {', '.join(OUTCOMES)}", lineno)
-        if ok != (outcome == "goal"):
-            raise RunFormatError(path, f"succeeded={f[4]} contradicts outcome={f[5]}", lineno)
+        if wander and outcome not in WANDER_OUTCOMES:
+            raise RunFormatError(path, f"outcome {f[5]} of an episode without a goal (goal nan nan): a wander "
+                                       f"episode ends by {' or '.join(WANDER_OUTCOMES)}", lineno)
+        if ok != (outcome != "collision" if wander else outcome == "goal"):
+            what = " (a wander episode succeeds when it ends without a collision)" if wander else ""
+            raise RunFormatError(path, f"succeeded={f[4]} contradicts outcome={f[5]}{what}", lineno)
+    elif wander:
+        raise RunFormatError(path, "an episode without a goal (goal nan nan) needs the outcome column", lineno)
     else:
         outcome = default_outcome(ok)
     if seen is not None:
@@ -266,6 +319,15 @@ def _finite(tok: str, path, lineno: int, what: str = "") -> float:
     if not math.isfinite(v):
         raise RunFormatError(path, f"{what}{tok!r} is not finite", lineno)
     return v
+
+
+def _no_goal(tok_x: str, tok_y: str, path, lineno: int) -> bool:
+    """Whether goal_x goal_y are `nan nan` (a wander episode); RunFormatError when only one of them is."""
+    nx, ny = tok_x.lower() == NO_GOAL, tok_y.lower() == NO_GOAL
+    if nx != ny:
+        raise RunFormatError(path, f"goal_x {tok_x!r} goal_y {tok_y!r}: an episode without a goal has nan in both "
+                                   f"columns, else both are numbers", lineno)
+    return nx
 
 
 def _find_bad_line(path, rows, ncols: int):
