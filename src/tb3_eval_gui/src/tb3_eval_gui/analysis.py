@@ -5,6 +5,9 @@ Aggregates of the path metrics are taken over the episodes that reached their go
 a collision's path length says little) or over all episodes (`subset="all"`). Paired comparisons use the goals that
 both models reached. Episodes are paired by number when both runs have the same goal list; otherwise by goal
 coordinates (rounded to 1 mm), with a warning, on the common goals only.
+
+A wander run (`Run.is_wander`: no goals) also gets its wander metrics (`Model.wander`, `wander.py`); the goal
+statistics and comparisons are for goal runs (`seedstats`, `tables` keep wander runs out of them).
 """
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ import numpy as np
 
 from .metrics import METRICS, EpisodeMetrics, episode_metrics
 from .runfolder import Run, RunFormatError, read_run
+from .wander import WanderRun, evaluate_wander
 from . import stats
 
 SUBSETS = ("success", "all")
@@ -26,6 +30,11 @@ class Model:
     label: str
     metrics: list[EpisodeMetrics]
     warnings: list[str] = field(default_factory=list)
+    wander: WanderRun | None = None  # wander runs only
+
+    @property
+    def is_wander(self) -> bool:
+        return self.run.is_wander
 
     def by_episode(self) -> dict[int, EpisodeMetrics]:
         return {m.episode: m for m in self.metrics}
@@ -83,7 +92,11 @@ def evaluate(run: Run, label: str | None = None) -> Model:
         shown = ", ".join(empty[:10]) + (", ..." if len(empty) > 10 else "")
         warns.append(f"{run.path}: {len(empty)} step file(s) with no steps (empty or header only): {shown}; "
                      f"left out of the path statistics (n = {n - len(unreadable) - len(empty)} of {n} episodes)")
-    return Model(run, label or run.label, out, warns)
+    wander = None
+    if run.is_wander:
+        wander = evaluate_wander(run)
+        warns += [w for w in wander.warnings if "unreadable" not in w]  # those are named above already
+    return Model(run, label or run.label, out, warns, wander)
 
 
 def unique_labels(labels: list[str]) -> list[str]:
