@@ -1,4 +1,7 @@
-"""The tables shown in the window and written by the report, as (header, rows) of strings, plus plain-word verdicts."""
+"""The tables shown in the window and written by the report, as (header, rows) of strings, plus plain-word verdicts.
+
+Goal runs and wander runs (no goal) have tables of their own; a cell that does not apply to a run (a wander run's
+goal, a goal run's coverage) is NA ("—"). `stack` puts both kinds side by side when a window holds both."""
 from __future__ import annotations
 
 import csv
@@ -7,6 +10,10 @@ import math
 from .metrics import METRICS, SUCCESS_PRACTICAL
 from .analysis import Aggregate, Model
 from .seedstats import ALPHA, SUCCESS, Effect, GroupAggregate, GroupComparison
+from .wander import WANDER_METRICS
+from .wanderstats import WanderComparison, WanderEffect, WanderGroup
+
+NA = "—"  # the quantity does not apply (a wander run has no goal; a goal run is not measured for coverage)
 
 
 def fmt(v, f: str = "{:.3f}") -> str:
@@ -29,15 +36,31 @@ def fmt_p(p: float) -> str:
     return f"{p:.2g}" if p >= 1e-4 else "<1e-4"
 
 
+def _has_goal(x) -> bool:
+    return math.isfinite(x.goal_x) and math.isfinite(x.goal_y)
+
+
 def episode_table(models: list[Model], number: int):
-    """Rows = quantities, one column per model, for episode `number`."""
+    """Rows = quantities, one column per model, for episode `number`; with wander runs open, their coverage and
+    distance too (NA for goal runs, as a wander run's goal is)."""
     header = ["quantity"] + [m.label for m in models]
     ms = [m.by_episode().get(number) for m in models]
     rows = [["outcome"] + [x.outcome if x else "missing" for x in ms],
-            ["goal (x, y) [m]"] + [f"({x.goal_x:.3f}, {x.goal_y:.3f})" if x else "" for x in ms],
+            ["goal (x, y) [m]"] + [(f"({x.goal_x:.3f}, {x.goal_y:.3f})" if _has_goal(x) else NA) if x else ""
+                                   for x in ms],
             ["steps"] + [str(x.steps) if x else "" for x in ms]]
     for info in METRICS:
-        rows.append([f"{info.title} [{info.unit}]"] + [fmt(getattr(x, info.name), info.fmt) if x else "" for x in ms])
+        cells = []
+        for x in ms:
+            goal_only = info.name == "final_goal_distance" and x is not None and not _has_goal(x)
+            cells.append(NA if goal_only else fmt(getattr(x, info.name), info.fmt) if x else "")
+        rows.append([f"{info.title} [{info.unit}]"] + cells)
+    if any(m.wander is not None for m in models):
+        wes = [m.wander.by_episode().get(number) if m.wander is not None else None for m in models]
+        for name, title, f in (("coverage", "Coverage [%]", "{:.1%}"), ("distance", "Distance travelled [m]",
+                                                                        "{:.3f}")):
+            rows.append([title] + [NA if m.wander is None else fmt(getattr(w, name), f) if w else ""
+                                   for m, w in zip(models, wes)])
     return header, rows
 
 
@@ -222,6 +245,113 @@ def headline(c: GroupComparison, gaggs: dict) -> list[str]:
     if not any(e.better for e in c.effects):
         out.append(f"- In short: no practical, significant difference between {c.a} and {c.b}.")
     return out
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# wander runs
+
+def _wfmt(v, info) -> str:
+    if info.name == "time_to_first_collision" and not math.isfinite(v):
+        return "none"
+    return fmt(v, info.fmt)
+
+
+def wander_group_table(wgroups: list[WanderGroup]):
+    """Rows = quantities, one column per group of wander runs: mean over runs [95% t CI across runs] (n), and the
+    values per run (run order)."""
+    header = ["quantity"] + [w.name for w in wgroups]
+    rows = [["runs (seeds)"] + [str(len(w.runs)) for w in wgroups],
+            ["episodes"] + [str(w.episodes) for w in wgroups],
+            ["collisions (all runs)"] + [str(w.collisions) for w in wgroups],
+            ["timeouts (all runs)"] + [str(w.timeouts) for w in wgroups],
+            ["runs without a collision"] + [str(w.runs_without_collision) for w in wgroups]]
+    for info in WANDER_METRICS:
+        cells = []
+        for w in wgroups:
+            s = w.summaries[info.name]
+            cells.append(f"{fmt(s.mean, info.fmt)} [{fmt(s.ci_low, info.fmt)}, {fmt(s.ci_high, info.fmt)}] (n={s.n})")
+        rows.append([f"{info.title} [{info.unit}], mean over runs [95% CI across runs]"] + cells)
+        rows.append([f"{info.title} [{info.unit}], per run"] + [" / ".join(_wfmt(r.value(info.name), info)
+                                                                          for r in w.runs) for w in wgroups])
+    return header, rows
+
+
+def wander_run_table(models: list[Model]):
+    """Rows = quantities, one column per wander run."""
+    header = ["quantity"] + [m.label for m in models]
+    ws = [m.wander for m in models]
+    rows = [["robot (coverage radius)"] + [f"{w.robot} ({w.radius:.3f} m)" for w in ws],
+            ["free area [m^2]"] + [fmt(w.map.free_area, "{:.2f}") if w.map is not None else "n/a" for w in ws],
+            ["episodes"] + [str(len(w.episodes)) for w in ws],
+            ["collisions"] + [str(w.collisions) for w in ws],
+            ["timeouts"] + [str(w.timeouts) for w in ws],
+            ["first collision in episode"] + [str(w.first_collision_episode) if w.first_collision_episode is not None
+                                              else "none" for w in ws]]
+    for info in WANDER_METRICS:
+        rows.append([f"{info.title} [{info.unit}]"] + [_wfmt(w.value(info.name), info) for w in ws])
+    return header, rows
+
+
+def wander_effect_text(e: WanderEffect, v: float) -> str:
+    if not math.isfinite(v):
+        return "n/a"
+    if e.unit == "%":
+        return f"{v * 100:+.1f} pp"
+    return f"{fmt(v, e.fmt.replace('{:', '{:+'))} {e.unit}"
+
+
+def _wander_ci(e: WanderEffect) -> str:
+    if not (math.isfinite(e.ci_low) and math.isfinite(e.ci_high)):
+        return "n/a"
+    return f"[{wander_effect_text(e, e.ci_low)}, {wander_effect_text(e, e.ci_high)}]"
+
+
+def _higher(e: WanderEffect, c: WanderComparison) -> str:
+    g = e.higher(c.a, c.b)
+    if g is not None:
+        return f"{g} higher"
+    return "n/a (fewer than 2 run pairs)" if not math.isfinite(e.p) else "no significant difference"
+
+
+WANDER_COMPARISON_NOTE = (f"Wander runs: a - b = mean over run pairs (paired by training seed, else by order) of "
+                          f"the per-run difference, [95% t CI across run pairs]; p from the paired t-test across "
+                          f"run pairs, Holm-adjusted over the quantities; 'higher' when Holm p < {ALPHA} (no "
+                          f"practical thresholds yet, so no 'better').")
+
+
+def wander_comparison_table(comps: list[WanderComparison], compact: bool = False):
+    """One row per quantity per pair of wander groups. Compact (window): the four columns of comparison_table."""
+    if compact:
+        header = ["quantity", "a - b [95% CI]", "p, Holm p", "higher"]
+        rows = []
+        for c in comps:
+            rows.append([f"{c.a} vs {c.b} (wander)", f"{len(c.run_pairs)} run pair(s), paired {c.pairing}", "", ""])
+            for e in c.effects:
+                rows.append([f"{e.title} [{e.unit}]", f"{wander_effect_text(e, e.mean)} {_wander_ci(e)}",
+                             f"{p_is(e.p)}; Holm {p_is(e.p_holm)} (n={e.pairs})", _higher(e, c)])
+        return header, rows
+    header = ["groups (a vs b)", "quantity", "unit", "run pairs", "per-pair difference a-b", "mean a-b",
+              "95% CI (across run pairs)", "test", "p", "Holm p", "higher (Holm p < 0.05)"]
+    rows = []
+    for c in comps:
+        for e in c.effects:
+            per = " / ".join(wander_effect_text(e, v) for v in e.per_pair)
+            rows.append([f"{c.a} vs {c.b}", e.title, e.unit, str(e.pairs), per, wander_effect_text(e, e.mean),
+                         _wander_ci(e), "paired t across run pairs", fmt_p(e.p), fmt_p(e.p_holm), _higher(e, c)])
+    return header, rows
+
+
+def stack(*tables):
+    """Tables whose first column is the quantity and whose other columns are named (runs, groups) as one table:
+    the columns in order of first appearance, each table's rows in turn, NA where a table has no such column."""
+    names = []
+    for header, _ in tables:
+        names += [h for h in header[1:] if h not in names]
+    rows = []
+    for header, body in tables:
+        where = {h: j for j, h in enumerate(header)}
+        rows += [[r[0]] + [r[where[n]] if n in where else NA for n in names] for r in body]
+    return ["quantity"] + names, rows
 
 
 def write_csv(path, header, rows) -> None:
