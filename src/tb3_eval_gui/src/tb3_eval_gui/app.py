@@ -1,6 +1,10 @@
 """The comparison window (PyQt5 + pyqtgraph): paths of one episode for every open run (runs grouped by algorithm,
 one colour per group, a shade per seed), labelled scale sliders with an equal-aspect option, replay, per-episode,
-per-group, per-run and comparison tables, PNG / CSV export. Every warning and error goes to the Messages tab."""
+per-group, per-run and comparison tables, PNG / CSV export. Every warning and error goes to the Messages tab.
+
+With wander runs open (no goal), a row of coverage controls appears under the step slider: the coverage map of one
+wander run (all its episodes, or the shown one) drawn under the paths, and the tables hold the wander metrics. With
+goal runs only, nothing of it is shown."""
 from __future__ import annotations
 
 import traceback
@@ -9,10 +13,11 @@ from pathlib import Path
 import pyqtgraph as pg
 from PyQt5 import QtCore, QtGui, QtWidgets
 
-from . import groups as grp, seedstats, tables
+from . import groups as grp, seedstats, tables, wanderstats
 from .drawing import EpisodeView, group_colours
 from .runfolder import RunFormatError
 
+COVERAGE_SCOPES = (("union", "all episodes (union)"), ("episode", "this episode"))
 MAX_COLUMN = 250  # px; longer cells are elided, the full text is the tooltip
 SCALE_MIN, SCALE_MAX = 20, 1000  # slider units: half of the visible span, in cm (0.2 m .. 10 m)
 
@@ -132,11 +137,30 @@ class MainWindow(QtWidgets.QMainWindow):
         for w in (QtWidgets.QLabel("Step"), self.play_btn, self.step_slider, self.step_label):
             step_row.addWidget(w)
 
+        self.cov_box = QtWidgets.QCheckBox("coverage map")
+        self.cov_box.setToolTip("the cells the robot's footprint swept, over the free area (wander runs)")
+        self.cov_run = QtWidgets.QComboBox()
+        self.cov_scope = QtWidgets.QComboBox()
+        for key, text in COVERAGE_SCOPES:
+            self.cov_scope.addItem(text, key)
+        self.cov_label = QtWidgets.QLabel()
+        self.cov_box.toggled.connect(self._update_coverage)
+        self.cov_run.currentIndexChanged.connect(self._update_coverage)
+        self.cov_scope.currentIndexChanged.connect(self._update_coverage)
+        self.cov_row = QtWidgets.QWidget()
+        cov_layout = QtWidgets.QHBoxLayout(self.cov_row)
+        cov_layout.setContentsMargins(0, 0, 0, 0)
+        for w in (self.cov_box, QtWidgets.QLabel("run"), self.cov_run, self.cov_scope, self.cov_label):
+            cov_layout.addWidget(w)
+        cov_layout.addStretch(1)
+        self.cov_row.hide()  # shown when wander runs are open
+
         left = QtWidgets.QWidget()
         lv = QtWidgets.QVBoxLayout(left)
         lv.addLayout(plot_box, 1)
         lv.addLayout(ep_row)
         lv.addLayout(step_row)
+        lv.addWidget(self.cov_row)
 
         self.ep_table = QtWidgets.QTableWidget()
         self.stats_table = QtWidgets.QTableWidget()
@@ -152,7 +176,7 @@ class MainWindow(QtWidgets.QMainWindow):
         cmp_page = QtWidgets.QWidget()
         cv = QtWidgets.QVBoxLayout(cmp_page)
         cv.setContentsMargins(0, 0, 0, 0)
-        note = QtWidgets.QLabel(tables.COMPARISON_NOTE)
+        self.cmp_note = note = QtWidgets.QLabel(tables.COMPARISON_NOTE)
         note.setWordWrap(True)
         cv.addWidget(note)
         cv.addWidget(self.cmp_table, 1)
@@ -195,6 +219,10 @@ class MainWindow(QtWidgets.QMainWindow):
     @property
     def models(self) -> list:
         return [m for g in self.groups for m in g.models]
+
+    @property
+    def wander_models(self) -> list:
+        return [m for m in self.models if m.wander is not None]
 
     def status(self, text: str, error: bool = False) -> None:
         """Show `text` in the status bar; `error` (a warning or an error) also adds it, once, to Messages."""
@@ -263,6 +291,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self.status("no world geometry in run.json: walls and static obstacles are not drawn", error=True)
         for problem in self.view.set_world(world):
             self.status(problem, error=True)
+        self._refresh_coverage_runs()
         self.numbers = sorted({e.number for m in self.models for e in m.run.episodes})
         self._set_enabled(bool(self.numbers))
         for w in (self.ep_slider, self.ep_spin):
@@ -278,19 +307,93 @@ class MainWindow(QtWidgets.QMainWindow):
             self.show_episode_index(0)
         else:
             self.view.clear_episode()
+            self._update_coverage()
             _fill(self.ep_table, ["quantity"], [])
             if self.models:
                 self.status("the open runs have no episodes (empty runs)", error=True)
 
     def _refresh_stats(self) -> None:
-        gaggs = [seedstats.aggregate_group(g, self.subset) for g in self.groups]
-        _fill(self.stats_table, *tables.group_table(gaggs), wrap=True)
-        _fill(self.runs_table, *tables.statistics_table([a for g in gaggs for a in g.per_seed], compact=False))
-        comps = seedstats.compare_all_groups(self.groups)
-        _fill(self.cmp_table, *tables.comparison_table(comps, compact=True), wrap=True)
+        wander = [g for g in self.groups if wanderstats.is_wander_group(g)]
+        goal = [g for g in self.groups if g not in wander]
+        gaggs = [seedstats.aggregate_group(g, self.subset) for g in goal]
+        comps = seedstats.compare_all_groups(goal)
+        stats_t = tables.group_table(gaggs)
+        runs_t = tables.statistics_table([a for g in gaggs for a in g.per_seed], compact=False)
+        cmp_t = tables.comparison_table(comps, compact=True)
+        self.cmp_note.setText(tables.COMPARISON_NOTE)
+        if wander:
+            wcomps = wanderstats.compare_all_wander_groups(wander)
+            w_stats = tables.wander_group_table([wanderstats.aggregate_wander_group(g) for g in wander])
+            w_runs = tables.wander_run_table([m for g in wander for m in g.models])
+            w_cmp = tables.wander_comparison_table(wcomps, compact=True)
+            stats_t = tables.stack(stats_t, w_stats) if goal else w_stats
+            runs_t = tables.stack(runs_t, w_runs) if goal else w_runs
+            cmp_t = (cmp_t[0], cmp_t[1] + w_cmp[1]) if comps else w_cmp
+            self.cmp_note.setText(f"{tables.COMPARISON_NOTE}\n{tables.WANDER_COMPARISON_NOTE}" if comps
+                                  else tables.WANDER_COMPARISON_NOTE)
+            comps = comps + wcomps
+        _fill(self.stats_table, *stats_t, wrap=True)
+        _fill(self.runs_table, *runs_t)
+        _fill(self.cmp_table, *cmp_t, wrap=True)
         for c in comps:
             for w in c.warnings:
                 self.status(w, error=True)
+
+    # --- coverage map ----------------------------------------------------------------------------------------
+    def _refresh_coverage_runs(self) -> None:
+        """The coverage controls list the wander runs; shown (and the map switched on) when the first opens."""
+        labels = [m.label for m in self.wander_models]
+        was_shown = not self.cov_row.isHidden()
+        current = self.cov_run.currentText()
+        for w in (self.cov_run, self.cov_box):
+            w.blockSignals(True)
+        self.cov_run.clear()
+        self.cov_run.addItems(labels)
+        if current in labels:
+            self.cov_run.setCurrentIndex(labels.index(current))
+        if labels and not was_shown:
+            self.cov_box.setChecked(True)
+        for w in (self.cov_run, self.cov_box):
+            w.blockSignals(False)
+        self.cov_row.setVisible(bool(labels))
+
+    def set_coverage(self, scope: str | None = None, run: str | None = None, on: bool = True) -> None:
+        """Choose the coverage map: `scope` "union" or "episode", `run` a wander run's label (ValueError if
+        unknown), `on` False hides it."""
+        if scope is not None:
+            keys = [k for k, _ in COVERAGE_SCOPES]
+            if scope not in keys:
+                raise ValueError(f"coverage scope {scope!r}: expected one of {', '.join(keys)}")
+            self.cov_scope.setCurrentIndex(keys.index(scope))
+        if run is not None:
+            i = self.cov_run.findText(run)
+            if i < 0:
+                raise ValueError(f"coverage run {run!r}: not an open wander run (open: "
+                                 f"{', '.join(m.label for m in self.wander_models) or 'none'})")
+            self.cov_run.setCurrentIndex(i)
+        self.cov_box.setChecked(on)
+        self._update_coverage()
+
+    def _update_coverage(self, *_) -> None:
+        """Draw the chosen coverage map (or none) and say what it shows."""
+        model = next((m for m in self.wander_models if m.label == self.cov_run.currentText()), None)
+        cmap = model.wander.map if model is not None else None
+        if model is None or cmap is None or not self.cov_box.isChecked():
+            self.view.clear_coverage()
+            self.cov_label.setText("" if model is None or cmap is not None else "no arena in run.json: no map")
+            return
+        col = self.colours[self.models.index(model)]
+        if self.cov_scope.currentData() == "episode":
+            mask, share = cmap.covered.get(self.episode), cmap.episode_coverage(self.episode)
+            name = f"coverage, episode {self.episode}"
+        else:
+            mask, share = cmap.union(), cmap.run_coverage()
+            name = "coverage, all episodes"
+        if mask is None:
+            mask = cmap.free & False
+        self.view.set_coverage(cmap.grid, mask & cmap.free, col, f"{name} ({tables.fmt(share, '{:.1%}')})")
+        self.cov_label.setText(f"{tables.fmt(share, '{:.1%}')} of {cmap.free_area:.2f} m^2 free, "
+                               f"radius {cmap.radius:.3f} m")
 
     # --- episode and step ------------------------------------------------------------------------------------
     @property
@@ -329,6 +432,7 @@ class MainWindow(QtWidgets.QMainWindow):
                     problems.append(str(exc))
             entries.append((m.label, self.colours[j], ep, steps))
         self.view.set_episode(entries)
+        self._update_coverage()
         self.step_slider.blockSignals(True)
         self.step_slider.setRange(0, max(0, self.view.n_steps - 1))
         self.step_slider.setValue(self.view.step)

@@ -1,4 +1,5 @@
-"""Drawing one episode of several models into a pyqtgraph PlotItem (used by the window and the report)."""
+"""Drawing one episode of several models into a pyqtgraph PlotItem (used by the window and the report), and a
+wander run's coverage map under it."""
 from __future__ import annotations
 
 import numpy as np
@@ -13,6 +14,7 @@ PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e
 WALL_BRUSH = (90, 90, 90, 255)
 CYLINDER_BRUSH = (150, 150, 150, 200)
 OBSTACLE_BRUSH = (160, 160, 160, 120)
+COVERAGE_ALPHA = 110  # of the covered cells, in the run's colour
 
 
 def colour(i: int) -> str:
@@ -57,6 +59,8 @@ class EpisodeView:
         self.step = 0
         self.radii: dict[str, float] = {}
         self.world: dict = {}
+        self.coverage_item: pg.ImageItem | None = None  # one pixel per grid cell; covered cells opaque-ish
+        self._coverage_key = None  # legend entry of the coverage map
 
     # --- world -------------------------------------------------------------------------------------------
     def set_world(self, world: dict | None) -> list[str]:
@@ -94,6 +98,7 @@ class EpisodeView:
             self.plot.removeItem(it)
         if self.legend is not None:
             self.legend.clear()
+            self._coverage_key = None
         self._dynamic, self._obstacles, self._models, self._robot = [], [], [], None
         self.n_steps = 0
 
@@ -110,7 +115,7 @@ class EpisodeView:
         goals, starts, ends = [], [], {"collision": [], "timeout": []}
         for label, col, ep, steps in models:
             self._models.append((label, col, ep, steps))
-            if ep is not None:
+            if ep is not None and ep.has_goal:  # a wander episode has none
                 goals.append((ep.goal_x, ep.goal_y))
             if steps is None or len(steps) == 0:
                 continue
@@ -136,6 +141,35 @@ class EpisodeView:
                                              brush=[pg.mkBrush(p[2]) for p in pts]), outcome)
         self._robot = self._add(pg.ScatterPlotItem(symbol="o", size=10, pen=pg.mkPen("k")))
         self.set_step(self.n_steps - 1)
+
+    # --- coverage map -------------------------------------------------------------------------------------
+    def set_coverage(self, grid, mask, col: str, name: str) -> None:
+        """Draw the cells of `mask` ((ny, nx) bool over coverage.Grid `grid`) in `col`, semi-transparent, under the
+        paths, with a legend entry `name`; `mask` None removes the map."""
+        self.clear_coverage()
+        if mask is None:
+            return
+        c = QtGui.QColor(col)
+        rgba = np.zeros(mask.shape + (4,), dtype=np.uint8)
+        rgba[mask] = (c.red(), c.green(), c.blue(), COVERAGE_ALPHA)
+        item = pg.ImageItem(rgba, axisOrder="row-major")  # row i = y, column j = x, row 0 at y0
+        x0, y0, w, h = grid.extent
+        item.setRect(QtCore.QRectF(x0, y0, w, h))
+        item.setZValue(-5)  # under the world, the paths and the markers
+        self.plot.addItem(item)
+        self.coverage_item = item
+        if self.legend is not None:
+            c.setAlpha(COVERAGE_ALPHA)
+            self._coverage_key = pg.ScatterPlotItem(symbol="s", size=12, pen=None, brush=pg.mkBrush(c))
+            self.legend.addItem(self._coverage_key, name)
+
+    def clear_coverage(self) -> None:
+        if self.coverage_item is not None:
+            self.plot.removeItem(self.coverage_item)
+            self.coverage_item = None
+        if self._coverage_key is not None and self.legend is not None:
+            self.legend.removeItem(self._coverage_key)
+        self._coverage_key = None
 
     def _add_obstacles(self, steps, col) -> None:
         k = steps.obstacles.shape[1] if steps.obstacles.ndim == 3 else 0
