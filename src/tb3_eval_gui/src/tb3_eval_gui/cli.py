@@ -7,6 +7,7 @@ import argparse
 import sys
 
 TABS = ("episode", "statistics", "runs", "comparison", "messages")
+COVERAGE = ("union", "episode", "off")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -29,6 +30,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--step", type=int, metavar="K", help="--screenshot: the step shown (default: the last)")
     p.add_argument("--tab", choices=TABS, help="--screenshot: the tab shown on the right (default: episode)")
     p.add_argument("--size", default="1250x820", metavar="WxH", help="--screenshot: window size (default 1250x820)")
+    p.add_argument("--coverage", choices=COVERAGE, help="--screenshot with wander runs: the coverage map of all "
+                                                        "episodes (union, the default), of the episode shown, or none")
+    p.add_argument("--coverage-run", metavar="LABEL", help="--screenshot: the wander run whose coverage map is drawn "
+                                                           "(default: the first)")
     p.add_argument("--import-bag", nargs=2, metavar=("BAG", "OUT"), help="convert a ROS 1 bag of a run into the "
                                                                          "run folder OUT")
     p.add_argument("--step-period", type=float, default=None, metavar="S",
@@ -72,9 +77,10 @@ def main(argv=None) -> int:
                 raise ValueError
         except ValueError:
             return _fail(f"--size {args.size!r}: expected WIDTHxHEIGHT, each at least 200, e.g. 1250x820")
-        return screenshot(args.runs, args.screenshot, args.episode, args.step, size, args.over, args.tab)
-    if args.episode is not None or args.step is not None or args.tab is not None:
-        return _fail("--episode, --step and --tab go with --screenshot")
+        return screenshot(args.runs, args.screenshot, args.episode, args.step, size, args.over, args.tab,
+                          args.coverage, args.coverage_run)
+    if any(v is not None for v in (args.episode, args.step, args.tab, args.coverage, args.coverage_run)):
+        return _fail("--episode, --step, --tab, --coverage and --coverage-run go with --screenshot")
     return run_window(args.runs, args.over)
 
 
@@ -83,9 +89,12 @@ def _app():
     return ensure_app()
 
 
-def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: str = "success", tab=None) -> int:
+def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: str = "success", tab=None,
+               coverage=None, coverage_run=None) -> int:
     """Open the window on `runs`, show episode `episode` at step `step`, write it to the PNG `path` and exit.
-    An existing FILE is replaced only when it is a PNG (a screenshot from before); anything else is refused."""
+    With wander runs open, `coverage` ("union", "episode" or "off") and `coverage_run` (a run label) choose the
+    coverage map. An existing FILE is replaced only when it is a PNG (a screenshot from before); anything else is
+    refused."""
     from pathlib import Path
     from .groups import parse_specs
     out = Path(path)
@@ -125,6 +134,14 @@ def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: st
             if not 0 <= step <= last:
                 return _fail(f"--step {step}: episode {win.episode} has steps 0 to {last}")
             win.step_slider.setValue(step)
+        if coverage is not None or coverage_run is not None:
+            if not win.wander_models:
+                return _fail("--coverage / --coverage-run: no wander run is open (coverage maps are for runs "
+                             "whose run.json task.objective is wander)")
+            try:
+                win.set_coverage(None if coverage in (None, "off") else coverage, coverage_run, coverage != "off")
+            except ValueError as exc:
+                return _fail(f"--coverage-run: {exc}")
         if tab:
             win.tabs.setCurrentIndex(TABS.index(tab))
         app.processEvents()

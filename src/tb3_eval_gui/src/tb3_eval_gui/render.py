@@ -137,3 +137,40 @@ def distributions_png(models, path, subset: str = "success", cols: int = 4, cell
     app.processEvents()
     export_png(win.scene(), path)
     dispose(app, win)
+
+
+def coverage_png(models, path, cols: int = 3, cell: int = 460, colours=None) -> list[str]:
+    """One plot per wander run: the world, the coverage map of all its episodes and every episode's path; returns
+    messages about runs without a map."""
+    import pyqtgraph as pg
+    from .drawing import EpisodeView, colour
+    models = [m for m in models if m.wander is not None]
+    c, r = _grid(max(1, len(models)), cols)
+    app, win = _layout(c * cell, r * cell)
+    messages = []
+    for i, m in enumerate(models):
+        col = colours[i] if colours else colour(i)
+        plot = win.addPlot(row=i // c, col=i % c)
+        view = EpisodeView(plot)
+        view.set_world(m.run.world)
+        cmap = m.wander.map
+        if cmap is None:
+            messages.append(f"coverage.png: {m.label}: no arena in run.json world, no coverage map")
+        else:
+            view.set_coverage(cmap.grid, cmap.union() & cmap.free, col, "coverage, all episodes")
+        pen = pg.mkPen(pg.mkColor(col).darker(150), width=1)
+        for ep in m.run.episodes:
+            try:
+                p = m.run.steps(ep.number).robot
+            except ValueError:
+                continue  # named in the run's warnings
+            if len(p):
+                plot.addItem(pg.PlotDataItem(p[:, 0], p[:, 1], pen=pen))
+        plot.setAspectLocked(True)
+        share = "n/a" if cmap is None else f"{m.wander.coverage:.1%} of {cmap.free_area:.2f} m^2"
+        plot.setTitle(f"{m.label}: coverage {share}, {len(m.run.episodes)} episodes", size="9pt")
+        view.fit()
+    app.processEvents()
+    export_png(win.scene(), path)
+    dispose(app, win)
+    return messages

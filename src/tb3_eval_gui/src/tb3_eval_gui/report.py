@@ -1,12 +1,16 @@
-"""Headless report: summary.csv, summary.md, episodes.csv, paths.png and distributions.png in one folder."""
+"""Headless report: summary.csv, summary.md, episodes.csv, paths.png and distributions.png in one folder; for wander
+runs (no goal) wander.csv, wander_runs.csv, wander_episodes.csv, coverage.png (and wander_paired.csv) instead of the
+goal files, both when the report holds both kinds."""
 from __future__ import annotations
 
 import csv
+import math
 import sys
 from pathlib import Path
 
-from . import groups as grp, seedstats, tables
+from . import groups as grp, seedstats, tables, wanderstats
 from .metrics import METRICS
+from .wander import WANDER_METRICS
 
 
 def parse_episodes(text: str | None) -> list[int] | None:
@@ -86,25 +90,21 @@ def _method(subset: str) -> list[str]:
             "in the good direction.", ""]
 
 
-def _markdown(groups, gaggs, gcomps, files, subset, messages) -> str:
-    title = " vs ".join(g.name for g in groups)
-    lines = [f"# Model evaluation: {title}", ""]
-    by_name = {g.name: g for g in gaggs}
-    if gcomps:
-        for c in gcomps:
-            lines += tables.headline(c, by_name) + [""]
-    else:
-        g = gaggs[0]
-        lines += [f"**{g.name}** alone ({g.runs} run(s)): success {tables._success_cell(g)}; no comparison.", ""]
-    lines += ["## Runs", ""]
+def _runs_lines(groups) -> list[str]:
+    lines = ["## Runs", ""]
     for g in groups:
         for m, seed in zip(g.models, g.seeds):
             info = m.run.info
             algo = (info.get("model") or {}).get("algorithm", "")
             sd = f", training seed {seed}" if seed is not None else ""
+            wander = f", wander, {m.wander.robot}" if m.wander is not None else ""
             lines.append(f"- **{m.label}** (group {g.name}): `{m.run.path}` (stage {info.get('stage', '?')}, "
-                         f"{algo}{sd}, {len(m.metrics)} episodes)")
-    lines += ["", "## Method", ""] + _method(subset)
+                         f"{algo}{sd}{wander}, {len(m.metrics)} episodes)")
+    return lines + [""]
+
+
+def _goal_sections(gaggs, gcomps, subset) -> list[str]:
+    lines = ["## Method", ""] + _method(subset)
     lines += ["## Statistics per group (pooled, and per seed in run order)", "",
               tables.markdown(*tables.group_table(gaggs)), "",
               "## Statistics per run", "", "Cells: mean ± std [95% CI of the mean] median (n).", "",
@@ -122,16 +122,100 @@ def _markdown(groups, gaggs, gcomps, files, subset, messages) -> str:
               "- Mean |yaw rate| and smoothness (mean |yaw acceleration|): from the heading changes and the real "
               "step times.", "- Travel time, outcome: from episodes.txt.",
               "- An episode whose step file is missing, unreadable, empty or header-only is left out of the path "
-              "statistics (see n and the warnings).", "", "## Files", ""]
+              "statistics (see n and the warnings).", ""]
+    return lines
+
+
+def _wander_headline(c, by_name) -> list[str]:
+    wa, wb = by_name[c.a], by_name[c.b]
+    out = [f"**{c.a} vs {c.b}** (wander): {len(c.run_pairs)} run pair(s), paired {c.pairing}. Differences are "
+           f"{c.a} - {c.b}: mean over run pairs [95% CI across run pairs], paired t-test, Holm over the quantities."]
+    for e in c.effects:
+        info = next(i for i in WANDER_METRICS if i.name == e.name)
+        sa, sb = wa.summaries[e.name], wb.summaries[e.name]
+        higher = e.higher(c.a, c.b)
+        verdict = f"{higher} higher" if higher else ("not testable" if not math.isfinite(e.p) else "no significant difference")
+        out.append(f"- {e.title} [{e.unit}]: {c.a} {_wcell(sa, info)} vs {c.b} {_wcell(sb, info)}; difference "
+                   f"{tables.wander_effect_text(e, e.mean)} {tables._wander_ci(e)}, Holm {tables.p_is(e.p_holm)}"
+                   f" (n={e.pairs}): {verdict}.")
+    return out
+
+
+def _wcell(s, info) -> str:
+    m = tables.fmt(s.mean, info.fmt)
+    if s.n < 2:
+        return f"{m} (n={s.n})"
+    return f"{m} [95% CI across runs {tables.fmt(s.ci_low, info.fmt)}, {tables.fmt(s.ci_high, info.fmt)}]"
+
+
+def _wander_sections(wgroups, wcomps, models) -> list[str]:
+    lines = ["## Wander runs: statistics per group (mean over runs, 95% t CI across runs)", "",
+             tables.markdown(*tables.wander_group_table(wgroups)), "",
+             "## Wander runs: per run", "", tables.markdown(*tables.wander_run_table(models)), ""]
+    if wcomps:
+        lines += ["## Wander runs: comparison between groups", "", tables.WANDER_COMPARISON_NOTE, "",
+                  tables.markdown(*tables.wander_comparison_table(wcomps)), ""]
+    lines += ["## Wander metric definitions", "",
+              "- Coverage: the share of the arena's free area swept by the robot's footprint. The area inside "
+              "the walls is cut into 0.05 m cells; a cell is free when its centre lies outside every box and "
+              "cylinder of run.json `world` (at their initial pose) and it is 4-connected to the spawn; it is "
+              "covered when its centre lies within the coverage radius (half the robot's width: Burger 0.089 m, "
+              "Waffle Pi 0.153 m) of the episode's path, consecutive steps joined by straight segments. Per "
+              "episode, and for the run as the union of its episodes (`coverage.png`).",
+              "- Distance travelled: the sum of the episodes' path lengths. Collisions per km: collisions / "
+              "distance, over the episodes with a readable step file.",
+              "- Time to first collision: the driving time from the run's start to the end of its first collision "
+              "(the travel times of the episodes before it, in episode order, plus its own; resets not counted); "
+              "`none` when no episode collides, and such runs are left out of the mean (the table counts them).",
+              "- Episode length: steps (step-file lines) and travel time (episodes.txt), mean over episodes.", ""]
+    return lines
+
+
+def _markdown(groups, gaggs, gcomps, files, subset, messages, wgroups=(), wcomps=(), wmodels=()) -> str:
+    title = " vs ".join(g.name for g in groups)
+    lines = [f"# Model evaluation: {title}", ""]
+    by_name = {g.name: g for g in gaggs}
+    if gcomps:
+        for c in gcomps:
+            lines += tables.headline(c, by_name) + [""]
+    elif gaggs:
+        g = gaggs[0]
+        lines += [f"**{g.name}** alone ({g.runs} run(s)): success {tables._success_cell(g)}; no comparison.", ""]
+    if wcomps:
+        wby = {w.name: w for w in wgroups}
+        for c in wcomps:
+            lines += _wander_headline(c, wby) + [""]
+    elif wgroups:
+        w = wgroups[0]
+        cells = "; ".join(f"{i.title.lower()} [{i.unit}] {_wcell(w.summaries[i.name], i)}" for i in WANDER_METRICS)
+        lines += [f"**{w.name}** alone ({len(w.runs)} wander run(s)): {cells}; no comparison.", ""]
+    lines += _runs_lines(groups)
+    if gaggs:
+        lines += _goal_sections(gaggs, gcomps, subset)
+    if wgroups:
+        lines += _wander_sections(wgroups, wcomps, wmodels)
+    lines += ["## Files", ""]
     lines += [f"- `{f}`" for f in files]
     if messages:
         lines += ["", "## Warnings", ""] + [f"- {m}" for m in messages]
     return "\n".join(lines) + "\n"
 
 
+def write_wander_episodes_csv(path, groups) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["group", "model", "run", "episode", "outcome", "steps", "duration", "distance", "coverage"])
+        for g in groups:
+            for m in g.models:
+                for e in m.wander.episodes:
+                    w.writerow([g.name, m.label, str(m.run.path), e.episode, e.outcome, e.steps, e.duration,
+                                e.distance, e.coverage])
+
+
 def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.stderr) -> list[Path]:
     """Evaluate the runs or groups (`groups.parse_spec` words: RUN, NAME=RUN,RUN,... or a folder of runs) and write
-    the report into `out`; returns the files written. Raises ValueError if no run could be opened."""
+    the report into `out`; returns the files written. Raises ValueError if no run could be opened. Groups of wander
+    runs get the wander files and sections, the others the goal ones."""
     out = Path(out)
     gs, errors = grp.load_groups(grp.parse_specs(run_args))
     for e in errors:
@@ -139,31 +223,56 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
     if not gs:
         raise ValueError("no run could be opened" + (f": {errors[0]}" if errors else ""))
     out.mkdir(parents=True, exist_ok=True)
+    wander = [g for g in gs if wanderstats.is_wander_group(g)]
+    goal = [g for g in gs if g not in wander]
     models = [m for g in gs for m in g.models]
+    goal_models = [m for g in goal for m in g.models]
+    wander_models = [m for g in wander for m in g.models]
     messages = []
     for m in models:
         messages += m.warnings
-    gaggs = [seedstats.aggregate_group(g, subset) for g in gs]
-    gcomps = seedstats.compare_all_groups(gs)
-    for c in gcomps:
+    gaggs = [seedstats.aggregate_group(g, subset) for g in goal]
+    gcomps = seedstats.compare_all_groups(goal)
+    wgroups = [wanderstats.aggregate_wander_group(g) for g in wander]
+    wcomps = wanderstats.compare_all_wander_groups(wander)
+    for c in gcomps + wcomps:
         messages += c.warnings
     if episodes is None:
         numbers = sorted({e.episode for m in models for e in m.metrics})
         episodes = numbers[:6]
-    files = [out / "summary.csv", out / "summary.md", out / "episodes.csv", out / "paths.png",
-             out / "distributions.png"]
-    tables.write_csv(files[0], *summary_rows(gaggs))
-    write_episodes_csv(files[2], gs)
     from . import render
     from .drawing import group_colours
     cols = group_colours(gs)
-    messages += render.paths_png(models, episodes, files[3], colours=cols)
-    render.distributions_png(models, files[4], subset, colours=cols)
+    colour_of = {id(m): c for m, c in zip(models, cols)}
+    md = out / "summary.md"
+    files = []
+    if goal:
+        files += [out / "summary.csv", md, out / "episodes.csv"]
+        tables.write_csv(files[0], *summary_rows(gaggs))
+        write_episodes_csv(files[2], goal)
+    if wander:
+        wfiles = [out / "wander.csv", out / "wander_runs.csv", out / "wander_episodes.csv"]
+        files += wfiles[:1] + ([md] if not goal else []) + wfiles[1:]
+        fields = wanderstats.row_fields()
+        tables.write_csv(wfiles[0], fields, [[row[k] for k in fields] for row in map(wanderstats.group_row, wgroups)])
+        tables.write_csv(wfiles[1], *tables.wander_run_table(wander_models))
+        write_wander_episodes_csv(wfiles[2], wander)
+    files.append(out / "paths.png")
+    messages += render.paths_png(models, episodes, files[-1], colours=cols)
+    if goal:
+        files.append(out / "distributions.png")
+        render.distributions_png(goal_models, files[-1], subset, colours=[colour_of[id(m)] for m in goal_models])
+    if wander:
+        files.append(out / "coverage.png")
+        messages += render.coverage_png(wander_models, files[-1], colours=[colour_of[id(m)] for m in wander_models])
     if gcomps:
         files.append(out / "paired.csv")
         tables.write_csv(files[-1], *tables.comparison_table(gcomps))
-    files[1].write_text(_markdown(gs, gaggs, gcomps, [f.name for f in files], subset, errors + messages),
-                        encoding="utf-8")
+    if wcomps:
+        files.append(out / "wander_paired.csv")
+        tables.write_csv(files[-1], *tables.wander_comparison_table(wcomps))
+    md.write_text(_markdown(gs, gaggs, gcomps, [f.name for f in files], subset, errors + messages, wgroups, wcomps,
+                            wander_models), encoding="utf-8")
     for m in messages:
         print(f"tb3_eval_gui: warning: {m}", file=log)
     return files
