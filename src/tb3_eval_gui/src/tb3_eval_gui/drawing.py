@@ -152,7 +152,8 @@ class EpisodeView:
         c = QtGui.QColor(col)
         rgba = np.zeros(mask.shape + (4,), dtype=np.uint8)
         rgba[mask] = (c.red(), c.green(), c.blue(), COVERAGE_ALPHA)
-        item = pg.ImageItem(rgba, axisOrder="row-major")  # row i = y, column j = x, row 0 at y0
+        item = pg.ImageItem(rgba, axisOrder="row-major", levels=(0, 255))  # row i = y, column j = x, row 0 at y0;
+        # fixed levels: auto levels would stretch each channel of the colour to 255
         x0, y0, w, h = grid.extent
         item.setRect(QtCore.QRectF(x0, y0, w, h))
         item.setZValue(-5)  # under the world, the paths and the markers
