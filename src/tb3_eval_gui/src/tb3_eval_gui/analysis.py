@@ -94,8 +94,8 @@ def evaluate(run: Run, label: str | None = None) -> Model:
                      f"left out of the path statistics (n = {n - len(unreadable) - len(empty)} of {n} episodes)")
     wander = None
     if run.is_wander:
-        wander = evaluate_wander(run)
-        warns += [w for w in wander.warnings if "unreadable" not in w]  # those are named above already
+        wander = evaluate_wander(run, name_unreadable=False)  # unreadable step files are named above
+        warns += wander.warnings
     return Model(run, label or run.label, out, warns, wander)
 
 

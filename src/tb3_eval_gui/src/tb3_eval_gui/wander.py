@@ -93,9 +93,10 @@ def time_to_first_collision(episodes: list[WanderEpisode]) -> tuple[float, int |
     return NAN, None
 
 
-def evaluate_wander(run: Run, cell: float = CELL) -> WanderRun:
+def evaluate_wander(run: Run, cell: float = CELL, name_unreadable: bool = True) -> WanderRun:
     """The wander metrics of `run` (any run: a goal run's goals are ignored). Unreadable step files are left out
-    of distance and coverage and named in the warnings; so is an unknown robot (DEFAULT_ROBOT's radius is used)."""
+    of distance and coverage and named in the warnings (unless `name_unreadable` is False: the caller does); an
+    unknown robot is warned about too (DEFAULT_ROBOT's radius is used)."""
     warns = []
     robot = run.robot
     if robot is None:
@@ -115,7 +116,7 @@ def evaluate_wander(run: Run, cell: float = CELL) -> WanderRun:
             continue
         if len(steps):
             paths[ep.number] = steps.robot
-    if unread:
+    if unread and name_unreadable:
         warns.append(f"{run.path}: {len(unread)} step file(s) unreadable, left out of distance and coverage; first: "
                      f"{unread[0]}")
     cmap, problems = coverage_map(run.world, paths, radius, cell)
