@@ -141,3 +141,73 @@ def seed_groups(root, n_seeds: int = 3, n_episodes: int = 10, **kw) -> tuple[lis
     b = [write_run(root / "d2qn" / f"s{k}", "d2qn", n_episodes, seed=20 + k, gain=1.2, weave=0.8, **kw)
          for k in range(n_seeds)]
     return a, b
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# wander runs (seed 003: no goal; each episode from the spawn pose, ending by collision or timeout)
+
+def room_geometry(half: float = 1.0, thickness: float = 0.1, cylinders=()) -> dict:
+    """A square room whose walls' inner faces are at x, y = +-half (free area (2 half)^2 less the cylinders),
+    `cylinders`: (x, y, r) static cylinders of a model `pillar_<k>`; nothing tracked."""
+    c, length = half + thickness / 2, 2 * half + 2 * thickness
+    walls = [((0, c), 0.0), ((0, -c), 0.0), ((c, 0), math.pi / 2), ((-c, 0), math.pi / 2)]
+    return {"boxes": [{"center": [x, y], "size": [length, thickness], "yaw": yaw} for (x, y), yaw in walls],
+            "cylinders": [{"center": [x, y], "radius": r, "model": f"pillar_{k}"} for k, (x, y, r) in
+                          enumerate(cylinders)],
+            "tracked": []}
+
+
+def line_path(start, end, steps: int) -> np.ndarray:
+    """`steps` + 1 positions evenly from `start` to `end`."""
+    return np.linspace(np.asarray(start, dtype=float), np.asarray(end, dtype=float), steps + 1)
+
+
+def write_wander_run(folder, label: str, paths, outcomes, durations=None, robot: str = "burger", world=None,
+                     training_seed=None, run_json: bool = True) -> Path:
+    """A wander run: episode i follows paths[i] ((N, 2) positions, one step per DT s) and ends as outcomes[i]
+    (`collision` or `timeout`); its travel_time is durations[i] (default (N - 1) DT). run.json: task.objective
+    "wander", settings.robot `robot`, world `world` (default room_geometry())."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lines = [EPISODES_HEADER]
+    for ep, (pts, outcome) in enumerate(zip(paths, outcomes)):
+        pts = np.asarray(pts, dtype=float)
+        ts = DT * np.arange(len(pts))
+        body = "\n".join(step_line(p, [], t, digits=6, t_digits=6) for p, t in zip(pts, ts))
+        (folder / step_file_name(ep)).write_text(step_header([]) + "\n" + body + "\n")
+        tt = durations[ep] if durations is not None else float(ts[-1]) if len(ts) else 0.0
+        lines.append(episode_line(ep, math.nan, math.nan, tt, outcome != "collision", outcome))
+    (folder / EPISODES_FILE).write_text("\n".join(lines) + "\n")
+    if run_json:
+        info = {"format": FORMAT, "label": label,
+                "model": {"path": f"save_model/{label}.pt", "sha256": "0" * 64, "algorithm": label},
+                "stage": None, "task": {"name": "wander_test", "objective": "wander", "robot": robot},
+                "goals": None,
+                "settings": {"preset": "wander_test", "max_steps": 500, "reset_each_episode": True, "lockstep": True,
+                             "real_time_factor": 0.0, "seed": 0, "lidar_beams": 24, "robot": robot},
+                "started": "2024-01-01T00:00:00Z", "finished": "2024-01-01T00:10:00Z",
+                "obstacles": [], "world": world if world is not None else room_geometry(), "command": "evalfixtures"}
+        if training_seed is not None:
+            info["model"]["seed"] = training_seed
+        (folder / RUN_JSON).write_text(json.dumps(info, indent=1))
+    return folder
+
+
+def wander_seed_groups(root, n_seeds: int = 3) -> tuple[list[Path], list[Path]]:
+    """root/wide/s<k> (long sweeping drives, no collision in most episodes) and root/narrow/s<k> (short drives near
+    the spawn that end in collisions): wide covers more and collides less, on every seed."""
+    root = Path(root)
+    wide, narrow = [], []
+    for k in range(n_seeds):
+        off = 0.05 * k
+        wide.append(write_wander_run(
+            root / "wide" / f"s{k}", "wide",
+            [line_path((-0.8, -0.6 + off), (0.8, -0.6 + off), 40), line_path((-0.8, 0.2 + off), (0.8, 0.6), 40),
+             line_path((0.0, -0.8), (0.1 * k, 0.8), 40)],
+            ["timeout", "timeout", "collision" if k == 0 else "timeout"], training_seed=k))
+        narrow.append(write_wander_run(
+            root / "narrow" / f"s{k}", "narrow",
+            [line_path((0.0, 0.0), (0.3 + off, 0.0), 10), line_path((0.0, 0.0), (0.0, 0.2 + off), 8),
+             line_path((0.0, 0.0), (-0.25, -0.1 - off), 6)],
+            ["collision", "timeout", "collision"], training_seed=k))
+    return wide, narrow
