@@ -1,6 +1,7 @@
 """Offscreen PNG rendering with pyqtgraph: the paths of chosen episodes and the per-metric distributions."""
 from __future__ import annotations
 
+import gc
 import math
 import os
 
@@ -19,12 +20,16 @@ def ensure_app():
 
 
 def export_png(item, path, width: int | None = None) -> None:
-    """Render a pyqtgraph item or scene to PNG (ImageExporter)."""
+    """Render a pyqtgraph item or scene to PNG (ImageExporter). The exporter's parameter tree (QObjects in reference
+    cycles) is collected here: left to a later garbage collection, it was freed inside some paint event of another
+    window and crashed it (AxisItem "wrapped C/C++ object has been deleted", then a segfault; seen in the tests)."""
     import pyqtgraph.exporters as pex
     exp = pex.ImageExporter(item)
     if width:
         exp.parameters()["width"] = int(width)
     exp.export(str(path))
+    del exp
+    gc.collect()
 
 
 def _grid(n: int, cols: int):
