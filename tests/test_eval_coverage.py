@@ -42,6 +42,8 @@ def test_wander_episode_lines_round_trip():
     c = rf.parse_episode_line("4 NaN nan 2.5 false collision", "episodes.txt", 5)
     assert (c.succeeded, c.outcome, c.has_goal) == (False, "collision", False)
     assert rf.parse_episode_line("0 0.5 -1.2 12.4 True goal", "e", 1).has_goal
+    assert [rf.succeeded_for(o, has_goal=False) for o in ("timeout", "collision")] == [True, False]
+    assert [rf.succeeded_for(o) for o in rf.OUTCOMES] == [True, False, False]
     for gx, gy in ((math.nan, 0.5), (math.inf, 0.0)):
         with pytest.raises(ValueError, match="finite, or NaN in both"):
             rf.episode_line(0, gx, gy, 1.0, True, "timeout")

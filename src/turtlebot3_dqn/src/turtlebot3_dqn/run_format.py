@@ -163,6 +163,12 @@ class Episode:
         return not (math.isnan(self.goal_x) and math.isnan(self.goal_y))
 
 
+def succeeded_for(outcome: str, has_goal: bool = True) -> bool:
+    """The `succeeded` column for an outcome: the goal was reached, or, for a wander episode (no goal), the episode
+    ended without a collision."""
+    return outcome != "collision" if not has_goal else outcome == "goal"
+
+
 def default_outcome(succeeded: bool) -> str:
     """The outcome of an episode whose record has none (seed 000's five columns, a bag's result without it)."""
     return "goal" if succeeded else "collision"
@@ -210,7 +216,7 @@ def parse_episode_line(text: str, path, lineno: int | None = None, seen: dict | 
         if wander and outcome not in WANDER_OUTCOMES:
             raise RunFormatError(path, f"outcome {f[5]} of an episode without a goal (goal nan nan): a wander "
                                        f"episode ends by {' or '.join(WANDER_OUTCOMES)}", lineno)
-        if ok != (outcome != "collision" if wander else outcome == "goal"):
+        if ok != succeeded_for(outcome, not wander):
             what = " (a wander episode succeeds when it ends without a collision)" if wander else ""
             raise RunFormatError(path, f"succeeded={f[4]} contradicts outcome={f[5]}{what}", lineno)
     elif wander:
