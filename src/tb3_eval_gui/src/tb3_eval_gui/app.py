@@ -10,6 +10,7 @@ from __future__ import annotations
 import traceback
 from pathlib import Path
 
+import numpy as np
 import pyqtgraph as pg
 from PyQt5 import QtCore, QtGui, QtWidgets
 
@@ -382,15 +383,15 @@ class MainWindow(QtWidgets.QMainWindow):
             self.view.clear_coverage()
             self.cov_label.setText("" if model is None or cmap is not None else "no arena in run.json: no map")
             return
-        col = self.colours[self.models.index(model)]
+        col = self.colours[next(i for i, m in enumerate(self.models) if m is model)]
         if self.cov_scope.currentData() == "episode":
             mask, share = cmap.covered.get(self.episode), cmap.episode_coverage(self.episode)
             name = f"coverage, episode {self.episode}"
         else:
             mask, share = cmap.union(), cmap.run_coverage()
             name = "coverage, all episodes"
-        if mask is None:
-            mask = cmap.free & False
+        if mask is None:  # the episode has no path
+            mask = np.zeros_like(cmap.free)
         self.view.set_coverage(cmap.grid, mask & cmap.free, col, f"{name} ({tables.fmt(share, '{:.1%}')})")
         self.cov_label.setText(f"{tables.fmt(share, '{:.1%}')} of {cmap.free_area:.2f} m^2 free, "
                                f"radius {cmap.radius:.3f} m")
