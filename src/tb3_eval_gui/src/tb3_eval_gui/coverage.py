@@ -25,6 +25,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from tb3_sim_bullet.free_space import obstacle_distance, reachable
+
 from .geometry import box_corners, clean_world
 
 CELL = 0.05  # m
@@ -98,19 +100,7 @@ def arena_grid(world: dict, cell: float = CELL) -> Grid | None:
 def obstacle_mask(grid: Grid, world: dict) -> np.ndarray:
     """True where a cell centre lies inside or on a box or cylinder of the cleaned `world`."""
     x, y = grid.centres()
-    mask = np.zeros(grid.shape, dtype=bool)
-    eps = 1e-9
-    for b in world.get("boxes", []):
-        (cx, cy), (lx, ly) = b["center"][:2], b["size"][:2]
-        a = float(b.get("yaw", 0.0))
-        c, s = math.cos(a), math.sin(a)
-        u = (x - cx) * c + (y - cy) * s  # the centre in the box's frame
-        v = -(x - cx) * s + (y - cy) * c
-        mask |= (np.abs(u) <= lx / 2 + eps) & (np.abs(v) <= ly / 2 + eps)
-    for cyl in world.get("cylinders", []):
-        (cx, cy), r = cyl["center"][:2], float(cyl["radius"])
-        mask |= np.hypot(x - cx, y - cy) <= r + eps
-    return mask
+    return obstacle_distance(np.stack([x.ravel(), y.ravel()], axis=1), world).reshape(grid.shape) <= 1e-9
 
 
 def _nearest_open(grid: Grid, open_: np.ndarray, point) -> tuple[int, int] | None:
@@ -133,20 +123,9 @@ def free_mask(grid: Grid, obstacles: np.ndarray, start=None) -> np.ndarray:
     if start is None:
         return open_
     seed = _nearest_open(grid, open_, start)
-    reach = np.zeros(grid.shape, dtype=bool)
     if seed is None:
-        return reach
-    reach[seed] = True
-    while True:  # flood fill by repeated 4-neighbour growth, kept inside the open cells
-        grown = reach.copy()
-        grown[1:] |= reach[:-1]
-        grown[:-1] |= reach[1:]
-        grown[:, 1:] |= reach[:, :-1]
-        grown[:, :-1] |= reach[:, 1:]
-        grown &= open_
-        if np.array_equal(grown, reach):
-            return reach
-        reach = grown
+        return np.zeros(grid.shape, dtype=bool)
+    return reachable(open_, seed)
 
 
 def _stencil(grid: Grid, reach: float) -> np.ndarray:

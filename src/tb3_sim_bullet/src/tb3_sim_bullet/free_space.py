@@ -25,7 +25,7 @@ def obstacle_distance(points: np.ndarray, geometry: dict) -> np.ndarray:
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     best = np.full(len(pts), np.inf)
     for b in geometry.get("boxes", []):
-        (cx, cy), (lx, ly), yaw = b["center"], b["size"], b.get("yaw", 0.0)
+        (cx, cy), (lx, ly), yaw = b["center"][:2], b["size"][:2], float(b.get("yaw", 0.0))
         c, s = math.cos(yaw), math.sin(yaw)
         dx, dy = pts[:, 0] - cx, pts[:, 1] - cy
         u, v = c * dx + s * dy, -s * dx + c * dy  # in the box's frame
@@ -33,9 +33,15 @@ def obstacle_distance(points: np.ndarray, geometry: dict) -> np.ndarray:
         dv = np.maximum(np.abs(v) - ly / 2, 0.0)
         best = np.minimum(best, np.hypot(du, dv))
     for cyl in geometry.get("cylinders", []):
-        (cx, cy), r = cyl["center"], cyl["radius"]
+        (cx, cy), r = cyl["center"][:2], float(cyl["radius"])
         best = np.minimum(best, np.maximum(np.hypot(pts[:, 0] - cx, pts[:, 1] - cy) - r, 0.0))
     return best
+
+
+def reachable(open_: np.ndarray, seed: tuple[int, int]) -> np.ndarray:
+    """The cells of the boolean grid `open_` 4-connected to the open cell `seed` (row, column)."""
+    labels, _n = ndimage.label(open_)  # 4-connectivity
+    return labels == labels[seed]
 
 
 def _bounds(geometry: dict, start) -> tuple[float, float, float, float]:
@@ -67,12 +73,11 @@ class FreeSpace:
         if not open_[i, j]:
             raise ValueError(f"the start point ({start[0]:.2f}, {start[1]:.2f}) is within {clearance} m of an "
                              f"obstacle: no free space to reach from it")
-        labels, _n = ndimage.label(open_)  # 4-connectivity
-        reachable = labels == labels[i, j]
-        if reachable[0, :].any() or reachable[-1, :].any() or reachable[:, 0].any() or reachable[:, -1].any():
+        reach = reachable(open_, (i, j))
+        if reach[0, :].any() or reach[-1, :].any() or reach[:, 0].any() or reach[:, -1].any():
             raise ValueError(f"the free space around ({start[0]:.2f}, {start[1]:.2f}) is not enclosed: the world "
                              f"has no closed walls around its start point")
-        self.cells = centres[reachable.ravel()]
+        self.cells = centres[reach.ravel()]
         self.area = len(self.cells) * self.cell ** 2
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:

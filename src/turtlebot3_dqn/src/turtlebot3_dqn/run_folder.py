@@ -21,7 +21,8 @@ from tb3_sim_bullet.atomicfile import atomic_write
 from .guard import FolderLock, GuardError, describe, foreign_files, remove_owned
 from .run_format import (BAG_NAME, EPISODES_FILE, EPISODES_HEADER, FORMAT, IDENTITY_KEYS, OUTCOMES, RUN_JSON,
                          STEP_SUFFIX, RunFormatError, episode_line, identity_diffs, numbered_episodes,
-                         parse_episode_line, read_text, step_file_episode, step_file_name, step_header, step_line)
+                         parse_episode_line, read_text, step_file_episode, step_file_name, step_header, step_line,
+                         succeeded_for)
 
 __all__ = ["BAG_NAME", "EPISODES_HEADER", "FORMAT", "IDENTITY_KEYS", "OUTCOMES", "EpisodeResult", "RunFolder",
            "RunFolderError", "StepWriter", "now_iso", "owns_run_file", "read_episodes", "sha256_of"]
@@ -61,7 +62,7 @@ class EpisodeResult:
     @property
     def succeeded(self) -> bool:
         """A goal reached; in a wander episode (no goal: NaN goal_x) the step limit reached without a collision."""
-        return self.outcome == "goal" or (self.outcome == "timeout" and math.isnan(self.goal_x))
+        return succeeded_for(self.outcome, has_goal=not math.isnan(self.goal_x))
 
     def line(self) -> str:
         return episode_line(self.episode, self.goal_x, self.goal_y, self.travel_time, self.succeeded, self.outcome)
