@@ -377,3 +377,20 @@ def test_a_null_collision_range_comes_from_the_robot(tmp_path):
         env.backend.close()
     with pytest.raises(TaskError, match=r"robot: must be one of burger, waffle_pi"):
         load_task("stage_1", {"robot": "waffle"})
+
+
+@pytest.mark.parametrize("preset,moves", [("seed004", True), ("seed004_simple", True), ("stage_1", False)])
+def test_a_new_episode_gets_a_new_goal_only_when_a_goal_ends_the_episode(preset, moves):
+    """Seed 004: "locations of the targets are changed in each new episode"; the reference keeps the goal where it
+    is across resets (and respawns it when reached, within the episode)."""
+    from turtlebot3_dqn.inprocess import make_env
+    env = make_env(preset, seed=0)
+    try:
+        goals = []
+        for _ in range(4):
+            env.reset()
+            goals.append((env.goal_x, env.goal_y))
+        assert goals[0] == tuple(env.task.goals.first)
+        assert (len(set(goals)) > 1) == moves, goals
+    finally:
+        env.backend.close()

@@ -201,14 +201,16 @@ class Env:
         return self._observe()
 
     def reset(self):
-        """A training episode: reset the simulation; the first call places the preset's first goal, later ones keep
-        the goal where it is (as the reference does)."""
+        """A training episode: reset the simulation; the first call places the preset's first goal; later ones keep
+        the goal where it is (as the reference does), or, when a goal ends the episode, place the sampler's next."""
         scan = self.restart()
         if not self.has_goal:
             return self.start_wander()
         if self.initGoal:
             self.sampler.initial()
             self._place_goal(*self.task.goals.first)
+        elif self.goal_ends_episode:  # seed 004: "locations of the targets are changed in each new episode"
+            self._place_goal(*self.sampler.next())
         self.goal_distance = self.getGoalDistace()
         self.goals_reached = 0
         self._begin()
