@@ -3,55 +3,27 @@
 
     python tools/ship_models.py --train-dir training/stage_1_d3qn_s0 --stage 1 --algo d3qn [--ship]
 
-Candidates are the folder's `stage_N_<episode>.pt` checkpoints (every `--every` episodes, and the last). Each
-is driven greedily, in process, to `--val-goals` validation goals drawn by the stage's own respawn sampler with
-seed 1 (goals.txt, seed 0, is the test set and is never used to choose). Results are cached in the training folder (validation_cache.json, by checkpoint and goals digest), so a
-call on a training still running validates only the new checkpoints. The best (success, then fewer
-collisions, then the earlier episode) is shipped as save_model/stage_N_<algo>.{pt,json,csv,png}; its .json
-gains the selection record, training episodes and wall time.
+Candidates are the folder's `stage_N_<episode>.pt` checkpoints (every `--every` episodes, and the last), driven
+to `--val-goals` validation goals drawn by the stage's own respawn sampler with seed 1 (goals.txt, seed 0, is the
+test set and is never used to choose). The rule (validation, its cache, the choice: success, then fewer collisions,
+then the earlier episode) is `turtlebot3_dqn.selection`, which sweeps use too. The chosen one is shipped as
+save_model/stage_N_<algo>.{pt,json,csv,png}; its .json gains the selection record, training episodes and wall time.
 """
 from __future__ import annotations
 
 import argparse
 import csv
-import hashlib
 import json
-import re
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 
-from turtlebot3_dqn import evaluate
 from turtlebot3_dqn.goals import format_goals, generate_goals
+from turtlebot3_dqn.selection import SelectionError, choose_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 
 SAVE_MODEL = ROOT / "src" / "turtlebot3_dqn" / "save_model"
-
-
-def candidates(train_dir: Path, stage: int, every: int) -> list[tuple[int, Path]]:
-    found = []
-    for pt in train_dir.glob(f"stage_{stage}_*.pt"):
-        m = re.fullmatch(rf"stage_{stage}_(\d+)", pt.stem)
-        if m:
-            found.append((int(m.group(1)), pt))
-    found.sort()
-    if not found:
-        raise SystemExit(f"ship_models: no stage_{stage}_<episode>.pt checkpoints in {train_dir}")
-    last = found[-1][0]
-    return [(e, p) for e, p in found if e % every == 0 or e == last]
-
-
-def validate(pt: Path, goals: Path, work: Path) -> dict:
-    out = work / pt.stem
-    rc = evaluate.run({"model": str(pt), "out": str(out), "goals": str(goals), "overwrite": True},
-                      seed=1, log=lambda m: None)
-    if rc != 0:
-        raise SystemExit(f"ship_models: validating {pt} stopped (exit code {rc})")
-    outcomes = [l.split()[5] for l in (out / "episodes.txt").read_text().splitlines() if l and not l.startswith("#")]
-    return {"success": outcomes.count("goal") / len(outcomes), "collisions": outcomes.count("collision"),
-            "timeouts": outcomes.count("timeout"), "episodes": len(outcomes)}
 
 
 def training_totals(csv_path: Path, upto: int) -> dict:
@@ -74,23 +46,11 @@ def main(argv=None) -> int:
     goals = a.train_dir / "validation_goals.txt"
     goals.write_text(format_goals(generate_goals(a.val_goals, seed=1, world=a.stage),
                                   f"{a.val_goals} validation goals: stage-{a.stage} respawn sampler, seed 1"))
-    results = []
-    cache_path = a.train_dir / "validation_cache.json"  # results of earlier calls, by checkpoint and goals digest
-    cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
-    goals_digest = hashlib.sha256(goals.read_bytes()).hexdigest()
-    with tempfile.TemporaryDirectory() as work:
-        for episode, pt in candidates(a.train_dir, a.stage, a.every):
-            key = hashlib.sha256(pt.read_bytes()).hexdigest() + ":" + goals_digest
-            r = dict(cache[key]) if key in cache else validate(pt, goals, Path(work))
-            cache[key] = dict(r)
-            cache_path.write_text(json.dumps(cache, indent=1) + "\n")
-            r["episode"] = episode
-            results.append(r)
-            print(f"episode {episode:5d}: validation success {100 * r['success']:5.1f} %, "
-                  f"collisions {r['collisions']}, timeouts {r['timeouts']}", flush=True)
-    best = max(results, key=lambda r: (r["success"], -r["collisions"], -r["episode"]))
-    print(f"chosen: episode {best['episode']} ({100 * best['success']:.1f} % on {best['episodes']} validation goals)")
-    (a.train_dir / "selection.json").write_text(json.dumps({"candidates": results, "chosen": best}, indent=2) + "\n")
+    try:
+        best = choose_checkpoint(a.train_dir, f"stage_{a.stage}", goals, a.every,
+                                 log=lambda m: print(m, flush=True))["chosen"]
+    except SelectionError as e:
+        raise SystemExit(f"ship_models: {e}") from None
     if not a.ship:
         return 0
     name = a.name or f"stage_{a.stage}_{a.algo}"
