@@ -4,6 +4,7 @@ import sys
 
 PURE = ["task", "state_reward", "rewards", "goals", "agent", "replay", "checkpoint", "env_core", "inprocess",
         "train_loop", "train", "curves", "movers", "options", "inference", "drl_run", "evaluate", "experiment",
+        "selection", "trial", "trial_runners", "progress", "sweep_spec", "sweep_report", "sweep",
         "run_format"]
 
 
