@@ -18,6 +18,7 @@ import hashlib
 import json
 import logging
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -102,6 +103,26 @@ def ray_temp_dir(out: Path) -> str:
     return str(Path(tempfile.gettempdir()) / f"tb3-ray-{digest}")
 
 
+def ray_error_line(e: Exception) -> str:
+    """One line for a Ray error: the innermost exception's own line (`ModuleNotFoundError: ...`), without colours."""
+    cause = getattr(e, "cause", None) or e
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", l).strip() for l in str(cause).splitlines()]
+    lines = [l for l in lines if l]
+    last = next((l for l in reversed(lines) if re.match(r"^[A-Za-z_.]*(Error|Exception)\b", l)), None)
+    return (last or f"{type(cause).__name__}: {lines[0] if lines else ''}")[:300]
+
+
+def worker_env() -> dict:
+    """The Ray workers' runtime_env: this checkout's packages first on their path (a cluster started from another
+    checkout's venv, or a venv shared by several, would import that checkout's sources)."""
+    import tb3_eval_gui
+    import tb3_sim_bullet
+    import turtlebot3_dqn
+    dirs = [str(Path(m.__file__).resolve().parents[1]) for m in (turtlebot3_dqn, tb3_sim_bullet, tb3_eval_gui)]
+    old = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and p not in dirs]
+    return {"env_vars": {"PYTHONPATH": os.pathsep.join(dirs + old)}}
+
+
 def _execute_plan(plan: dict) -> dict:
     """The body of a Ray task (module level, so workers import it by name)."""
     from .trial import Trial, execute
@@ -122,13 +143,14 @@ class RayRunner:
         try:
             if address:
                 log(f"ray: joining the cluster at {address} ...")
-                ray.init(address=address, **quiet)
+                ray.init(address=address, runtime_env=worker_env(), **quiet)
                 self.capacity = max(1, int(ray.cluster_resources().get("CPU", 1)))
                 self.where = f"the Ray cluster at {address} ({self.capacity} CPUs)"
             else:
                 temp = ray_temp_dir(out)
                 log(f"ray: starting a local Ray with {jobs} CPUs (temp dir {temp}) ...")
-                ray.init(num_cpus=jobs, num_gpus=0, object_store_memory=100 * 2**20, _temp_dir=temp, **quiet)
+                ray.init(num_cpus=jobs, num_gpus=0, object_store_memory=100 * 2**20, _temp_dir=temp,
+                         runtime_env=worker_env(), **quiet)
                 self.capacity = jobs
                 self.where = f"a local Ray, {jobs} CPUs"
         except Exception as e:  # ConnectionError, a timeout, a refused address: one line
@@ -154,9 +176,8 @@ class RayRunner:
             trial = self._refs.pop(ref)
             try:
                 outcome = self.ray.get(ref, timeout=60)
-            except self.ray.exceptions.RayError as e:  # the worker died, or the task was cancelled
-                first = next((l.strip() for l in str(e).splitlines() if l.strip()), type(e).__name__)
-                outcome = died(trial, f"the Ray task failed: {type(e).__name__}: {first[:300]}")
+            except self.ray.exceptions.RayError as e:  # the worker died, could not import us, or was cancelled
+                outcome = died(trial, f"the Ray task failed: {ray_error_line(e)}")
             out.append((ref, outcome))
         return out
 
