@@ -1,0 +1,140 @@
+"""Sweeps (`python -m turtlebot3_dqn.sweep SPEC.yaml`): a tiny grid on a local Ray reports, resumes, and survives a
+failing grid point; a bad SPEC names its file and field; a trial that runs too long is stopped; Ray is imported
+only by a sweep that runs on it."""
+import io
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from tb3_sim_bullet.harness import WORKSPACE
+
+from turtlebot3_dqn import sweep
+from turtlebot3_dqn.progress import Progress
+from turtlebot3_dqn.trial import Config, Trial
+
+GOOD, BAD = "stage_1-dqn-discount=0.99", "stage_1-dqn-discount=5.0"  # 5.0: learning.discount must be in (0, 1]
+SPEC = """\
+name: tiny
+presets: [stage_1]
+algorithms: [dqn]
+seeds: [0, 1]
+set:
+  learning.discount: [0.99, 5.0]
+episodes: 2
+save_every: 1
+validation_goals: 2
+test_goals: 2
+out: {out}
+"""
+
+
+def run_sweep(spec, *args, timeout=240):
+    env = {**os.environ, "QT_QPA_PLATFORM": "offscreen"}
+    return subprocess.run([sys.executable, "-m", "turtlebot3_dqn.sweep", str(spec), *args], capture_output=True,
+                          text=True, timeout=timeout, cwd=WORKSPACE, env=env)
+
+
+def test_tiny_sweep_on_local_ray_reports_resumes_and_survives_a_failing_grid_point(tmp_path):
+    out = tmp_path / "out"
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(SPEC.format(out=out))
+    res = run_sweep(spec, "--jobs", "2")
+    log = res.stdout + res.stderr
+    assert res.returncode == 1, log  # the bad grid point failed, the good one finished
+    assert "starting a local Ray with 2 CPUs" in res.stdout and "running 4 trials on a local Ray" in res.stdout
+    for seed in (0, 1):
+        assert f"{GOOD}_s{seed}: test success " in res.stdout, log
+        assert (f"{BAD}_s{seed}: train failed (exit 2): error: " in res.stdout
+                and "learning.discount: must be in (0, 1], got 5.0" in res.stdout
+                and f"(log {out / f'{BAD}_s{seed}' / 'trial.log'})" in res.stdout), log
+
+    report = (out / "report" / "report.md").read_text()
+    assert f"| {GOOD} | stage_1 | dqn | `learning.discount=0.99` |" in report  # the configurations
+    assert f"| {GOOD} | stage_1 | dqn | 2 |" in report  # training: 2 seeds
+    assert "success, mean over seeds (95 % CI across seeds)" in report
+    assert f"| {GOOD} | 2 | 4 |" in report  # test goals: 2 runs x 2 goals
+    assert f"| {GOOD}_s0 | " in report and " (validation) | " in report and "% of 2 |" in report
+    assert "## Trials that failed" in report and f"- {BAD}_s0: train failed" in report
+    assert (out / "report" / "curves.png").stat().st_size > 1000
+    assert (out / "report" / "eval" / "summary.md").is_file()
+
+    good = out / f"{GOOD}_s0"
+    result = json.loads((good / "result.json").read_text())
+    assert result["checkpoint"]["chosen_by"] == "validation" and result["validation"]["episodes"] == 2
+    assert result["checkpoint"]["episode"] == json.loads((good / "train" / "selection.json").read_text())[
+        "chosen"]["episode"]
+    assert result["test"]["episodes"] == 2 and (good / "eval" / "episodes.txt").is_file()
+    # TensorBoard: `tensorboard --logdir OUT` finds every trial's training, and nothing else
+    from tensorboard.backend.event_processing.plugin_event_multiplexer import EventMultiplexer
+    runs = EventMultiplexer().AddRunsFromDirectory(str(out)).Runs()
+    assert sorted(runs) == [f"{GOOD}_s0/train", f"{GOOD}_s1/train"]
+
+    # a restart skips the finished trials (their result untouched) and runs the failed ones again
+    before = {s: (out / f"{GOOD}_s{s}" / "result.json").stat() for s in (0, 1)}
+    res = run_sweep(spec, "--jobs", "2")
+    assert res.returncode == 1, res.stdout + res.stderr
+    for s in (0, 1):
+        assert f"{GOOD}_s{s}: finished earlier, skipped (test success " in res.stdout
+        after = (out / f"{GOOD}_s{s}" / "result.json").stat()
+        assert (after.st_ino, after.st_mtime_ns) == (before[s].st_ino, before[s].st_mtime_ns)
+        assert f"{BAD}_s{s}: train failed" in res.stdout
+    assert "running 2 trials" in res.stdout
+
+
+@pytest.mark.parametrize("text,field", [
+    ("episodez: 3\n", "episodez: unknown field"),
+    ("set:\n  learning.optimizr.lr: [0.001]\n", "set.learning.optimizr.lr: not a field of preset stage_1"),
+    ("set:\n  learning.discount: 0.9\n", "set.learning.discount: must be a non-empty list of values"),
+    ("seeds: [0, one]\n", "seeds[1]: must be an integer"),
+    ("algorithms: [dqn, d4qn]\n", "algorithms[1]: must be one of"),
+    ("presets: [stage_9]\n", "presets[0]: no task preset 'stage_9'"),
+    ("select: best\n", "select: must be one of validation, last"),
+    ("test_goals: nowhere.txt\n", "test_goals: "),
+])
+def test_a_bad_spec_field_is_an_error_naming_the_file_and_the_field(tmp_path, capsys, text, field):
+    base = {"presets": "presets: [stage_1]\n", "algorithms": "algorithms: [dqn]\n", "seeds": "seeds: [0]\n",
+            "episodes": "episodes: 1\n"}
+    key = text.split(":")[0]
+    spec = tmp_path / "bad.yaml"
+    spec.write_text("".join(v for k, v in base.items() if k != key) + text)
+    assert sweep.main([str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"sweep: {spec}: {field}"), err
+
+
+class StuckRunner:
+    """A runner whose trials never finish."""
+    capacity, where = 1, "nowhere"
+
+    def __init__(self):
+        self.cancelled = []
+
+    def submit(self, trial):
+        return trial.name
+
+    def wait(self, timeout):
+        import time
+        time.sleep(min(timeout, 0.05))
+        return []
+
+    def cancel(self, handle):
+        self.cancelled.append(handle)
+
+
+def test_a_trial_running_past_its_timeout_is_stopped_and_reported(tmp_path):
+    trials = [Trial(Config("x", "stage_1", "dqn"), s, tmp_path / f"x_s{s}", episodes=1) for s in (0, 1)]
+    runner, stream = StuckRunner(), io.StringIO()
+    outcomes = sweep.run_trials(trials, runner, Progress(2, stream=stream), trial_timeout=0.2, poll=0.05)
+    assert runner.cancelled == ["x_s0", "x_s1"]
+    assert all(o["status"] == "failed" and o["error"].startswith("timed out") for o in outcomes.values())
+    assert "[2/2] x_s1: timed out: still running after 0:00" in stream.getvalue()
+
+
+def test_the_package_imports_ray_only_for_a_sweep_on_ray():
+    code = ("import sys\nimport turtlebot3_dqn.sweep, turtlebot3_dqn.trial_runners, turtlebot3_dqn.experiment, "
+            "turtlebot3_dqn.trial\nprint('ray' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "False", out.stderr[-2000:]
