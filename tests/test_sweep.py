@@ -41,6 +41,11 @@ def test_tiny_sweep_on_local_ray_reports_resumes_and_survives_a_failing_grid_poi
     out = tmp_path / "out"
     spec = tmp_path / "tiny.yaml"
     spec.write_text(SPEC.format(out=out))
+    # GOOD_s0 as an interrupted attempt left it: trained to episode 1 of 2
+    from turtlebot3_dqn import train as train_cli
+    assert train_cli.main(["--preset", "stage_1", "--algo", "dqn", "--seed", "0", "--episodes", "1", "--save-dir",
+                           str(out / f"{GOOD}_s0" / "train"), "--save-every", "1", "--set", "learning.discount=0.99",
+                           "--quiet"]) == 0
     res = run_sweep(spec, "--jobs", "2")
     log = res.stdout + res.stderr
     assert res.returncode == 1, log  # the bad grid point failed, the good one finished
@@ -67,6 +72,10 @@ def test_tiny_sweep_on_local_ray_reports_resumes_and_survives_a_failing_grid_poi
     assert result["checkpoint"]["episode"] == json.loads((good / "train" / "selection.json").read_text())[
         "chosen"]["episode"]
     assert result["test"]["episodes"] == 2 and (good / "eval" / "episodes.txt").is_file()
+    # the interrupted trial resumed from its checkpoint: episode 1 is not trained again
+    assert f"--resume {good / 'train' / 'stage_1_latest.pt'}" in (good / "trial.log").read_text()
+    rows = (good / "train" / "training.csv").read_text().splitlines()[1:]
+    assert [r.split(",")[0] for r in rows] == ["1", "2"]
     # TensorBoard: `tensorboard --logdir OUT` finds every trial's training, and nothing else
     from tensorboard.backend.event_processing.plugin_event_multiplexer import EventMultiplexer
     runs = EventMultiplexer().AddRunsFromDirectory(str(out)).Runs()

@@ -202,8 +202,9 @@ def train_step(trial: Trial, log) -> None:
     argv = ["--preset", trial.config.preset, "--algo", trial.config.algorithm, "--seed", str(trial.seed),
             "--episodes", str(trial.episodes), "--save-dir", str(trial.train_dir), "--save-every",
             str(trial.save_every), *trial.config.set_args()]
-    if done:
-        argv += ["--resume", str(trial.checkpoint("latest"))]
+    # resume from the last checkpoint; without one, what an attempt killed before its first checkpoint left (the
+    # trial's own training.csv and event files) is replaced
+    argv += ["--resume", str(trial.checkpoint("latest"))] if done else ["--overwrite"]
     log(f"train: python -m turtlebot3_dqn.train {' '.join(argv)}")
     offset = _log_size(trial)
     rc = train_cli.main(argv)
