@@ -19,6 +19,7 @@ import json
 import logging
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -95,7 +96,8 @@ def stop(proc, grace: float = 30.0) -> None:
 
 
 def ray_temp_dir(out: Path) -> str:
-    """<out>/.ray when that path is short enough for Ray's sockets, else /tmp/tb3-ray-<digest of out>."""
+    """<out>/.ray when that path is short enough for Ray's sockets, else /tmp/tb3-ray-<digest of out> (removed when
+    the sweep's Ray stops)."""
     inside = Path(out).resolve() / ".ray"
     if len(str(inside)) <= RAY_TEMP_MAX:
         return str(inside)
@@ -137,6 +139,7 @@ class RayRunner:
             raise RunnerError("Ray is not installed in this Python: pip install the ray of requirements.txt, "
                               "or run with --runner local") from None
         self.ray = ray
+        self._scratch = None  # a temp dir of ours in /tmp, removed at the end (one in OUT/.ray is kept, with its logs)
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report, and no prompt about it
         quiet = {"include_dashboard": False, "log_to_driver": False, "logging_level": logging.WARNING,
                  "configure_logging": True}
@@ -148,6 +151,8 @@ class RayRunner:
                 self.where = f"the Ray cluster at {address} ({self.capacity} CPUs)"
             else:
                 temp = ray_temp_dir(out)
+                if not temp.startswith(str(Path(out).resolve())):
+                    self._scratch = temp
                 log(f"ray: starting a local Ray with {jobs} CPUs (temp dir {temp}) ...")
                 ray.init(num_cpus=jobs, num_gpus=0, object_store_memory=100 * 2**20, _temp_dir=temp,
                          runtime_env=worker_env(), **quiet)
@@ -192,3 +197,5 @@ class RayRunner:
         for ref in list(self._refs):
             self.cancel(ref)
         self.ray.shutdown()
+        if self._scratch:
+            shutil.rmtree(self._scratch, ignore_errors=True)
