@@ -38,11 +38,13 @@ def test_the_reference_presets_are_shipped():
 def test_each_shipped_preset_loads(name):
     task = load_task(name)
     assert isinstance(task, Task) and task.name == name and task.description
-    assert task.state_size == task.lidar.beams + len(task.state.extras)
+    values = task.state.sectors if task.state.kind == "sectors" else task.lidar.beams
+    assert task.state_size == values + len(task.state.extras)
     assert task.action_size == len(task.actions) >= 2
     assert all(math.isfinite(task.target_angle(a)) for a in range(task.action_size))
-    assert task.reward.name in SHAPED
-    assert (WORKSPACE / task.goals.test_file).is_file(), f"{name}: goals.test_file {task.goals.test_file}"
+    assert task.reward.name in SHAPED or task.reward.name == "seed003"  # seed003 is a sum, not a shaped term
+    if task.has_goal:
+        assert (WORKSPACE / task.goals.test_file).is_file(), f"{name}: goals.test_file {task.goals.test_file}"
     # the resolved task survives the trip through a checkpoint's JSON record unchanged
     plain = json.loads(json.dumps(task.to_dict()))
     assert task_from_dict(plain, name) == task

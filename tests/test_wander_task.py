@@ -208,3 +208,47 @@ def test_wander_training_and_evaluation_write_a_run_folder(tmp_path):
                          capture_output=True, text=True, timeout=600)
     assert bad.returncode == 2 and "is a wander task (no goals)" in bad.stderr
     assert math.isfinite(float(lines[0][3]))
+
+
+def test_flatten_episode_of_a_training_curve():
+    from turtlebot3_dqn.sweep_report import flatten_episode
+    ramp = np.concatenate([np.linspace(0, 100, 200), np.full(300, 100.0)])  # rises for 200 episodes, then flat
+    e = flatten_episode(ramp)
+    assert 180 <= e <= 225, e  # the window ends there: the average lags the curve by up to a window
+    assert flatten_episode(np.full(500, 3.0)) is None  # no rise
+    assert flatten_episode(np.linspace(100, 0, 500)) is None  # falls
+    assert flatten_episode(np.arange(60.0)) is None  # shorter than two windows
+
+
+def test_a_wander_experiment_reports_coverage_and_the_plateau(tmp_path):
+    import subprocess
+    import sys
+    spec = tmp_path / "wander_tiny.yaml"
+    spec.write_text(textwrap.dedent("""\
+        name: wander_tiny
+        paper: "Autonomous Wandering of Mobile Robot using Deep Q Learning"
+        claim: "case 3 covers more"
+        claim_best: case3
+        paper_numbers: "none"
+        episodes: 3
+        seeds: [0]
+        test_world: wander_test
+        test_episodes: 2
+        plateau_reference: 355
+        configs:
+          - {label: case1, preset: seed003_case1, algorithm: dqn}
+          - {label: case3, preset: seed003_case3, algorithm: dqn}
+        """))
+    work = tmp_path / "work"
+    res = subprocess.run([sys.executable, "-m", "turtlebot3_dqn.experiment", str(spec), "--work", str(work), "--jobs",
+                          "2"], capture_output=True, text=True, timeout=900)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "case3_s0: test coverage" in res.stdout and "collision-free" in res.stdout
+    report = (work / "report" / "report.md").read_text()
+    assert "## Wander test episodes" in report and "| case1 | 1 | 2 |" in report and "| case3 | 1 | 2 |" in report
+    assert "**Plateau:** the paper's curve flattens after episode 355" in report
+    assert "**Verdict: " in report and "## Test goals" not in report
+    import json
+    result = json.loads((work / "case3_s0" / "result.json").read_text())
+    assert result["test"]["objective"] == "wander" and result["test"]["world"] == "wander_test"
+    assert 0.0 < result["test"]["coverage"] < 1.0 and result["test"]["episodes"] == 2

@@ -54,6 +54,9 @@ class Spec:
     seeds: tuple
     configs: tuple
     test_goals: int = 0
+    test_world: str = ""  # wander experiments: the world of the test episodes (the task's own when empty)
+    test_episodes: int = 10  # wander experiments: test episodes per trial
+    plateau_reference: int = 0  # the episode where the paper says its training curve flattens (0: none)
 
 
 def load_spec(name_or_path) -> Spec:
@@ -69,12 +72,14 @@ def load_spec(name_or_path) -> Spec:
     if not isinstance(data, dict):
         raise ExperimentError(f"{path}: an experiment is a YAML mapping")
     fields = {"name": str, "paper": str, "claim": str, "claim_best": str, "paper_numbers": str, "episodes": int,
-              "seeds": list, "configs": list, "test_goals": int}
+              "seeds": list, "configs": list, "test_goals": int, "test_world": str, "test_episodes": int,
+              "plateau_reference": int}
+    optional = ("test_goals", "test_world", "test_episodes", "plateau_reference")
     for k in data:
         if k not in fields:
             raise ExperimentError(f"{path}: {k}: unknown field (fields: {', '.join(fields)})")
     for k, typ in fields.items():
-        if k == "test_goals" and k not in data:
+        if k in optional and k not in data:
             continue
         if not isinstance(data.get(k), typ) or isinstance(data.get(k), bool):
             raise ExperimentError(f"{path}: {k}: must be {typ.__name__}, got {data.get(k)!r}")
@@ -93,29 +98,74 @@ def load_spec(name_or_path) -> Spec:
     if len(set(labels)) != len(labels) or data["claim_best"] not in labels:
         raise ExperimentError(f"{path}: config labels must be unique and claim_best one of them ({labels})")
     return Spec(data["name"], path, data["paper"], data["claim"], data["claim_best"], data["paper_numbers"],
-                data["episodes"], tuple(data["seeds"]), tuple(configs), int(data.get("test_goals", 0)))
+                data["episodes"], tuple(data["seeds"]), tuple(configs), int(data.get("test_goals", 0)),
+                str(data.get("test_world", "")), int(data.get("test_episodes", 10)),
+                int(data.get("plateau_reference", 0)))
 
 
 def experiment_trials(spec: Spec, work: Path) -> list:
     """The trials of an experiment: every configuration x seed, its last checkpoint evaluated on the test goals."""
     from .sweep import plan_trials
     return plan_trials(spec.configs, spec.seeds, work, episodes=spec.episodes, save_every=SAVE_EVERY, select="last",
-                       test_goals=spec.test_goals or None)
+                       test_goals=spec.test_goals or None, test_world=spec.test_world,
+                       test_episodes=spec.test_episodes)
 
 
 def write_report(spec: Spec, trials: list, report: Path, failed: dict) -> Path:
     from .sweep_report import body, collect
     ev = collect(trials, report, failed)
-    verdict = claim_verdict(spec, ev.aggs, ev.comps)
+    verdict = wander_verdict(spec, ev) if ev.wander else claim_verdict(spec, ev.aggs, ev.comps)
+    test = (f"{spec.test_episodes} test episodes of each trial's last checkpoint in world "
+            f"{spec.test_world or 'of the task'}, each from the spawn pose" if ev.wander else
+            "the evaluation drives each trial's last checkpoint to every test goal from the spawn point")
     lines = [f"# {spec.name}: {spec.claim}?", "",
              f"Paper: *{spec.paper}*. Its numbers: {spec.paper_numbers}.", "",
              f"Reproduce: `make experiment NAME={spec.name}` ({len(spec.configs)} configurations x "
-             f"{len(spec.seeds)} seeds x {spec.episodes} episodes; the evaluation drives each trial's last checkpoint "
-             f"to every test goal from the spawn point).", "",
-             f"**Verdict: {verdict}**", ""] + body(ev, failed)
+             f"{len(spec.seeds)} seeds x {spec.episodes} episodes; {test}).", "",
+             f"**Verdict: {verdict}**", ""]
+    if spec.plateau_reference:
+        lines += [plateau_line(spec, ev), ""]
+    lines += body(ev, failed)
     out = report / "report.md"
     out.write_text("\n".join(lines).rstrip() + "\n")
     return out
+
+
+def plateau_line(spec: Spec, ev) -> str:
+    """The paper's 'the curve flattens after episode N' next to where this experiment's curves flatten."""
+    from .sweep_report import FLATTEN_SHARE, FLATTEN_WINDOW
+    parts = []
+    for label, eps in ev.flatten.items():
+        found = [e for e in eps if e is not None]
+        mean = f"mean {sum(found) / len(found):.0f}" if found else "none"
+        parts.append(f"{label}: {', '.join('no rise' if e is None else str(e) for e in eps)} ({mean})")
+    return (f"**Plateau:** the paper's curve flattens after episode {spec.plateau_reference}. Here (first episode at "
+            f"which the {FLATTEN_WINDOW}-episode moving average of the reward has made {FLATTEN_SHARE:.0%} of its "
+            f"rise, per seed): {'; '.join(parts) or 'no training curves'}.")
+
+
+def wander_verdict(spec: Spec, ev) -> str:
+    """Wander experiments compare coverage (all test episodes of a run): `holds` when the claimed configuration
+    covers more than every other (the paired difference across seeds significant after Holm), `refuted` when
+    another covers more than it, else not shown."""
+    best = spec.claim_best
+    if best not in ev.wander or len(ev.wander) < 2:
+        return "not tested (the claimed configuration has no evaluated trial)"
+    wins, losses = [], []
+    for cmp in ev.wander_comps:
+        if best not in (cmp.a, cmp.b):
+            continue
+        other = cmp.b if cmp.a == best else cmp.a
+        higher = next(e for e in cmp.effects if e.name == "coverage").higher(cmp.a, cmp.b)
+        if higher is not None:
+            (wins if higher == best else losses).append(other)
+    cov = ", ".join(f"{k} {100 * w.summaries['coverage'].mean:.1f} %" for k, w in ev.wander.items())
+    if losses:
+        return f"refuted: {', '.join(losses)} cover more than {best} ({cov})"
+    if len(wins) == len(ev.wander) - 1:
+        return f"holds: {best} covers more than every other configuration ({cov})"
+    return (f"not shown: {best} does not cover more than {', '.join(k for k in ev.wander if k != best and k not in wins)}"
+            f" beyond seed noise ({cov})")
 
 
 def claim_verdict(spec: Spec, aggs: dict, comps: list) -> str:

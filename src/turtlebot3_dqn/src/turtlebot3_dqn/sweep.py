@@ -42,7 +42,9 @@ def describe(trial: Trial, outcome: dict) -> str:
         return f"{trial.name}: {outcome['error']} (log {outcome.get('log', trial.log_path)})"
     r = outcome["result"]
     x, c, v = r["test"], r["checkpoint"], r.get("validation")
-    success = f"test success {100 * x['success']:.1f} % ({x['goals']}/{x['episodes']} goals)"
+    success = (f"test coverage {100 * x['coverage']:.1f} %, collision-free {100 * x['success']:.1f} % of "
+               f"{x['episodes']} episodes" if x.get("objective") == "wander" else
+               f"test success {100 * x['success']:.1f} % ({x['goals']}/{x['episodes']} goals)")
     if status == "skipped":
         return f"{trial.name}: finished earlier, skipped ({success})"
     chosen = f"checkpoint {c['episode']}" + (f" (validation {100 * v['success']:.1f} %)" if v else " (the last)")

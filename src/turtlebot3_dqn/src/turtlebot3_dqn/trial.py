@@ -65,6 +65,8 @@ class Trial:
     select: str = "last"  # validation | last
     validation_goals: int | str = DEFAULT_VALIDATION_GOALS  # N goals of the task's respawn sampler, or a goals file
     test_goals: int | str | None = None  # None: the task's test goals; N: their first N; or a goals file
+    test_world: str = ""  # wander tasks: the world of the test episodes ("": the task's own)
+    test_episodes: int = 10  # wander tasks: test episodes, each from the spawn pose, the task's step limit long
 
     @property
     def name(self) -> str:
@@ -126,8 +128,11 @@ class Trial:
 
 
 def _identity(trial_dict: dict) -> dict:
-    """What must match for a result to count as this trial's: the plan, wherever its folder now is."""
-    return {k: v for k, v in trial_dict.items() if k != "root"}
+    """What must match for a result to count as this trial's: the plan, wherever its folder now is (a field added
+    since the result was written counts with its default)."""
+    from dataclasses import MISSING, fields
+    defaults = {f.name: f.default for f in fields(Trial) if f.default is not MISSING}
+    return {k: v for k, v in {**defaults, **trial_dict}.items() if k != "root"}
 
 
 def finished_result(trial: Trial) -> dict | None:
@@ -242,7 +247,34 @@ def _stale(eval_dir: Path, model: Path, goals: Path) -> bool:
         return False
 
 
+def wander_evaluate_step(trial: Trial, episode: int, log) -> dict:
+    """A wander task's test: `test_episodes` episodes in `test_world` (run folder eval/), with its wander metrics."""
+    from tb3_eval_gui.wanderstats import wander_rows
+    from . import evaluate
+    from .drl_run import RunSetupError
+    from .run_folder import sha256_of
+    model = trial.checkpoint(episode)
+    offset = _log_size(trial)
+    try:
+        stale = (trial.eval_dir / "run.json").is_file() and \
+            json.loads((trial.eval_dir / "run.json").read_text()).get("model", {}).get("sha256") != sha256_of(model)
+        opts = {"model": str(model), "out": str(trial.eval_dir), "world": trial.test_world,
+                "episodes": trial.test_episodes, "label": trial.config.label, "overwrite": stale}
+        rc = evaluate.run(opts, seed=0, log=log, command=f"python -m turtlebot3_dqn.trial {trial.plan_path}")
+        if rc != 0:
+            raise TrialFailure("evaluate", f" (exit {rc}): {_error_line(trial.log_path, offset)}")
+        row = wander_rows({trial.config.label: [trial.eval_dir]})[0]
+    except (RunSetupError, OSError, ValueError) as e:
+        raise TrialFailure("evaluate", f": {' '.join(str(e).split())}") from None
+    return {"objective": "wander", "success": row["collision_free_rate_mean"], "coverage": row["coverage_mean"],
+            "episode_coverage": row["episode_coverage_mean"], "distance": row["distance_mean"],
+            "collisions": row["collisions"], "timeouts": row["timeouts"], "goals": 0, "episodes": row["episodes"],
+            "run": str(trial.eval_dir), "world": trial.test_world or trial.config.task().world}
+
+
 def evaluate_step(trial: Trial, episode: int, log) -> dict:
+    if not trial.config.task().has_goal:
+        return wander_evaluate_step(trial, episode, log)
     from . import evaluate
     from .drl_run import RunSetupError
     from .run_folder import read_episodes, sha256_of
