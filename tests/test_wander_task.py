@@ -252,3 +252,40 @@ def test_a_wander_experiment_reports_coverage_and_the_plateau(tmp_path):
     result = json.loads((work / "case3_s0" / "result.json").read_text())
     assert result["test"]["objective"] == "wander" and result["test"]["world"] == "wander_test"
     assert 0.0 < result["test"]["coverage"] < 1.0 and result["test"]["episodes"] == 2
+
+
+def test_tb3_drl_wander_run_over_ros_equals_the_in_process_run(tmp_path):
+    """A wander model through ROS (a real master, the simulator in lockstep on wander_test with a 360-beam LDS and
+    per-reset noise, the real tb3_drl.py node) writes byte for byte the run folder of the in-process evaluation."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    from tb3_sim_bullet.harness import RosMaster, start_simulator, stop_process
+    from turtlebot3_dqn.agent import Agent
+    from turtlebot3_dqn.checkpoint import save_checkpoint
+    model = save_checkpoint(Agent("seed003_case3", "dqn", seed=5), tmp_path / "untrained", 0, "test")
+    m = RosMaster().start()
+    proc = None
+    try:
+        proc = start_simulator(m, world="wander_test", lidar_beams=360, params={"noise_seeding": "per_reset"},
+                               log_name="sim_wander")
+        res = subprocess.run(["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={model}", f"_out:={tmp_path / 'ros'}",
+                              "_world:=wander_test", "_episodes:=3", "_max_steps:=80"], env=m.env,
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    finally:
+        if proc is not None:
+            stop_process(proc)
+        m.stop()
+    res = subprocess.run([sys.executable, "-m", "turtlebot3_dqn.evaluate", "--model", str(model), "--out",
+                          str(tmp_path / "inproc"), "--world", "wander_test", "--episodes", "3", "--max-steps", "80",
+                          "--quiet"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+
+    def files(path):
+        return {p.name: p.read_bytes() for p in sorted(Path(path).glob("*.txt"))}
+    ros, inproc = files(tmp_path / "ros"), files(tmp_path / "inproc")
+    assert set(ros) == {"episodes.txt", "0.txt", "1.txt", "2.txt"} and ros == inproc
+    import json
+    for run in ("ros", "inproc"):  # both record the noise rule that makes the episodes from one spawn pose differ
+        assert json.loads((tmp_path / run / "run.json").read_text())["settings"]["noise_seeding"] == "per_reset"
