@@ -27,10 +27,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from .drl_run import WORKSPACE
-from .task import load_task
+from .task import load_task, read_yaml_mapping
 from .trial import Config
 
 EXPERIMENT_DIR = WORKSPACE / "experiments"
@@ -65,12 +63,7 @@ def load_spec(name_or_path) -> Spec:
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in EXPERIMENT_DIR.glob("*.yaml")))
         raise ExperimentError(f"no experiment {text!r} ({path} does not exist; known: {known})")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise ExperimentError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
-    if not isinstance(data, dict):
-        raise ExperimentError(f"{path}: an experiment is a YAML mapping")
+    data = read_yaml_mapping(path, "experiment", ExperimentError)
     fields = {"name": str, "paper": str, "claim": str, "claim_best": str, "paper_numbers": str, "episodes": int,
               "seeds": list, "configs": list, "test_goals": int, "test_world": str, "test_episodes": int,
               "plateau_reference": int}

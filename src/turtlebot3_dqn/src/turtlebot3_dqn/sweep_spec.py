@@ -26,7 +26,6 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
 
 from .drl_run import WORKSPACE
 from .trial import DEFAULT_VALIDATION_GOALS, SELECT_MODES, Config
@@ -126,17 +125,10 @@ def short_names(keys: list[str]) -> dict:
 
 def load_sweep_spec(path) -> SweepSpec:
     from .agent import ALGORITHMS
-    from .task import TaskError, load_task
+    from .task import TaskError, load_task, read_yaml_mapping
     path = Path(path)
     where = str(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise SpecError(f"{where}: cannot read the sweep spec: {e.strerror or e}") from None
-    except yaml.YAMLError as e:
-        raise SpecError(f"{where}: not valid YAML: {' '.join(str(e).split())}") from None
-    if not isinstance(data, dict):
-        raise SpecError(f"{where}: a sweep spec is a YAML mapping of fields (see turtlebot3_dqn/sweep_spec.py)")
+    data = read_yaml_mapping(path, "sweep spec", SpecError)
     for k in data:
         if k not in FIELDS:
             raise SpecError(f"{where}: {k}: unknown field (fields: {', '.join(FIELDS)})")

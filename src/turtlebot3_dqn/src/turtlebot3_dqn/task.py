@@ -218,18 +218,23 @@ def preset_path(name_or_path) -> Path:
     return path
 
 
-def _read(path: Path) -> dict:
+def read_yaml_mapping(path: Path, what: str, error=ValueError) -> dict:
+    """The YAML mapping in `path` (a task preset, a sweep spec, an experiment); `error` naming the file otherwise."""
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except OSError as e:
-        raise TaskError(f"{path}: cannot read task preset: {e.strerror or e}") from None
+        raise error(f"{path}: cannot read {what}: {e.strerror or e}") from None
     except UnicodeDecodeError as e:
-        raise TaskError(f"{path}: not a UTF-8 text file (byte {e.start}); a task preset is YAML") from None
+        raise error(f"{path}: not a UTF-8 text file (byte {e.start}); a {what} is YAML") from None
     except yaml.YAMLError as e:
-        raise TaskError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
+        raise error(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
     if not isinstance(data, dict):
-        raise TaskError(f"{path}: a task preset is a YAML mapping of fields, got {type(data).__name__}")
+        raise error(f"{path}: a {what} is a YAML mapping of fields, got {type(data).__name__}")
     return data
+
+
+def _read(path: Path) -> dict:
+    return read_yaml_mapping(path, "task preset", TaskError)
 
 
 def _merge(base: dict, over: dict) -> dict:
