@@ -539,6 +539,14 @@ def test_ros_sigterm_second_node_and_second_commander(ros, tmp_path):
     assert res.returncode == 2, res.stdout[-2000:]
     one_line_error(res, "publishes /cmd_vel")
     assert episodes_done(out) <= before + 1
+    # a publisher killed with SIGKILL stays registered on the master, but is no intruder: the next run goes ahead
+    dead = start_node(["rostopic", "pub", "-r", "5", "/cmd_vel", "geometry_msgs/Twist", "{}", "__name:=dead_pub"], ros,
+                      log_name="dead_pub")
+    wait_until(lambda: "/cmd_vel" in ros.topics(), "the dead publisher's /cmd_vel", proc=dead)
+    os.killpg(dead.pid, signal.SIGKILL)
+    dead.wait(10)
+    res = drl(ros, tmp_path / "after", goals_file(tmp_path / "g2.txt", 1))
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
 
 
 def test_ros_second_simulator_is_detected(ros, tmp_path):

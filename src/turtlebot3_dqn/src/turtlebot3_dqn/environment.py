@@ -40,6 +40,22 @@ def _stamp(msg) -> float:
     return msg.header.stamp.to_sec()
 
 
+def _node_alive(master, name: str, timeout: float = 2.0) -> bool:
+    """Whether a node the master lists answers (a node killed with SIGKILL stays registered until replaced)."""
+    import xmlrpc.client
+
+    class Transport(xmlrpc.client.Transport):  # a timeout for this call only (not the process-wide default)
+        def make_connection(self, host):
+            conn = super().make_connection(host)
+            conn.timeout = timeout
+            return conn
+    try:
+        xmlrpc.client.ServerProxy(master.lookupNode(name), transport=Transport()).getPid("/tb3_check")
+        return True
+    except Exception:  # noqa: BLE001 - unreachable, refused, unknown: not a live publisher
+        return False
+
+
 class RosBackend:
     def __init__(self, scan_timeout: float = 10.0, service_timeout: float = 10.0, respawn: Respawn | None = None):
         self.scan_timeout = float(scan_timeout)
@@ -67,6 +83,7 @@ class RosBackend:
         # since this node's own subscription counts as a connection of the publisher too
         self.sub_cmd_watch = rospy.Subscriber("cmd_vel", Twist, self._on_cmd_seen, queue_size=100)
         self._wait_connected()
+        self._check_cmd_publishers()
 
     # ---- connections
     def _wait_service(self, name: str) -> None:
@@ -98,6 +115,22 @@ class RosBackend:
             time.sleep(0.01)
 
     # ---- callbacks
+    def _check_cmd_publishers(self) -> None:
+        """Another node registered as a /cmd_vel publisher before this run began is a conflict at once: its first
+        message may take a while to arrive (a new connection), and in lockstep episodes go by meanwhile."""
+        import rosgraph
+        topic = rospy.resolve_name("cmd_vel")
+        try:
+            master = rosgraph.Master(self._me)
+            pubs, _subs, _srvs = master.getSystemState()
+        except Exception:  # noqa: BLE001 - the master is checked elsewhere; the message-based check still runs
+            return
+        others = sorted(n for t, nodes in pubs if t == topic for n in nodes
+                        if n != self._me and _node_alive(master, n))
+        if others and self._conflict is None:
+            self._conflict = (f"another node ({', '.join(others)}) publishes /cmd_vel: its commands move the robot "
+                              f"too, so this run's data would be wrong; stop that node and run again")
+
     def _on_cmd_seen(self, msg) -> None:
         caller = msg._connection_header.get("callerid", "?")
         if caller != self._me and self._conflict is None:
