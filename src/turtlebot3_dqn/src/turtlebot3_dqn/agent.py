@@ -258,6 +258,10 @@ class Agent:
     def update_target(self) -> None:
         self.target.load_state_dict(self.online.state_dict())
 
+    def state_dict_to_save(self) -> dict:
+        """The online network's weights as a checkpoint stores them."""
+        return self.online.state_dict()
+
     def decay_epsilon(self) -> None:
         if self.epsilon > self.config.epsilon.min:
             self.epsilon *= self.config.epsilon.decay

@@ -57,6 +57,7 @@ def parse_args(argv=None):
     p.add_argument("--no-tensorboard", dest="tensorboard", action="store_false",
                    help="no TensorBoard event files (default: written beside training.csv; "
                         "tensorboard --logdir SAVE_DIR shows them)")
+    p.add_argument("--fast", action="store_true", help=d["fast"][1])
     p.add_argument("--list-presets", action="store_true", help="print the preset names and exit")
     p.add_argument("--quiet", action="store_true", help="no progress line per episode")
     args = p.parse_args(argv)
@@ -93,7 +94,8 @@ def main(argv=None) -> int:
     cfg = TrainConfig(task=task, algorithm=args.algorithm, episodes=args.episodes, seed=args.seed,
                       save_dir=args.save_dir, save_every=args.save_every, resume=args.resume,
                       stop_at_success=args.stop_at_success, success_window=args.success_window,
-                      plateau=args.plateau, command=command, overwrite=args.overwrite, tensorboard=args.tensorboard)
+                      plateau=args.plateau, command=command, overwrite=args.overwrite, tensorboard=args.tensorboard,
+                      fast=args.fast)
     try:
         check_config(cfg)
         agent, first = make_agent(cfg)

@@ -38,6 +38,7 @@ from tb3_sim_bullet.atomicfile import atomic_write
 from .agent import Agent, check_algorithm
 from .checkpoint import CheckpointError, check_writable, checkpoint_paths, load_checkpoint, save_checkpoint
 from .env_core import Shutdown
+from .fast_agent import FastAgent
 from .guard import FolderLock, GuardError, Interrupts, describe, raised_by_interrupt, remove_owned
 from .task import Task, TaskError, load_task
 
@@ -67,6 +68,8 @@ class TrainConfig:
     command: str = ""  # recorded in every checkpoint
     overwrite: bool = _opt(False, "replace a training already in the save dir (deletes only its own files)")
     tensorboard: bool = _opt(True, "also write TensorBoard event files beside training.csv")
+    fast: bool = _opt(False, "fast update (batched_q: hand-written gradients, ~4x env steps/s); the same update "
+                             "rule, but not bit-identical to the default; recorded in the checkpoint's JSON")
 
     def resolved_task(self) -> Task:
         try:
@@ -243,8 +246,8 @@ def make_agent(cfg: TrainConfig):
                                   f"differs from task {task.name} in {diff}; resume with the same preset")
         first = int(meta["episode"]) + 1
         agent.rng = np.random.default_rng([cfg.seed, first])  # not the stream episode 1 already used
-        return agent, first
-    return Agent(task, cfg.algorithm, seed=cfg.seed), 1
+        return (FastAgent.from_agent(agent) if cfg.fast else agent), first
+    return (FastAgent if cfg.fast else Agent)(task, cfg.algorithm, seed=cfg.seed), 1
 
 
 def success_rate(window) -> float:
@@ -374,7 +377,8 @@ def _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_epis
 
     def save(episode):
         for name in (episode, "latest"):
-            path = save_checkpoint(agent, checkpoint_name(save_dir, task, name), episode, cfg.command)
+            path = save_checkpoint(agent, checkpoint_name(save_dir, task, name), episode, cfg.command,
+                                   extra={"fast": True} if cfg.fast else None)
         checkpoints.append(checkpoint_name(save_dir, task, episode))
         return path
 

@@ -1,0 +1,276 @@
+"""K Q-networks of the same shape stacked in one tensor, with a hand-written update: the fast training path.
+
+The default update (agent.Agent.train_step) spends ~90 % of a training step in PyTorch's per-call overhead
+(nn.Module calls, autograd graph, the optimiser's per-parameter loop) for a 64-64 MLP and a batch of 64. Here the
+K networks' parameters live in one flat tensor `params[K, P]` (each agent's nn.Module parameters are views of its
+row, so checkpoints, `greedy_action` and evaluation see the live weights), and one update for all K is ~70 batched
+tensor ops: the forward passes with `baddbmm`, the MSE gradient written out by hand (ReLU/ELU, dropout, the
+dueling aggregation), and the optimiser applied to the whole flat tensor at once.
+
+The update rule is agent.py's: targets from the dropout-free online network (evaluator: online while
+global_step <= online_until_step, then the target network), the online Q row with the taken action's entry replaced
+by y, full-row MSE, one optimiser step with dropout on; RMSprop / Adam / SGD with torch's formulas. The numbers are
+not bit-identical to the autograd path (other summation orders: a ~1e-7 relative difference per update), which is
+why this path is opt-in (`train --fast`, `train_multi`). Dropout masks come from one torch.Generator per network,
+seeded with the agent's seed, and every op works slice by slice, so network k's numbers do not depend on K.
+Not supported (ValueError): hidden layers in the dueling value / advantage heads, `extra_terminal_rows`.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from .agent import ALGORITHMS
+
+DROPOUT_STREAM = 7  # the dropout generator of seed s is default_rng([s, 7]), apart from the agent's own rng
+
+
+def _linears(module: nn.Module) -> list:
+    return [m for m in module.modules() if isinstance(m, nn.Linear)]
+
+
+def _layout(net) -> tuple[list, list]:
+    """(trunk Linear layers, head Linear layers); a dueling head is value then advantage, used as one layer."""
+    trunk = _linears(net.trunk)
+    if net.dueling:
+        heads = [net.value, net.advantage]
+        if not all(isinstance(h, nn.Linear) for h in heads):
+            raise ValueError("the fast path supports dueling heads without hidden layers only")
+    else:
+        heads = [net.head]
+    return trunk, heads
+
+
+class _Views:
+    """Per-layer views of a flat [K, P] tensor in the layout's order: (W [K, out, in], b [K, out], W^T, b [K, 1, out])
+    (the transposed and unsqueezed views are made once: they stay views of the live, in-place-updated tensor)."""
+
+    def __init__(self, flat: torch.Tensor, shapes: list):
+        self.layers, k, o = [], flat.shape[0], 0
+        for out, inp in shapes:
+            w = flat[:, o:o + out * inp].view(k, out, inp)
+            o += out * inp
+            b = flat[:, o:o + out]
+            o += out
+            self.layers.append((w, b, w.transpose(1, 2), b.unsqueeze(1)))
+
+
+class BatchedQNetworks:
+    """The online and target networks of K agents (agent.Agent, same task and algorithm) and their optimiser."""
+
+    def __init__(self, agents):
+        a0 = agents[0]
+        c = a0.config
+        if c.extra_terminal_rows:
+            raise ValueError("the fast path does not support learning.extra_terminal_rows")
+        self.k = len(agents)
+        self.double = ALGORITHMS[a0.algorithm][0] == "double"
+        self.dueling = a0.online.dueling
+        self.mean_aggregation = a0.online.aggregation != "sum"
+        self.activation = a0.task.network.activation
+        self.keep = 1.0 - a0.task.network.dropout
+        self.discount = c.discount
+        self.opt = c.optimizer
+        trunk, heads = _layout(a0.online)
+        self.shapes = [(m.out_features, m.in_features) for m in trunk]
+        self.shapes.append((sum(h.out_features for h in heads), heads[0].in_features))
+        size = sum(o * i + o for o, i in self.shapes)
+        self.params = torch.zeros(self.k, size)
+        self.target = torch.zeros(self.k, size)
+        for row, agent in enumerate(agents):
+            self._adopt(agent.online, self.params[row])
+            self._adopt(agent.target, self.target[row])
+        self.grad = torch.zeros_like(self.params)
+        self.views, self.target_views = _Views(self.params, self.shapes), _Views(self.target, self.shapes)
+        self.grad_views = _Views(self.grad, self.shapes)
+        # dropout masks: a numpy generator per network (PCG64 is ~2x faster here than torch's CPU generator)
+        self.generators = [np.random.default_rng([int(agent.seed), DROPOUT_STREAM]) for agent in agents]
+        self.state = {name: torch.zeros_like(self.params) for name in ("square_avg", "exp_avg", "exp_avg_sq")}
+        self.steps = np.zeros(self.k, np.int64)  # optimiser steps per network (Adam's bias correction)
+        self.last_diff = None  # Q - target of the last update, [K', B, A] (the loss, on demand)
+        self.last_lanes = None
+
+    def _adopt(self, net: nn.Module, row: torch.Tensor) -> None:
+        """Copy net's weights into `row` and make its parameters views of it."""
+        trunk, heads = _layout(net)
+        o = 0
+        groups = [[m] for m in trunk] + [heads]
+        for group in groups:
+            for m in group:  # the heads' weights are contiguous rows, then their biases
+                n = m.weight.numel()
+                row[o:o + n] = m.weight.detach().reshape(-1)
+                m.weight.data = row[o:o + n].view_as(m.weight)
+                o += n
+            for m in group:
+                n = m.bias.numel()
+                row[o:o + n] = m.bias.detach()
+                m.bias.data = row[o:o + n]
+                o += n
+
+    # ---- forward passes
+    def _act(self, z):
+        return torch.relu(z) if self.activation == "relu" else torch.nn.functional.elu(z)
+
+    def _act_backward(self, g, z, h):
+        """The gradient at an activation's input from the one at its output (z input, h output)."""
+        if self.activation == "relu":
+            return g * h.sign()  # h = relu(z) >= 0: sign is the 0/1 derivative (cheaper than where(z > 0, ...))
+        return g * torch.where(z > 0, 1.0, h + 1.0)  # elu (alpha 1): d/dz = exp(z) = h + 1 for z <= 0
+
+    def _trunk(self, views, x, cache=None):
+        """Trunk output [K, B, H] of inputs x [K, B, n]; `cache` collects (input, z, h) per layer."""
+        h = x
+        for _, _, w_t, b_row in views.layers[:-1]:
+            z = torch.baddbmm(b_row, h, w_t)
+            a = self._act(z)
+            if cache is not None:
+                cache.append((h, z, a))
+            h = a
+        return h
+
+    def _head(self, views, h):
+        _, _, w_t, b_row = views.layers[-1]
+        return torch.baddbmm(b_row, h, w_t)
+
+    def _forward(self, views, x):
+        return self._head(views, self._trunk(views, x))
+
+    def _q(self, out):
+        if not self.dueling:
+            return out
+        v, a = out[..., :1], out[..., 1:]
+        return v + a - a.mean(dim=2, keepdim=True) if self.mean_aggregation else v + a
+
+    def q_rows(self, states) -> np.ndarray:
+        """Dropout-free online Q rows [K, A] (float64) of one state per network, states [K, n]."""
+        x = torch.as_tensor(np.asarray(states, np.float32)).unsqueeze(1)
+        with torch.no_grad():
+            return self._q(self._forward(self.views, x))[:, 0].numpy().astype(np.float64)
+
+    # ---- learning
+    def copy_target(self, row: int) -> None:
+        self.target[row].copy_(self.params[row])
+
+    def loss(self, row: int) -> float | None:
+        """The last update's MSE of network `row` (None if it was not in that update)."""
+        if self.last_diff is None or row not in self.last_lanes:
+            return None
+        diff = self.last_diff[self.last_lanes.index(row)]
+        return float((diff * diff).mean())
+
+    def update(self, batches, use_target, lanes=None) -> None:
+        """One gradient step for networks `lanes` (default all), batches[i] = (s, a, r, s', done) arrays of lane
+        i's minibatch, use_target[i]: value s' with the target network (else the online one).
+
+        Runs with denormals flushed to zero: RMSprop's running squares of near-zero gradients (dead units) fall
+        into float32's denormal range, where each op is ~10x slower; flushing only changes values below 1.2e-38."""
+        torch.set_flush_denormal(True)
+        try:
+            with torch.no_grad():
+                self._update(batches, use_target, lanes)
+        finally:
+            torch.set_flush_denormal(False)
+
+    @staticmethod
+    def _stack(batches):
+        """Tensors [K, 2B, n] (s then s'), [K, B] actions, float32 rewards and dones from K minibatches."""
+        if len(batches) == 1:
+            s, a, r, s2, d = batches[0]
+            return (torch.from_numpy(np.concatenate((s, s2)))[None], torch.from_numpy(a)[None],
+                    torch.from_numpy(r.astype(np.float32))[None], torch.from_numpy(d)[None])
+        s, a, r, s2, d = (np.stack(col) for col in zip(*batches))
+        return (torch.from_numpy(np.concatenate((s, s2), 1)), torch.from_numpy(a),
+                torch.from_numpy(r.astype(np.float32)), torch.from_numpy(d))
+
+    def _update(self, batches, use_target, lanes) -> None:
+        lanes = list(range(self.k)) if lanes is None else list(lanes)
+        full = len(lanes) == self.k
+        s_both, a, r, d = self._stack(batches)
+        if full:
+            params, grad = self.params, self.grad
+            views, tviews, gviews = self.views, self.target_views, self.grad_views
+        else:
+            idx = torch.tensor(lanes)
+            params, grad = self.params[idx], torch.empty(len(lanes), self.params.shape[1])
+            views, gviews = _Views(params, self.shapes), _Views(grad, self.shapes)
+            tviews = _Views(self.target[idx], self.shapes)
+        n = a.shape[1]
+        masks = None
+        if self.keep < 1.0:  # inverted dropout, as torch: keep with probability `keep`, scale by 1 / keep
+            width = self.shapes[-1][1]
+            kept = np.stack([self.generators[lane].random((n, width), np.float32) < self.keep for lane in lanes])
+            masks = torch.from_numpy(kept).to(torch.float32).mul_(1.0 / self.keep)
+        # One trunk pass over s and s' serves the targets and the fit: dropout only follows the trunk, so the
+        # dropout-free pass of s and the training pass share it; the head then sees s, s' and dropped-out s.
+        cache = []
+        h = self._trunk(views, s_both, cache)
+        h_fit = h[:, :n] * masks if masks is not None else h[:, :n]
+        q_all = self._q(self._head(views, torch.cat([h, h_fit], 1)))
+        q, q_next_online, q_fit = q_all[:, :n], q_all[:, n:2 * n], q_all[:, 2 * n:]
+        q_next = q_next_online
+        if any(use_target):
+            q_next_target = self._q(self._forward(tviews, s_both[:, n:]))
+            q_next = q_next_target if all(use_target) else torch.where(
+                torch.tensor(use_target).view(-1, 1, 1), q_next_target, q_next_online)
+        if self.double:
+            next_value = q_next.gather(2, q_next_online.argmax(dim=2, keepdim=True)).squeeze(2)
+        else:
+            next_value = q_next.amax(dim=2)
+        y = torch.where(d, r, r + self.discount * next_value)
+        target = q.clone()
+        target.scatter_(2, a.unsqueeze(2), y.unsqueeze(2))
+
+        # backward pass of mean((Q_fit - target)^2), written into the flat gradient's views
+        diff = q_fit - target
+        g = diff * (2.0 / (diff.shape[1] * diff.shape[2]))
+        if self.dueling:
+            ga = g - g.mean(dim=2, keepdim=True) if self.mean_aggregation else g
+            g = torch.cat([g.sum(dim=2, keepdim=True), ga], 2)  # (dV, dA): the head layer's output gradient
+        g_w, g_b = gviews.layers[-1][:2]
+        torch.bmm(g.transpose(1, 2), h_fit, out=g_w)
+        torch.sum(g, 1, out=g_b)
+        gh = torch.bmm(g, views.layers[-1][0])
+        if masks is not None:
+            gh.mul_(masks)
+        for i in range(len(cache) - 1, -1, -1):
+            x_in, z, act = cache[i]
+            gz = self._act_backward(gh, z[:, :n], act[:, :n])
+            g_w, g_b = gviews.layers[i][:2]
+            torch.bmm(gz.transpose(1, 2), x_in[:, :n], out=g_w)
+            torch.sum(gz, 1, out=g_b)
+            if i:
+                gh = torch.bmm(gz, views.layers[i][0])
+        self._step(params, grad, lanes, full)
+        if not full:
+            self.params[idx] = params
+        self.last_diff, self.last_lanes = diff, lanes
+
+    def _step(self, params, grad, lanes, full) -> None:
+        """torch.optim's RMSprop / Adam / SGD formulas on the flat parameters (per network state, row by row)."""
+        o = self.opt
+        self.steps[lanes] += 1
+        name = {"rmsprop": ("square_avg",), "adam": ("exp_avg", "exp_avg_sq"), "sgd": ("exp_avg",)}[o.name]
+        state = [self.state[k] if full else self.state[k][torch.tensor(lanes)] for k in name]
+        if o.name == "rmsprop":
+            sq, = state
+            sq.mul_(o.alpha).addcmul_(grad, grad, value=1 - o.alpha)
+            params.addcdiv_(grad, sq.sqrt().add_(o.eps), value=-o.lr)
+        elif o.name == "adam":
+            m, v = state
+            b1, b2 = o.betas
+            m.lerp_(grad, 1 - b1)
+            v.mul_(b2).addcmul_(grad, grad, value=1 - b2)
+            steps = torch.from_numpy(self.steps[lanes].astype(np.float64))
+            step_size = (o.lr / (1 - b1 ** steps)).float().unsqueeze(1)
+            bc2_sqrt = torch.sqrt(1 - b2 ** steps).float().unsqueeze(1)
+            params.addcdiv_(m * step_size, (v.sqrt() / bc2_sqrt).add_(o.eps), value=-1.0)
+        else:
+            buf, = state
+            if o.momentum:
+                buf.mul_(o.momentum).add_(grad)
+                grad = buf
+            params.add_(grad, alpha=-o.lr)
+        if not full:
+            for k, t in zip(name, state):
+                self.state[k][torch.tensor(lanes)] = t
