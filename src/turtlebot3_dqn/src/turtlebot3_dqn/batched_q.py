@@ -2,8 +2,9 @@
 
 The default update (agent.Agent.train_step) spends ~90 % of a training step in PyTorch's per-call overhead
 (nn.Module calls, autograd graph, the optimiser's per-parameter loop) for a 64-64 MLP and a batch of 64. Here the
-K networks' parameters live in one flat tensor `params[K, P]` (each agent's nn.Module parameters are views of its
-row, so checkpoints, `greedy_action` and evaluation see the live weights), and one update for all K is ~70 batched
+K networks' parameters live in one flat tensor, layer by layer (layer i's weights of all K networks are one
+contiguous [K, out, in] block, then its biases [K, out]; each agent's nn.Module parameters are views of its slices,
+so checkpoints, `greedy_action` and evaluation see the live weights), and one update for all K is ~70 batched
 tensor ops: the forward passes with `baddbmm`, the MSE gradient written out by hand (ReLU/ELU, dropout, the
 dueling aggregation), and the optimiser applied to the whole flat tensor at once.
 
@@ -43,17 +44,23 @@ def _layout(net) -> tuple[list, list]:
 
 
 class _Views:
-    """Per-layer views of a flat [K, P] tensor in the layout's order: (W [K, out, in], b [K, out], W^T, b [K, 1, out])
-    (the transposed and unsqueezed views are made once: they stay views of the live, in-place-updated tensor)."""
+    """Per-layer views of a flat tensor of K networks in the layer-major layout: (W [K, out, in], b [K, out],
+    W^T [K, in, out], b [K, 1, out]) (the transposed and unsqueezed views are made once: they stay views of the live,
+    in-place-updated tensor)."""
 
-    def __init__(self, flat: torch.Tensor, shapes: list):
-        self.layers, k, o = [], flat.shape[0], 0
+    def __init__(self, flat: torch.Tensor, shapes: list, k: int):
+        self.layers, o = [], 0
         for out, inp in shapes:
-            w = flat[:, o:o + out * inp].view(k, out, inp)
-            o += out * inp
-            b = flat[:, o:o + out]
-            o += out
+            w = flat[o:o + k * out * inp].view(k, out, inp)
+            o += k * out * inp
+            b = flat[o:o + k * out].view(k, out)
+            o += k * out
             self.layers.append((w, b, w.transpose(1, 2), b.unsqueeze(1)))
+
+    def tensors(self):
+        for w, b, _, _ in self.layers:
+            yield w
+            yield b
 
 
 class BatchedQNetworks:
@@ -75,15 +82,14 @@ class BatchedQNetworks:
         trunk, heads = _layout(a0.online)
         self.shapes = [(m.out_features, m.in_features) for m in trunk]
         self.shapes.append((sum(h.out_features for h in heads), heads[0].in_features))
-        size = sum(o * i + o for o, i in self.shapes)
-        self.params = torch.zeros(self.k, size)
-        self.target = torch.zeros(self.k, size)
+        self.size = sum(o * i + o for o, i in self.shapes)  # parameters per network
+        self.params, self.target, self.grad = (torch.zeros(self.k * self.size) for _ in range(3))
+        self.views = _Views(self.params, self.shapes, self.k)
+        self.target_views = _Views(self.target, self.shapes, self.k)
+        self.grad_views = _Views(self.grad, self.shapes, self.k)
         for row, agent in enumerate(agents):
-            self._adopt(agent.online, self.params[row])
-            self._adopt(agent.target, self.target[row])
-        self.grad = torch.zeros_like(self.params)
-        self.views, self.target_views = _Views(self.params, self.shapes), _Views(self.target, self.shapes)
-        self.grad_views = _Views(self.grad, self.shapes)
+            self._adopt(agent.online, self.views, row)
+            self._adopt(agent.target, self.target_views, row)
         # dropout masks: a numpy generator per network (PCG64 is ~2x faster here than torch's CPU generator)
         self.generators = [np.random.default_rng([int(agent.seed), DROPOUT_STREAM]) for agent in agents]
         self.state = {name: torch.zeros_like(self.params) for name in ("square_avg", "exp_avg", "exp_avg_sq")}
@@ -91,22 +97,27 @@ class BatchedQNetworks:
         self.last_diff = None  # Q - target of the last update, [K', B, A] (the loss, on demand)
         self.last_lanes = None
 
-    def _adopt(self, net: nn.Module, row: torch.Tensor) -> None:
-        """Copy net's weights into `row` and make its parameters views of it."""
+    @staticmethod
+    def _adopt(net: nn.Module, views: _Views, row: int) -> None:
+        """Copy net's weights into network `row` of `views` and make its parameters views of them."""
         trunk, heads = _layout(net)
-        o = 0
-        groups = [[m] for m in trunk] + [heads]
-        for group in groups:
-            for m in group:  # the heads' weights are contiguous rows, then their biases
-                n = m.weight.numel()
-                row[o:o + n] = m.weight.detach().reshape(-1)
-                m.weight.data = row[o:o + n].view_as(m.weight)
-                o += n
+        groups = [[m] for m in trunk] + [heads]  # the dueling heads: value then advantage rows of one layer
+        for group, (w, b, _, _) in zip(groups, views.layers):
+            o = 0
             for m in group:
-                n = m.bias.numel()
-                row[o:o + n] = m.bias.detach()
-                m.bias.data = row[o:o + n]
+                n = m.out_features
+                w[row, o:o + n] = m.weight.detach()
+                b[row, o:o + n] = m.bias.detach()
+                m.weight.data, m.bias.data = w[row, o:o + n], b[row, o:o + n]
                 o += n
+
+    def _gather(self, views: _Views, idx) -> torch.Tensor:
+        """A flat tensor of the networks `idx` (in the same layout) from `views`."""
+        return torch.cat([t[idx].reshape(-1) for t in views.tensors()])
+
+    def _scatter(self, views: _Views, idx, flat: torch.Tensor) -> None:
+        for t, part in zip(views.tensors(), _Views(flat, self.shapes, len(idx)).tensors()):
+            t[idx] = part
 
     # ---- forward passes
     def _act(self, z):
@@ -150,7 +161,8 @@ class BatchedQNetworks:
 
     # ---- learning
     def copy_target(self, row: int) -> None:
-        self.target[row].copy_(self.params[row])
+        for t, p in zip(self.target_views.tensors(), self.views.tensors()):
+            t[row].copy_(p[row])
 
     def loss(self, row: int) -> float | None:
         """The last update's MSE of network `row` (None if it was not in that update)."""
@@ -192,9 +204,9 @@ class BatchedQNetworks:
             views, tviews, gviews = self.views, self.target_views, self.grad_views
         else:
             idx = torch.tensor(lanes)
-            params, grad = self.params[idx], torch.empty(len(lanes), self.params.shape[1])
-            views, gviews = _Views(params, self.shapes), _Views(grad, self.shapes)
-            tviews = _Views(self.target[idx], self.shapes)
+            params, grad = self._gather(self.views, idx), torch.empty(len(lanes) * self.size)
+            views, gviews = _Views(params, self.shapes, len(lanes)), _Views(grad, self.shapes, len(lanes))
+            tviews = _Views(self._gather(self.target_views, idx), self.shapes, len(lanes))
         n = a.shape[1]
         masks = None
         if self.keep < 1.0:  # inverted dropout, as torch: keep with probability `keep`, scale by 1 / keep
@@ -241,36 +253,39 @@ class BatchedQNetworks:
             torch.sum(gz, 1, out=g_b)
             if i:
                 gh = torch.bmm(gz, views.layers[i][0])
-        self._step(params, grad, lanes, full)
+        self._step(params, grad, lanes, None if full else idx)
         if not full:
-            self.params[idx] = params
+            self._scatter(self.views, idx, params)
         self.last_diff, self.last_lanes = diff, lanes
 
-    def _step(self, params, grad, lanes, full) -> None:
-        """torch.optim's RMSprop / Adam / SGD formulas on the flat parameters (per network state, row by row)."""
+    def _step(self, params, grad, lanes, idx) -> None:
+        """torch.optim's RMSprop / Adam / SGD (single-tensor) formulas on the flat parameters of networks `lanes`
+        (idx: their indices when not all)."""
         o = self.opt
         self.steps[lanes] += 1
-        name = {"rmsprop": ("square_avg",), "adam": ("exp_avg", "exp_avg_sq"), "sgd": ("exp_avg",)}[o.name]
-        state = [self.state[k] if full else self.state[k][torch.tensor(lanes)] for k in name]
+        names = {"rmsprop": ("square_avg",), "adam": ("exp_avg", "exp_avg_sq"), "sgd": ("exp_avg",)}[o.name]
+        state = [self.state[n] if idx is None else self._gather(_Views(self.state[n], self.shapes, self.k), idx)
+                 for n in names]
         if o.name == "rmsprop":
             sq, = state
             sq.mul_(o.alpha).addcmul_(grad, grad, value=1 - o.alpha)
             params.addcdiv_(grad, sq.sqrt().add_(o.eps), value=-o.lr)
         elif o.name == "adam":
+            step = int(self.steps[lanes[0]])
+            if (self.steps[lanes] != step).any():  # lanes train together from the same tick, so never here
+                raise RuntimeError("Adam's bias correction needs the networks of one update at the same step")
             m, v = state
             b1, b2 = o.betas
             m.lerp_(grad, 1 - b1)
             v.mul_(b2).addcmul_(grad, grad, value=1 - b2)
-            steps = torch.from_numpy(self.steps[lanes].astype(np.float64))
-            step_size = (o.lr / (1 - b1 ** steps)).float().unsqueeze(1)
-            bc2_sqrt = torch.sqrt(1 - b2 ** steps).float().unsqueeze(1)
-            params.addcdiv_(m * step_size, (v.sqrt() / bc2_sqrt).add_(o.eps), value=-1.0)
+            denom = (v.sqrt() / (1 - b2 ** step) ** 0.5).add_(o.eps)
+            params.addcdiv_(m, denom, value=-o.lr / (1 - b1 ** step))
         else:
             buf, = state
             if o.momentum:
                 buf.mul_(o.momentum).add_(grad)
                 grad = buf
             params.add_(grad, alpha=-o.lr)
-        if not full:
-            for k, t in zip(name, state):
-                self.state[k][torch.tensor(lanes)] = t
+        if idx is not None:
+            for n, t in zip(names, state):
+                self._scatter(_Views(self.state[n], self.shapes, self.k), idx, t)

@@ -21,12 +21,28 @@ class FastAgent(Agent):
             self.networks = BatchedQNetworks([self])
 
     @classmethod
-    def from_agent(cls, agent: Agent) -> "FastAgent":
-        """A FastAgent carrying `agent`'s weights, epsilon, counters and generator (a resumed checkpoint)."""
+    def _wrap(cls, agent: Agent) -> "FastAgent":
         fast = cls.__new__(cls)
         fast.__dict__.update(agent.__dict__)
-        fast.networks, fast.row = BatchedQNetworks([fast]), 0
+        fast.networks, fast.row = None, 0
         return fast
+
+    @classmethod
+    def from_agent(cls, agent: Agent) -> "FastAgent":
+        """A FastAgent carrying `agent`'s weights, epsilon, counters and generator (a resumed checkpoint)."""
+        fast = cls._wrap(agent)
+        fast.networks = BatchedQNetworks([fast])
+        return fast
+
+    @classmethod
+    def group(cls, task, algorithm: str, seeds) -> list:
+        """One FastAgent per seed (each initialised as Agent(task, algorithm, seed)), their networks the rows of one
+        BatchedQNetworks (train_multi)."""
+        agents = [cls._wrap(Agent(task, algorithm, seed=seed)) for seed in seeds]
+        networks = BatchedQNetworks(agents)
+        for row, agent in enumerate(agents):
+            agent.networks, agent.row = networks, row
+        return agents
 
     @property
     def last_loss(self):
