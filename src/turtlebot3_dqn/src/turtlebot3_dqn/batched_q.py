@@ -49,6 +49,7 @@ class _Views:
     in-place-updated tensor)."""
 
     def __init__(self, flat: torch.Tensor, shapes: list, k: int):
+        self.flat, self.q_layer, self.q_version = flat, None, None  # q_layer: BatchedQNetworks._q_layer's cache
         self.layers, o = [], 0
         for out, inp in shapes:
             w = flat[o:o + k * out * inp].view(k, out, inp)
@@ -82,6 +83,12 @@ class BatchedQNetworks:
         trunk, heads = _layout(a0.online)
         self.shapes = [(m.out_features, m.in_features) for m in trunk]
         self.shapes.append((sum(h.out_features for h in heads), heads[0].in_features))
+        self.combine = None  # Q = head outputs @ combine: the dueling aggregation as a matrix (None: plain head)
+        if self.dueling:
+            n_adv = self.shapes[-1][0] - 1
+            self.combine = torch.zeros(n_adv + 1, n_adv)
+            self.combine[0] = 1.0
+            self.combine[1:] = torch.eye(n_adv) - (1.0 / n_adv if self.mean_aggregation else 0.0)
         self.size = sum(o * i + o for o, i in self.shapes)  # parameters per network
         self.params, self.target, self.grad = (torch.zeros(self.k * self.size) for _ in range(3))
         self.views = _Views(self.params, self.shapes, self.k)
@@ -140,24 +147,32 @@ class BatchedQNetworks:
             h = a
         return h
 
+    def _q_layer(self, views: _Views):
+        """(W_q [K, A, H], W_q^T, b_q [K, 1, A]): the head layer with the dueling aggregation folded in (Q is linear
+        in the head's outputs: Q = V + A - mean(A) = outputs @ combine), so one baddbmm gives Q. Cached until the
+        flat tensor changes (its version counter)."""
+        if views.q_version != views.flat._version:
+            w, _, w_t, b_row = views.layers[-1]
+            if self.combine is None:
+                views.q_layer = (w, w_t, b_row)
+            else:
+                w_q = torch.matmul(self.combine.t(), w)
+                views.q_layer = (w_q, w_q.transpose(1, 2), torch.matmul(b_row, self.combine))
+            views.q_version = views.flat._version
+        return views.q_layer
+
     def _head(self, views, h):
-        _, _, w_t, b_row = views.layers[-1]
+        """Q [K, B, A] from trunk outputs h [K, B, H]."""
+        _, w_t, b_row = self._q_layer(views)
         return torch.baddbmm(b_row, h, w_t)
 
     def _forward(self, views, x):
         return self._head(views, self._trunk(views, x))
 
-    def _q(self, out):
-        if not self.dueling:
-            return out
-        v, a = out[..., :1], out[..., 1:]
-        return v + a - a.mean(dim=2, keepdim=True) if self.mean_aggregation else v + a
-
     def q_rows(self, states) -> np.ndarray:
         """Dropout-free online Q rows [K, A] (float64) of one state per network, states [K, n]."""
         x = torch.as_tensor(np.asarray(states, np.float32)).unsqueeze(1)
-        with torch.no_grad():
-            return self._q(self._forward(self.views, x))[:, 0].numpy().astype(np.float64)
+        return self._forward(self.views, x)[:, 0].numpy().astype(np.float64)
 
     # ---- learning
     def copy_target(self, row: int) -> None:
@@ -179,8 +194,7 @@ class BatchedQNetworks:
         into float32's denormal range, where each op is ~10x slower; flushing only changes values below 1.2e-38."""
         torch.set_flush_denormal(True)
         try:
-            with torch.no_grad():
-                self._update(batches, use_target, lanes)
+            self._update(batches, use_target, lanes)  # no tensor here requires grad: no autograd, no no_grad
         finally:
             torch.set_flush_denormal(False)
 
@@ -218,11 +232,11 @@ class BatchedQNetworks:
         cache = []
         h = self._trunk(views, s_both, cache)
         h_fit = h[:, :n] * masks if masks is not None else h[:, :n]
-        q_all = self._q(self._head(views, torch.cat([h, h_fit], 1)))
+        q_all = self._head(views, torch.cat([h, h_fit], 1))
         q, q_next_online, q_fit = q_all[:, :n], q_all[:, n:2 * n], q_all[:, 2 * n:]
         q_next = q_next_online
         if any(use_target):
-            q_next_target = self._q(self._forward(tviews, s_both[:, n:]))
+            q_next_target = self._forward(tviews, s_both[:, n:])
             q_next = q_next_target if all(use_target) else torch.where(
                 torch.tensor(use_target).view(-1, 1, 1), q_next_target, q_next_online)
         if self.double:
@@ -236,13 +250,12 @@ class BatchedQNetworks:
         # backward pass of mean((Q_fit - target)^2), written into the flat gradient's views
         diff = q_fit - target
         g = diff * (2.0 / (diff.shape[1] * diff.shape[2]))
-        if self.dueling:
-            ga = g - g.mean(dim=2, keepdim=True) if self.mean_aggregation else g
-            g = torch.cat([g.sum(dim=2, keepdim=True), ga], 2)  # (dV, dA): the head layer's output gradient
         g_w, g_b = gviews.layers[-1][:2]
+        gh = torch.bmm(g, self._q_layer(views)[0])
+        if self.combine is not None:
+            g = torch.matmul(g, self.combine.t())  # dQ -> d(V, A), the head layer's outputs
         torch.bmm(g.transpose(1, 2), h_fit, out=g_w)
         torch.sum(g, 1, out=g_b)
-        gh = torch.bmm(g, views.layers[-1][0])
         if masks is not None:
             gh.mul_(masks)
         for i in range(len(cache) - 1, -1, -1):
