@@ -49,6 +49,12 @@ TARGETS = [
              ">= 20x", "x") for a in ("dqn", "d3qn")],
     *[Target(f"tb3_drl.py, 99 goals in lockstep, wall seconds incl. process start (stage {s})", MACHINE, _drl(s),
              lambda v: v <= 30, "<= 30 s", " s") for s in (1, 3)],
+    Target("in-process training, env steps/s: train --fast vs the default loop (stage-1 D3QN, side by side)",
+           RELATIVE, lambda b: b["bench_train_throughput"]["ratio_fast_over_default"], lambda v: v >= 3, ">= 3x",
+           "x"),
+    Target("in-process training, aggregate env steps/s: train_multi K=4 vs 4 default processes 2 at a time",
+           RELATIVE, lambda b: b["bench_train_throughput"]["ratio_multi_over_separate"], lambda v: v >= 2, ">= 2x",
+           "x"),
     Target("evaluation: open two 99-episode runs and draw the first episode, seconds", MACHINE,
            lambda b: b["bench_eval"]["cases"]["typical"]["open_and_draw_s_first"], lambda v: v < 1.0, "< 1 s", " s"),
 ]

@@ -83,12 +83,6 @@ class BatchedQNetworks:
         trunk, heads = _layout(a0.online)
         self.shapes = [(m.out_features, m.in_features) for m in trunk]
         self.shapes.append((sum(h.out_features for h in heads), heads[0].in_features))
-        self.combine = None  # Q = head outputs @ combine: the dueling aggregation as a matrix (None: plain head)
-        if self.dueling:
-            n_adv = self.shapes[-1][0] - 1
-            self.combine = torch.zeros(n_adv + 1, n_adv)
-            self.combine[0] = 1.0
-            self.combine[1:] = torch.eye(n_adv) - (1.0 / n_adv if self.mean_aggregation else 0.0)
         self.size = sum(o * i + o for o, i in self.shapes)  # parameters per network
         self.params, self.target, self.grad = (torch.zeros(self.k * self.size) for _ in range(3))
         self.views = _Views(self.params, self.shapes, self.k)
@@ -130,34 +124,40 @@ class BatchedQNetworks:
     def _act(self, z):
         return torch.relu(z) if self.activation == "relu" else torch.nn.functional.elu(z)
 
-    def _act_backward(self, g, z, h):
-        """The gradient at an activation's input from the one at its output (z input, h output)."""
+    def _act_backward(self, g, h):
+        """The gradient at an activation's input from the one at its output h (both derivatives are functions of h:
+        z > 0 exactly when h > 0)."""
         if self.activation == "relu":
             return g * h.sign()  # h = relu(z) >= 0: sign is the 0/1 derivative (cheaper than where(z > 0, ...))
-        return g * torch.where(z > 0, 1.0, h + 1.0)  # elu (alpha 1): d/dz = exp(z) = h + 1 for z <= 0
+        return g * torch.where(h > 0, 1.0, h + 1.0)  # elu (alpha 1): d/dz = exp(z) = h + 1 for z <= 0
 
     def _trunk(self, views, x, cache=None):
-        """Trunk output [K, B, H] of inputs x [K, B, n]; `cache` collects (input, z, h) per layer."""
+        """Trunk output [K, B, H] of inputs x [K, B, n]; `cache` collects (input, output) per layer."""
         h = x
         for _, _, w_t, b_row in views.layers[:-1]:
-            z = torch.baddbmm(b_row, h, w_t)
-            a = self._act(z)
+            a = self._act(torch.baddbmm(b_row, h, w_t))
             if cache is not None:
-                cache.append((h, z, a))
+                cache.append((h, a))
             h = a
         return h
 
+    def _aggregate(self, x):
+        """The dueling aggregation over the last dim of (V, A_1..A_n) values: V + A - mean(A) (or V + A)."""
+        adv = x[..., 1:]
+        if self.mean_aggregation:
+            adv = adv - adv.mean(dim=-1, keepdim=True)
+        return x[..., :1] + adv
+
     def _q_layer(self, views: _Views):
         """(W_q [K, A, H], W_q^T, b_q [K, 1, A]): the head layer with the dueling aggregation folded in (Q is linear
-        in the head's outputs: Q = V + A - mean(A) = outputs @ combine), so one baddbmm gives Q. Cached until the
-        flat tensor changes (its version counter)."""
+        in the head's outputs, so the aggregation of the weight rows and biases gives Q in one baddbmm). Cached
+        until the flat tensor changes (its version counter)."""
         if views.q_version != views.flat._version:
-            w, _, w_t, b_row = views.layers[-1]
-            if self.combine is None:
-                views.q_layer = (w, w_t, b_row)
-            else:
-                w_q = torch.matmul(self.combine.t(), w)
-                views.q_layer = (w_q, w_q.transpose(1, 2), torch.matmul(b_row, self.combine))
+            w, b, w_t, b_row = views.layers[-1]
+            if self.dueling:
+                w = self._aggregate(w.transpose(1, 2)).transpose(1, 2)
+                w_t, b_row = w.transpose(1, 2), self._aggregate(b_row)
+            views.q_layer = (w, w_t, b_row)
             views.q_version = views.flat._version
         return views.q_layer
 
@@ -203,8 +203,8 @@ class BatchedQNetworks:
         """Tensors [K, 2B, n] (s then s'), [K, B] actions, float32 rewards and dones from K minibatches."""
         if len(batches) == 1:
             s, a, r, s2, d = batches[0]
-            return (torch.from_numpy(np.concatenate((s, s2)))[None], torch.from_numpy(a)[None],
-                    torch.from_numpy(r.astype(np.float32))[None], torch.from_numpy(d)[None])
+            return (torch.from_numpy(np.concatenate((s, s2))[None]), torch.from_numpy(a[None]),
+                    torch.from_numpy(r.astype(np.float32)[None]), torch.from_numpy(d[None]))
         s, a, r, s2, d = (np.stack(col) for col in zip(*batches))
         return (torch.from_numpy(np.concatenate((s, s2), 1)), torch.from_numpy(a),
                 torch.from_numpy(r.astype(np.float32)), torch.from_numpy(d))
@@ -225,8 +225,9 @@ class BatchedQNetworks:
         masks = None
         if self.keep < 1.0:  # inverted dropout, as torch: keep with probability `keep`, scale by 1 / keep
             width = self.shapes[-1][1]
-            kept = np.stack([self.generators[lane].random((n, width), np.float32) < self.keep for lane in lanes])
-            masks = torch.from_numpy(kept).to(torch.float32).mul_(1.0 / self.keep)
+            scale = np.float32(1.0 / self.keep)
+            masks = torch.from_numpy(np.stack([np.multiply(self.generators[lane].random((n, width), np.float32)
+                                                           < self.keep, scale, dtype=np.float32) for lane in lanes]))
         # One trunk pass over s and s' serves the targets and the fit: dropout only follows the trunk, so the
         # dropout-free pass of s and the training pass share it; the head then sees s, s' and dropped-out s.
         cache = []
@@ -252,15 +253,16 @@ class BatchedQNetworks:
         g = diff * (2.0 / (diff.shape[1] * diff.shape[2]))
         g_w, g_b = gviews.layers[-1][:2]
         gh = torch.bmm(g, self._q_layer(views)[0])
-        if self.combine is not None:
-            g = torch.matmul(g, self.combine.t())  # dQ -> d(V, A), the head layer's outputs
+        if self.dueling:  # dQ -> d(V, A), the head layer's outputs
+            g_adv = g - g.mean(dim=2, keepdim=True) if self.mean_aggregation else g
+            g = torch.cat([g.sum(dim=2, keepdim=True), g_adv], 2)
         torch.bmm(g.transpose(1, 2), h_fit, out=g_w)
         torch.sum(g, 1, out=g_b)
         if masks is not None:
             gh.mul_(masks)
         for i in range(len(cache) - 1, -1, -1):
-            x_in, z, act = cache[i]
-            gz = self._act_backward(gh, z[:, :n], act[:, :n])
+            x_in, act = cache[i]
+            gz = self._act_backward(gh, act[:, :n])
             g_w, g_b = gviews.layers[i][:2]
             torch.bmm(gz.transpose(1, 2), x_in[:, :n], out=g_w)
             torch.sum(gz, 1, out=g_b)

@@ -1,0 +1,92 @@
+"""Benchmark (not a test): in-process training throughput of the default loop, `train --fast` and `train_multi`.
+Figures printed and written to bench/results/train_throughput.json.
+
+    .venv/bin/python bench/bench_train_throughput.py [--episodes 20] [--rounds 3] [--k 4]
+
+Stage-1 D3QN, fixed noise, N episodes per seed, in interleaved rounds (every round runs each contender once, on the
+same machine at about the same time), each a separate process timed by its own loop figure (imports and simulator
+start left out):
+  default    `train --seed 0`                         env steps per second
+  fast       `train --seed 0 --fast`                  the same
+  multi      `train_multi --seeds 0..K-1`             aggregate env steps per second of the K seeds
+  separate   K default `train` processes, 2 at a time (the machine's 2 cores): per wave of 2 the sum of their
+             rates; the aggregate is the mean over the waves
+Ratios (medians over the rounds): fast / default (target >= 3) and multi / separate (target >= 2).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+COMMON = ["--stage", "1", "--algo", "d3qn", "--episodes", "{episodes}", "--save-every", "0", "--noise-seeding",
+          "fixed", "--quiet", "--no-tensorboard"]
+RATE = re.compile(r"\((\d+) steps/s\)")
+
+
+def _start(module: str, args: list, episodes: int, save: Path) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", f"turtlebot3_dqn.{module}",
+           *[a.format(episodes=episodes) for a in COMMON], "--save-dir", str(save), *args]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+
+
+def _rate(proc: subprocess.Popen) -> float:
+    out, err = proc.communicate(timeout=1800)
+    m = RATE.search(out)
+    if proc.returncode != 0 or not m:
+        raise RuntimeError(f"{' '.join(proc.args)} failed: {out[-400:]} {err[-400:]}")
+    return float(m.group(1))
+
+
+def one_round(tmp: Path, r: int, episodes: int, k: int) -> dict:
+    rates = {}
+    rates["default"] = _rate(_start("train", ["--seed", "0"], episodes, tmp / f"default_{r}"))
+    rates["fast"] = _rate(_start("train", ["--seed", "0", "--fast"], episodes, tmp / f"fast_{r}"))
+    rates["multi"] = _rate(_start("train_multi", ["--seeds", *map(str, range(k))], episodes, tmp / f"multi_{r}"))
+    waves = []
+    for first in range(0, k, 2):
+        procs = [_start("train", ["--seed", str(s)], episodes, tmp / f"separate_{r}_{s}")
+                 for s in range(first, min(first + 2, k))]
+        waves.append(sum(_rate(p) for p in procs))
+    rates["separate"] = statistics.mean(waves)
+    return rates
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--k", type=int, default=4)
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "train_throughput.json"))
+    a = ap.parse_args()
+    names = ("default", "fast", "multi", "separate")
+    rates = {n: [] for n in names}
+    with tempfile.TemporaryDirectory(prefix="tb3_bench_throughput_") as tmp:
+        for r in range(a.rounds):
+            got = one_round(Path(tmp), r, a.episodes, a.k)
+            for n in names:
+                rates[n].append(got[n])
+            print(f"round {r + 1}: " + ", ".join(f"{n} {got[n]:.0f}" for n in names) + " env steps/s", flush=True)
+    med = {n: statistics.median(v) for n, v in rates.items()}
+    result = {"stage": 1, "algorithm": "d3qn", "episodes": a.episodes, "rounds": a.rounds, "k": a.k,
+              "steps_per_s": rates, "median_steps_per_s": med,
+              "ratio_fast_over_default": med["fast"] / med["default"],
+              "ratio_multi_over_separate": med["multi"] / med["separate"],
+              "ratio_multi_over_default": med["multi"] / med["default"]}
+    print(f"stage-1 D3QN, {a.episodes} episodes, {a.rounds} rounds (medians): fast / default = "
+          f"{result['ratio_fast_over_default']:.2f}x ({med['fast']:.0f} / {med['default']:.0f} steps/s); "
+          f"train_multi K={a.k} / {a.k} separate processes 2 at a time = {result['ratio_multi_over_separate']:.2f}x "
+          f"({med['multi']:.0f} / {med['separate']:.0f} aggregate steps/s)")
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
