@@ -417,8 +417,9 @@ def test_training_disk_full_at_the_csv(tmp_path):
     with small_fs(tmp_path, 60) as fs:
         (fs / "ballast").write_bytes(b"\0" * 13 * 4096)  # 15 pages: ballast 13, lock 1, CSV 1 (~50 rows)
         keep = tree_hash(fs)
-        # about 50 episodes until the CSV's page is full: tens of seconds, minutes on a loaded machine
-        res = train("--stage", "1", "--episodes", "3000", "--save-dir", fs, "--save-every", "0", timeout=1100)
+        # about 50 episodes until the CSV's page is full
+        res = train("--stage", "1", "--episodes", "3000", "--save-dir", fs, "--save-every", "0", "--set",
+                    "termination.max_steps=20", timeout=1100)  # short episodes: the rows, not the learning, matter
         assert res.returncode == 1, res.stderr
         one_line_error(res, f"cannot write {fs / 'training.csv'}: No space left on device", "stopped after episode")
         assert_kept(keep, fs)
@@ -641,8 +642,8 @@ def test_ros_training_keeps_its_episodes_when_the_simulator_or_master_dies(tmp_p
                 os.killpg(sim.pid, signal.SIGKILL)
             else:
                 m.stop()
-            try:
-                node.wait(60)
+            try:  # without a simulator the node stops by itself (scan timeout 20 s); without a master it may go on
+                node.wait(60 if victim == "simulator" else 10)
             except subprocess.TimeoutExpired:
                 os.killpg(node.pid, signal.SIGINT)
                 node.wait(60)
