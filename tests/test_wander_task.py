@@ -204,6 +204,9 @@ def test_wander_training_and_evaluation_write_a_run_folder(tmp_path):
     # a finished run resumes as complete; a goals file for a wander model is refused by name
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
+    other_world = subprocess.run([c if c != "wander_test" else "wander_train" for c in cmd], capture_output=True,
+                                 text=True, timeout=600)  # the same folder, another world: not resumed into it
+    assert other_world.returncode == 2 and "world" in other_world.stderr, other_world.stderr
     bad = subprocess.run(cmd[:-4] + ["--goals", "goals.txt"] + ["--out", str(tmp_path / "other")],
                          capture_output=True, text=True, timeout=600)
     assert bad.returncode == 2 and "is a wander task (no goals)" in bad.stderr

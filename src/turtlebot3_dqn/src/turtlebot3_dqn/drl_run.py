@@ -167,8 +167,9 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
     tracked = world.tracked_obstacles()
     settings = dict(settings)
     noise_seeding = settings.pop("noise_seeding", "fixed")
-    if not task.has_goal:  # wander episodes all start at the spawn pose: only the noise makes them differ
-        settings.update(episodes=len(goals), noise_seeding=noise_seeding)
+    if not task.has_goal:  # wander episodes all start at the spawn pose: only the noise makes them differ; the
+        # world is in settings (which a resume must match) because no goals file pins where the episodes ran
+        settings.update(episodes=len(goals), noise_seeding=noise_seeding, world=task.world)
     pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
     run_meta = {
         "label": opts.label or meta["algorithm"],

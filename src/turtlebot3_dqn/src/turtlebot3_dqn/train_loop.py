@@ -68,7 +68,8 @@ class TrainConfig:
     command: str = ""  # recorded in every checkpoint
     overwrite: bool = _opt(False, "replace a training already in the save dir (deletes only its own files)")
     tensorboard: bool = _opt(True, "also write TensorBoard event files beside training.csv")
-    fast: bool = _opt(False, "fast update (batched_q: hand-written gradients, ~4x env steps/s); the same update "
+    fast: bool = _opt(False, "fast update (batched_q: hand-written gradients, 2.3x env steps/s on stage 1, "
+                             "bench/bench_train_throughput.py); the same update "
                              "rule, but not bit-identical to the default; recorded in the checkpoint's JSON")
 
     def resolved_task(self) -> Task:

@@ -237,58 +237,64 @@ def choose_step(trial: Trial, log) -> tuple[int, dict | None]:
     return chosen["episode"], chosen
 
 
-def _stale(eval_dir: Path, model: Path, goals: Path) -> bool:
-    """Whether the run folder holds another model's or other goals' run (an earlier plan's): it is replaced."""
+def _stale(eval_dir: Path, model: Path, goals: Path | None = None, wander: dict | None = None) -> bool:
+    """Whether the run folder holds another model's, other goals' or (wander) another world's or episode count's run
+    (an earlier plan's): it is replaced."""
     from .run_folder import sha256_of
     try:
         info = json.loads((eval_dir / "run.json").read_text())
-        return info["model"]["sha256"] != sha256_of(model) or info["goals"]["sha256"] != sha256_of(goals)
+        if info["model"]["sha256"] != sha256_of(model):
+            return True
+        if goals is not None:
+            return info["goals"]["sha256"] != sha256_of(goals)
+        return any(info["settings"].get(k) != v for k, v in (wander or {}).items())
     except (OSError, ValueError, KeyError, TypeError):
         return False
+
+
+def _evaluate(trial: Trial, opts: dict, log) -> None:
+    """The in-process evaluation of a trial's checkpoint into eval/; TrialFailure with its error otherwise."""
+    from . import evaluate
+    from .drl_run import RunSetupError
+    offset = _log_size(trial)
+    try:
+        rc = evaluate.run(dict(opts, out=str(trial.eval_dir), label=trial.config.label), seed=0, log=log,
+                          command=f"python -m turtlebot3_dqn.trial {trial.plan_path}")
+    except (RunSetupError, OSError, ValueError) as e:
+        raise TrialFailure("evaluate", f": {' '.join(str(e).split())}") from None
+    if rc != 0:
+        raise TrialFailure("evaluate", f" (exit {rc}): {_error_line(trial.log_path, offset)}")
 
 
 def wander_evaluate_step(trial: Trial, episode: int, log) -> dict:
     """A wander task's test: `test_episodes` episodes in `test_world` (run folder eval/), with its wander metrics."""
     from tb3_eval_gui.wanderstats import wander_rows
-    from . import evaluate
-    from .drl_run import RunSetupError
-    from .run_folder import sha256_of
     model = trial.checkpoint(episode)
-    offset = _log_size(trial)
+    world = trial.test_world or trial.config.task().world
+    _evaluate(trial, {"model": str(model), "world": world, "episodes": trial.test_episodes,
+                      "overwrite": _stale(trial.eval_dir, model, wander={"world": world,
+                                                                          "episodes": trial.test_episodes})}, log)
     try:
-        stale = (trial.eval_dir / "run.json").is_file() and \
-            json.loads((trial.eval_dir / "run.json").read_text()).get("model", {}).get("sha256") != sha256_of(model)
-        opts = {"model": str(model), "out": str(trial.eval_dir), "world": trial.test_world,
-                "episodes": trial.test_episodes, "label": trial.config.label, "overwrite": stale}
-        rc = evaluate.run(opts, seed=0, log=log, command=f"python -m turtlebot3_dqn.trial {trial.plan_path}")
-        if rc != 0:
-            raise TrialFailure("evaluate", f" (exit {rc}): {_error_line(trial.log_path, offset)}")
         row = wander_rows({trial.config.label: [trial.eval_dir]})[0]
-    except (RunSetupError, OSError, ValueError) as e:
+    except ValueError as e:
         raise TrialFailure("evaluate", f": {' '.join(str(e).split())}") from None
     return {"objective": "wander", "success": row["collision_free_rate_mean"], "coverage": row["coverage_mean"],
             "episode_coverage": row["episode_coverage_mean"], "distance": row["distance_mean"],
             "collisions": row["collisions"], "timeouts": row["timeouts"], "goals": 0, "episodes": row["episodes"],
-            "run": str(trial.eval_dir), "world": trial.test_world or trial.config.task().world}
+            "run": str(trial.eval_dir), "world": world}
 
 
 def evaluate_step(trial: Trial, episode: int, log) -> dict:
     if not trial.config.task().has_goal:
         return wander_evaluate_step(trial, episode, log)
-    from . import evaluate
-    from .drl_run import RunSetupError
     from .run_folder import read_episodes, sha256_of
     model = trial.checkpoint(episode)
-    offset = _log_size(trial)
     try:
         goals = goals_file(trial, "test")
-        opts = {"model": str(model), "out": str(trial.eval_dir), "goals": str(goals), "reset_each_episode": True,
-                "label": trial.config.label, "overwrite": _stale(trial.eval_dir, model, goals)}
-        rc = evaluate.run(opts, seed=0, log=log, command=f"python -m turtlebot3_dqn.trial {trial.plan_path}")
-    except (RunSetupError, OSError, ValueError) as e:
+    except (OSError, ValueError) as e:
         raise TrialFailure("evaluate", f": {' '.join(str(e).split())}") from None
-    if rc != 0:
-        raise TrialFailure("evaluate", f" (exit {rc}): {_error_line(trial.log_path, offset)}")
+    _evaluate(trial, {"model": str(model), "goals": str(goals), "reset_each_episode": True,
+                      "overwrite": _stale(trial.eval_dir, model, goals)}, log)
     outcomes = [e.outcome for e in read_episodes(trial.eval_dir / "episodes.txt")]
     return {"success": outcomes.count("goal") / len(outcomes), "goals": outcomes.count("goal"),
             "collisions": outcomes.count("collision"), "timeouts": outcomes.count("timeout"),
