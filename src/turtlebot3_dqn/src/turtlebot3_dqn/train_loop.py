@@ -327,6 +327,16 @@ def run_episode(env, agent: Agent, on_step=None):
             "outcome": env.outcome, "sim_seconds": env.stamp}
 
 
+def record_episode(row: dict, episode: int, epsilon: float, wall: float, csv_log, events, loss) -> dict:
+    """run_episode's row completed and rounded as training.csv holds it, written there and to the event file."""
+    row.update(episode=episode, epsilon=round(epsilon, 6), wall_seconds=round(wall, 3), score=round(row["score"], 4),
+               max_q=round(row["max_q"], 4), sim_seconds=round(row["sim_seconds"], 3))
+    csv_log.writerow(row)
+    if events is not None:
+        events.write(episode, dict(row, steps_per_s=row["steps"] / max(wall, 1e-9), loss=loss))
+    return row
+
+
 def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print, on_step=None, on_episode=None,
           should_stop=None) -> TrainResult:
     """Run episodes first_episode..cfg.episodes; see the module docstring. Ctrl-C saves the last finished episode.
@@ -397,12 +407,7 @@ def _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_epis
                 agent.end_episode()
                 wall = time.monotonic() - t0
                 env_steps += row["steps"]
-                row.update(episode=e, epsilon=round(epsilon, 6), wall_seconds=round(wall, 3),
-                           score=round(row["score"], 4), max_q=round(row["max_q"], 4),
-                           sim_seconds=round(row["sim_seconds"], 3))
-                csv_log.writerow(row)
-                if events is not None:
-                    events.write(e, dict(row, steps_per_s=row["steps"] / max(wall, 1e-9), loss=agent.last_loss))
+                record_episode(row, e, epsilon, wall, csv_log, events, agent.last_loss)
                 episode_done = e
                 window.append((row["goals"], 1))
                 rate = success_rate(window)

@@ -27,7 +27,7 @@ from .checkpoint import CheckpointError, save_checkpoint
 from .fast_agent import FastAgent
 from .task import TaskError, load_task
 from .train import overrides_of
-from .train_loop import CSV_NAME, EventLog, TrainConfig, _open_csv, checkpoint_name, open_save_dir
+from .train_loop import CSV_NAME, EventLog, TrainConfig, _open_csv, checkpoint_name, open_save_dir, record_episode
 
 
 class Lane:
@@ -70,13 +70,9 @@ class Lane:
             return
         agent, env, e = self.agent, self.env, self.episode
         agent.end_episode()
-        wall = time.monotonic() - self.t0
-        row = {"episode": e, "score": round(self.score, 4), "max_q": round(float(np.mean(self.max_qs)), 4),
-               "epsilon": round(self.epsilon, 6), "steps": env.steps, "goals": env.goals_reached,
-               "outcome": env.outcome, "sim_seconds": round(env.stamp, 3), "wall_seconds": round(wall, 3)}
-        self.csv.writerow(row)
-        if self.events is not None:
-            self.events.write(e, dict(row, steps_per_s=row["steps"] / max(wall, 1e-9), loss=agent.last_loss))
+        row = {"score": self.score, "max_q": float(np.mean(self.max_qs)), "steps": env.steps,
+               "goals": env.goals_reached, "outcome": env.outcome, "sim_seconds": env.stamp}  # as run_episode's
+        record_episode(row, e, self.epsilon, time.monotonic() - self.t0, self.csv, self.events, agent.last_loss)
         self.env_steps += env.steps
         self.done_episode = e
         self.log(f"seed {agent.seed} ep {e}/{self.cfg.episodes} score {row['score']:.2f} goals {row['goals']} "
