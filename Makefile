@@ -11,12 +11,12 @@ PRESET ?= stage_$(STAGE)
 SAVE_DIR ?= training/$(PRESET)_$(ALGO)_s$(SEED)
 
 NAME  ?= seed001_optimisers
-SPEC  ?= sweeps/tiny.yaml
+SPEC  ?= src/tb3_studies/sweeps/tiny.yaml
 
 .PHONY: setup build test demo bench train experiment sweep clean help
 
 help:
-	@echo "make setup | build | test | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [PRESET=... EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | experiment NAME=seed001_optimisers [EXPERIMENT_ARGS=...] | sweep SPEC=sweeps/tiny.yaml [SWEEP_ARGS=\"--jobs 2 | --address HOST:PORT\"] | clean"
+	@echo "make setup | build | test | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [PRESET=... EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | experiment NAME=seed001_optimisers [EXPERIMENT_ARGS=...] | sweep SPEC=src/tb3_studies/sweeps/tiny.yaml [SWEEP_ARGS=\"--jobs 2 | --address HOST:PORT\"] | clean"
 
 setup:
 	@bash tools/setup.sh
@@ -42,10 +42,10 @@ train: build
 	@$(RUN) $(PY) -m turtlebot3_dqn.train --preset $(PRESET) --algo $(ALGO) --seed $(SEED) --episodes $(EPISODES) --save-dir $(SAVE_DIR) $(TRAIN_ARGS)
 
 experiment: build
-	@$(RUN) $(PY) -m turtlebot3_dqn.experiment $(NAME) $(EXPERIMENT_ARGS)
+	@$(RUN) $(PY) -m tb3_studies.experiment $(NAME) $(EXPERIMENT_ARGS)
 
 sweep: build
-	@$(RUN) $(PY) -m turtlebot3_dqn.sweep $(SPEC) $(SWEEP_ARGS)
+	@$(RUN) $(PY) -m tb3_studies.sweep $(SPEC) $(SWEEP_ARGS)
 
 clean:
 	rm -rf build devel

@@ -24,7 +24,7 @@ import torch
 
 torch.set_num_threads(1)
 
-from turtlebot3_dqn.agent import Agent, reference_targets, training_batch  # noqa: E402
+from turtlebot3_dqn.learning.agent import Agent, reference_targets, training_batch  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -59,7 +59,7 @@ def training_throughput(env, agent, steps: int) -> dict:
 
 
 def bench_inprocess(stage: int, steps: int) -> dict:
-    from turtlebot3_dqn.inprocess import make_env
+    from turtlebot3_dqn.envs.inprocess import make_env
     env = make_env(f"stage_{stage}", seed=0)
     agent = Agent(f"stage_{stage}", algorithm="d3qn", seed=0)
     try:
@@ -78,7 +78,7 @@ def bench_ros(stage: int, steps: int) -> dict:
             if k.startswith("ROS_"):
                 os.environ[k] = v
         import rospy
-        from turtlebot3_dqn.environment import Env
+        from turtlebot3_dqn.envs.ros_backend import Env
         rospy.init_node("bench_dqn", disable_signals=True)
         env = Env(task=f"stage_{stage}", seed=0, scan_timeout=30)
         agent = Agent(f"stage_{stage}", algorithm="d3qn", seed=0)

@@ -38,8 +38,8 @@ def buffer_mb(memory) -> float:
 
 
 def soak_inference(n_goals: int, every: int) -> dict:
-    from turtlebot3_dqn import evaluate
-    from turtlebot3_dqn.goals import load_goals
+    from turtlebot3_dqn.runs import inprocess_run as evaluate
+    from turtlebot3_dqn.tasks.goals import load_goals
     base = load_goals(ROOT / "goals.txt")
     samples = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -63,8 +63,8 @@ def soak_inference(n_goals: int, every: int) -> dict:
 def soak_training(n_episodes: int, every: int) -> dict:
     import torch
     torch.set_num_threads(1)
-    from turtlebot3_dqn.inprocess import make_env
-    from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
+    from turtlebot3_dqn.envs.inprocess import make_env
+    from turtlebot3_dqn.learning.train_loop import TrainConfig, make_agent, train
     samples = []
     with tempfile.TemporaryDirectory() as tmp:
         cfg = TrainConfig(task="stage_1", algorithm="d3qn", episodes=n_episodes, seed=0, save_dir=tmp, save_every=0)

@@ -14,7 +14,7 @@ import time
 
 def episode(args):
     import rospy
-    from turtlebot3_dqn.environment import Env
+    from turtlebot3_dqn.envs.ros_backend import Env
     rospy.init_node("dqn_ros_probe", disable_signals=True)
     env = Env(task=f"stage_{args.stage}", seed=args.seed, scan_timeout=args.scan_timeout)
     out = {}
@@ -48,7 +48,7 @@ def record_run(env, actions, out=None):
 def poses(args):
     import rospy
     from gazebo_msgs.srv import GetModelState
-    from turtlebot3_dqn.state_reward import yaw_from_quaternion
+    from turtlebot3_dqn.tasks.state import yaw_from_quaternion
     rospy.init_node("dqn_ros_probe", disable_signals=True)
     rospy.wait_for_service("gazebo/get_model_state", timeout=20)
     get = rospy.ServiceProxy("gazebo/get_model_state", GetModelState)

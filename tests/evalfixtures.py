@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from turtlebot3_dqn.run_format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, RUN_JSON, episode_line, step_file_name,
+from turtlebot3_dqn.runs.format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, RUN_JSON, episode_line, step_file_name,
                                        step_header, step_line)
 
 LABELS = ("obstacle_1", "obstacle_2", "obstacle_3", "obstacle_4")

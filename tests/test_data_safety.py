@@ -287,7 +287,7 @@ def test_a_signal_that_library_code_turns_into_its_own_error_is_still_the_interr
     RuntimeError('cannot release un-acquired lock') with our Interrupted as its context: run_guarded must report the
     interrupt (130 and the stopped line), not a crash. Reproduced here with a real signal and the same shape."""
     from types import SimpleNamespace
-    from turtlebot3_dqn.drl_run import run_guarded
+    from turtlebot3_dqn.runs.prepare import run_guarded
     import threading
 
     def body(_intr):

@@ -6,9 +6,9 @@ import pytest
 import torch
 from torch import nn
 
-from turtlebot3_dqn.agent import (ALGORITHMS, Agent, QNetwork, build_network, check_algorithm, reference_targets,
+from turtlebot3_dqn.learning.agent import (ALGORITHMS, Agent, QNetwork, build_network, check_algorithm, reference_targets,
                                   training_batch)
-from turtlebot3_dqn.task import Network, load_task
+from turtlebot3_dqn.tasks.preset import Network, load_task
 
 torch.set_num_threads(1)
 
@@ -122,7 +122,7 @@ def test_target_copy_every_n_episodes():
 
 
 def test_online_network_values_next_states_until_the_task_step(monkeypatch):
-    import turtlebot3_dqn.agent as agent_mod
+    import turtlebot3_dqn.learning.agent as agent_mod
     agent = Agent(load_task("stage_1", overrides={"learning.target.online_until_step": 10}), algorithm="dqn", seed=0)
     used = []
     orig = agent_mod.training_batch

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 import torch
 
-from turtlebot3_dqn.agent import Agent
-from turtlebot3_dqn.checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
-from turtlebot3_dqn.task import load_task
-from turtlebot3_dqn.train_loop import TrainConfig, make_agent
+from turtlebot3_dqn.learning.agent import Agent
+from turtlebot3_dqn.learning.checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
+from turtlebot3_dqn.tasks.preset import load_task
+from turtlebot3_dqn.learning.train_loop import TrainConfig, make_agent
 
 torch.set_num_threads(1)
 

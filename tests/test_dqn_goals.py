@@ -1,7 +1,7 @@
 """Goal samplers (reference respawnGoal), the goals-file parser and the seeded generator."""
 import pytest
 
-from turtlebot3_dqn import goals
+from turtlebot3_dqn.tasks import goals
 
 
 def grid_points():
@@ -57,7 +57,7 @@ def test_make_sampler_by_stage():
 
 
 def test_make_sampler_by_task():
-    from turtlebot3_dqn.task import load_task
+    from turtlebot3_dqn.tasks.preset import load_task
     assert isinstance(goals.make_sampler("stage_2"), goals.GridGoals)
     assert isinstance(goals.make_sampler(load_task("stage_4")), goals.ListGoals)
     listed = goals.make_sampler(load_task("stage_1", overrides={"goals.sampler": "list"}), seed=1)
@@ -69,7 +69,7 @@ def test_make_sampler_by_task():
 
 
 def test_first_goal_is_the_task_field():
-    from turtlebot3_dqn.task import load_task
+    from turtlebot3_dqn.tasks.preset import load_task
     s = goals.make_sampler(load_task("stage_1", overrides={"goals.first": [-1.0, 1.0]}), seed=0)
     assert s.initial() == (-1.0, 1.0)
     g = s.next()   # the >= 1 m shift is measured from the first goal

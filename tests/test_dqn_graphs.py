@@ -33,7 +33,7 @@ def keep_hidden():
 
 
 def test_result_graph_widget_draws(qtbot, keep_hidden):
-    from turtlebot3_dqn.graphs import ResultGraph
+    from turtlebot3_dqn.ros.graphs import ResultGraph
     w = ResultGraph()
     keep_hidden(w)
     w.show()
@@ -54,7 +54,7 @@ def test_result_graph_widget_draws(qtbot, keep_hidden):
 
 
 def test_action_graph_widget_draws(qtbot, keep_hidden):
-    from turtlebot3_dqn.graphs import ActionGraph
+    from turtlebot3_dqn.ros.graphs import ActionGraph
     w = ActionGraph()
     keep_hidden(w)
     w.show()

@@ -9,10 +9,10 @@ import pytest
 import torch
 
 from turtlebot3_dqn import train as train_cli
-from turtlebot3_dqn.agent import Agent
-from turtlebot3_dqn.inprocess import make_env
-from turtlebot3_dqn.task import load_task
-from turtlebot3_dqn.train_loop import CSV_COLUMNS, run_episode
+from turtlebot3_dqn.learning.agent import Agent
+from turtlebot3_dqn.envs.inprocess import make_env
+from turtlebot3_dqn.tasks.preset import load_task
+from turtlebot3_dqn.learning.train_loop import CSV_COLUMNS, run_episode
 
 
 def spawn_pose(stage):
@@ -141,9 +141,9 @@ def test_other_stages_reset_and_step(stage):
 
 
 def test_lidar_beams_come_from_the_task():
-    from turtlebot3_dqn.env_core import Env
-    from turtlebot3_dqn.inprocess import InProcessBackend
-    from turtlebot3_dqn.state_reward import StateError
+    from turtlebot3_dqn.envs.engine import Env
+    from turtlebot3_dqn.envs.inprocess import InProcessBackend
+    from turtlebot3_dqn.tasks.state import StateError
     task = load_task("stage_1", overrides={"lidar.beams": 36})
     env = make_env(task, seed=0)
     try:
@@ -236,8 +236,8 @@ def test_stop_at_success(tmp_path):
 
 
 def _plateau_run(tmp_path, epsilon, decay, plateau=3, episodes=40):
-    from turtlebot3_dqn.inprocess import make_env
-    from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
+    from turtlebot3_dqn.envs.inprocess import make_env
+    from turtlebot3_dqn.learning.train_loop import TrainConfig, make_agent, train
     # no learning (train_start out of reach): the goal rate stays flat, which is what a plateau is
     task = load_task("stage_1", overrides={"learning.epsilon.start": epsilon, "learning.epsilon.decay": decay,
                                            "learning.train_start": 10**9})
@@ -269,8 +269,8 @@ def test_plateau_clock_waits_for_epsilon_to_decay(tmp_path):
 def test_training_is_reproducible_to_the_bit(tmp_path, stage, noise):
     """Two trainings with the same seed write byte-identical checkpoints (what lets a shipped model be re-made),
     also on stage 3's kicked group with per-reset noise (training's default)."""
-    from turtlebot3_dqn.inprocess import make_env
-    from turtlebot3_dqn.train_loop import TrainConfig, make_agent, train
+    from turtlebot3_dqn.envs.inprocess import make_env
+    from turtlebot3_dqn.learning.train_loop import TrainConfig, make_agent, train
     digests = []
     for run in ("a", "b"):
         cfg = TrainConfig(task=f"stage_{stage}", algorithm="d3qn", episodes=3, seed=5, save_dir=str(tmp_path / run),

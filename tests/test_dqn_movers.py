@@ -1,7 +1,7 @@
 """The stage-4 waypoint machines of combination_obstacle_1/_2 (reference 1.4): lap lengths and stability."""
 import pytest
 
-from turtlebot3_dqn.movers import kicks, mover_for
+from turtlebot3_dqn.envs.movers import kicks, mover_for
 
 
 @pytest.mark.parametrize("name,first_lap", [("obstacle_1", 1579), ("obstacle_2", 1454)])

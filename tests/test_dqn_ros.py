@@ -46,7 +46,7 @@ def run_probe(master, *args, timeout=180):
 
 
 def inprocess_run(stage, seed, actions):
-    from turtlebot3_dqn.inprocess import make_env
+    from turtlebot3_dqn.envs.inprocess import make_env
     from dqn_ros_probe import record_run
     env = make_env(f"stage_{stage}", seed=seed)
     try:
@@ -92,7 +92,7 @@ def test_no_simulator_is_a_clear_error(fresh_master):
     fresh_master.set_param("/use_sim_time", True)
     out = subprocess.run([sys.executable, "-c",
                           "import rospy\n"
-                          "from turtlebot3_dqn.environment import RosBackend, SimulatorTimeout\n"
+                          "from turtlebot3_dqn.envs.ros_backend import RosBackend, SimulatorTimeout\n"
                           "rospy.init_node('x', disable_signals=True)\n"
                           "try:\n    RosBackend(scan_timeout=1, service_timeout=1)\n"
                           "except SimulatorTimeout as e:\n    print('ERR', e)\n"],

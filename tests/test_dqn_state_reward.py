@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from turtlebot3_dqn import state_reward as sr
-from turtlebot3_dqn.env_core import Env
-from turtlebot3_dqn.rewards import SHAPED, StepInfo, step_reward
-from turtlebot3_dqn.task import load_task
+from turtlebot3_dqn.tasks import state as sr
+from turtlebot3_dqn.envs.engine import Env
+from turtlebot3_dqn.tasks.rewards import SHAPED, StepInfo, step_reward
+from turtlebot3_dqn.tasks.preset import load_task
 
 TASKS = {n: load_task(f"stage_{n}") for n in (1, 2, 3, 4)}
 

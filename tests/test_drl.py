@@ -218,8 +218,8 @@ def test_stage3_step_files_hold_the_four_moving_cylinders(tmp_path):
     """An untrained stage-3 network (weights from a seed): the step files carry the 4 cylinders, which rotate
     about the origin at 0.5 rad/s of sim time. Own master: a second `gazebo` node would replace sim1."""
     import math
-    from turtlebot3_dqn.agent import Agent
-    from turtlebot3_dqn.checkpoint import save_checkpoint
+    from turtlebot3_dqn.learning.agent import Agent
+    from turtlebot3_dqn.learning.checkpoint import save_checkpoint
     model = save_checkpoint(Agent("stage_3", "d3qn", seed=3), tmp_path / "untrained", 0, "test")
     m = RosMaster().start()
     proc = None

@@ -17,7 +17,7 @@ import pytest  # noqa: E402
 import evalfixtures as fx  # noqa: E402
 from tb3_eval_gui import coverage as cv, report, runfolder, tables, wanderstats  # noqa: E402
 from tb3_eval_gui.analysis import evaluate  # noqa: E402
-from turtlebot3_dqn import run_format as rf  # noqa: E402
+from turtlebot3_dqn.runs import format as rf  # noqa: E402
 
 NODE = Path(__file__).resolve().parents[1] / "src" / "tb3_eval_gui" / "nodes" / "tb3_eval_gui"
 BURGER, WAFFLE = 0.089, 0.153

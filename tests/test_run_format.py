@@ -1,4 +1,4 @@
-"""turtlebot3_dqn.run_format: the one definition of the run-folder format, shared by the writer (run_folder), the
+"""turtlebot3_dqn.runs.format: the one definition of the run-folder format, shared by the writer (run_folder), the
 reader (tb3_eval_gui.runfolder), the bag importer and the test fixtures."""
 import json
 import os
@@ -11,7 +11,8 @@ import pytest
 
 from tb3_eval_gui import runfolder
 from tb3_eval_gui.bag_import import import_bag
-from turtlebot3_dqn import run_folder, run_format as rf
+from turtlebot3_dqn.runs import folder as run_folder
+from turtlebot3_dqn.runs import format as rf
 
 WORKSPACE = Path(__file__).resolve().parents[1]
 LABELS = ["obstacle_1", "obstacle_2"]
@@ -171,7 +172,7 @@ def test_reader_and_format_import_without_ros_torch_or_qt():
     """With only the two packages' src/ on the path (no devel): the reader, the bag importer and the writer's pure
     modules load neither rospy nor torch (nor Qt), and the reader's format is turtlebot3_dqn's run_format."""
     code = ("import json, sys; import tb3_eval_gui.runfolder as r, tb3_eval_gui.bag_import, tb3_eval_gui.analysis, "
-            "turtlebot3_dqn.run_folder, turtlebot3_dqn.run_format as f; "
+            "turtlebot3_dqn.runs.folder, turtlebot3_dqn.runs.format as f; "
             "loaded = sorted(m for m in ('rospy', 'torch', 'PyQt5', 'pyqtgraph') if m in sys.modules); "
             "same = r.RunFormatError is f.RunFormatError and r.read_episodes.__globals__['parse_episodes'] is "
             "f.parse_episodes; print(json.dumps({'loaded': loaded, 'same': same, 'file': f.__file__}))")
@@ -182,4 +183,4 @@ def test_reader_and_format_import_without_ros_torch_or_qt():
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
     assert out["loaded"] == [] and out["same"] is True
-    assert Path(out["file"]) == WORKSPACE / "src" / "turtlebot3_dqn" / "src" / "turtlebot3_dqn" / "run_format.py"
+    assert Path(out["file"]) == WORKSPACE / "src" / "turtlebot3_dqn" / "src" / "turtlebot3_dqn" / "runs" / "format.py"

@@ -3,7 +3,8 @@ import json
 from pathlib import Path
 
 from tb3_sim_bullet.harness import WORKSPACE
-from turtlebot3_dqn import drl_run, evaluate
+from turtlebot3_dqn.runs import prepare as drl_run
+from turtlebot3_dqn.runs import inprocess_run as evaluate
 
 MODEL = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model" / "stage_1_d3qn.pt"
 
@@ -28,7 +29,7 @@ def test_a_run_records_relative_model_and_goals(tmp_path):
     assert meta["goals"]["path"] == "goals.txt"
     assert f"--model src/turtlebot3_dqn/save_model/stage_1_d3qn.pt --out {out}" in meta["command"]
     # the run records the task it drove: the model's (a /1 checkpoint: its stage's preset) with the run's step limit
-    from turtlebot3_dqn.task import load_task
+    from turtlebot3_dqn.tasks.preset import load_task
     want = load_task("stage_1", overrides={"termination.max_steps": 3}).to_dict()
     assert meta["task"] == want and meta["stage"] == 1
     assert meta["settings"]["preset"] == "stage_1" and meta["settings"]["max_steps"] == 3
@@ -36,7 +37,7 @@ def test_a_run_records_relative_model_and_goals(tmp_path):
 
 
 def test_a_run_defaults_to_the_task_step_limit(tmp_path):
-    from turtlebot3_dqn.options import RunOptions
+    from turtlebot3_dqn.runs.options import RunOptions
     goals = tmp_path / "g.txt"
     goals.write_text("0.5 0.0\n")
     out = tmp_path / "run"

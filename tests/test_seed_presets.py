@@ -8,7 +8,7 @@ import pytest
 
 from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_simulator, stop_process
 
-from turtlebot3_dqn.task import load_task
+from turtlebot3_dqn.tasks.preset import load_task
 
 PRESETS = [("seed001_adam", "dqn"), ("seed002_env2", "d2qn"), ("seed004", "dueling_dqn")]
 GOALS = {"goals.txt": ["0.5 0.5", "-0.9 0.3"], "goals_stage_4.txt": ["0.6 0.0", "1.9 -0.5"]}
@@ -95,7 +95,7 @@ def test_experiment_pipeline_reports_resumes_and_survives_a_failing_trial(tmp_pa
     # a file where the broken trial's save dir must go: its training fails, the others go on
     (work / "broken_s0").mkdir(parents=True)
     (work / "broken_s0" / "train").write_text("not a directory")
-    cmd = [sys.executable, "-m", "turtlebot3_dqn.experiment", str(spec), "--work", str(work), "--jobs", "2"]
+    cmd = [sys.executable, "-m", "tb3_studies.experiment", str(spec), "--work", str(work), "--jobs", "2"]
     env = {"QT_QPA_PLATFORM": "offscreen"}
     import os
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=WORKSPACE, env={**os.environ, **env})

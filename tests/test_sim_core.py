@@ -78,7 +78,7 @@ def sim1():
 
 
 def test_lockstep_step_is_one_scan_period():
-    """The one lockstep rule (the node and turtlebot3_dqn.inprocess): a command advances 0.2 s and ends on a scan."""
+    """The one lockstep rule (the node and turtlebot3_dqn.envs.inprocess): a command advances 0.2 s and ends on a scan."""
     from tb3_sim_bullet import simulator
     assert simulator.LOCKSTEP_TICKS == LOCKSTEP_TICKS == SCAN_PERIOD_TICKS and LOCKSTEP_TICKS * TICK == pytest.approx(0.2)
 

@@ -1,4 +1,4 @@
-"""Sweeps (`python -m turtlebot3_dqn.sweep SPEC.yaml`): a tiny grid on a local Ray reports, resumes, and survives a
+"""Sweeps (`python -m tb3_studies.sweep SPEC.yaml`): a tiny grid on a local Ray reports, resumes, and survives a
 failing grid point; a bad SPEC names its file and field; a trial that runs too long is stopped; Ray is imported
 only by a sweep that runs on it."""
 import io
@@ -11,9 +11,9 @@ import pytest
 
 from tb3_sim_bullet.harness import WORKSPACE
 
-from turtlebot3_dqn import sweep
-from turtlebot3_dqn.progress import Progress
-from turtlebot3_dqn.trial import Config, Trial
+from tb3_studies import sweep
+from tb3_studies.progress import Progress
+from tb3_studies.trial import Config, Trial
 
 GOOD, BAD = "stage_1-dqn-discount=0.99", "stage_1-dqn-discount=5.0"  # 5.0: learning.discount must be in (0, 1]
 SPEC = """\
@@ -33,7 +33,7 @@ out: {out}
 
 def run_sweep(spec, *args, timeout=240):
     env = {**os.environ, "QT_QPA_PLATFORM": "offscreen"}
-    return subprocess.run([sys.executable, "-m", "turtlebot3_dqn.sweep", str(spec), *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "tb3_studies.sweep", str(spec), *args], capture_output=True,
                           text=True, timeout=timeout, cwd=WORKSPACE, env=env)
 
 
@@ -143,7 +143,7 @@ def test_a_trial_running_past_its_timeout_is_stopped_and_reported(tmp_path):
 
 
 def test_the_package_imports_ray_only_for_a_sweep_on_ray():
-    code = ("import sys\nimport turtlebot3_dqn.sweep, turtlebot3_dqn.trial_runners, turtlebot3_dqn.experiment, "
-            "turtlebot3_dqn.trial\nprint('ray' in sys.modules)\n")
+    code = ("import sys\nimport tb3_studies.sweep, tb3_studies.trial_runners, tb3_studies.experiment, "
+            "tb3_studies.trial\nprint('ray' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "False", out.stderr[-2000:]

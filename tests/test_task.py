@@ -12,12 +12,12 @@ import torch
 
 from tb3_sim_bullet.harness import WORKSPACE
 from turtlebot3_dqn import train as train_cli
-from turtlebot3_dqn.agent import ALGORITHMS, Agent
-from turtlebot3_dqn.checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
-from turtlebot3_dqn.rewards import SHAPED
-from turtlebot3_dqn.task import (PRESET_DIR, Task, TaskError, load_task, preset_names, reference_task,
+from turtlebot3_dqn.learning.agent import ALGORITHMS, Agent
+from turtlebot3_dqn.learning.checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
+from turtlebot3_dqn.tasks.rewards import SHAPED
+from turtlebot3_dqn.tasks.preset import (PRESET_DIR, Task, TaskError, load_task, preset_names, reference_task,
                                  task_from_dict)
-from turtlebot3_dqn.train_loop import TrainConfig, make_agent
+from turtlebot3_dqn.learning.train_loop import TrainConfig, make_agent
 
 torch.set_num_threads(1)
 SHIPPED = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
@@ -57,7 +57,7 @@ def test_each_shipped_preset_loads(name):
 
 @pytest.mark.parametrize("name", preset_names())
 def test_each_shipped_preset_runs_in_process(name):
-    from turtlebot3_dqn.inprocess import make_env
+    from turtlebot3_dqn.envs.inprocess import make_env
     task = load_task(name)
     env = make_env(task, seed=0)
     try:
@@ -170,7 +170,7 @@ def test_a_bad_field_names_the_file_and_the_field(tmp_path, case, body, message)
 
 
 def test_a_bad_shipped_style_preset_is_named_relative_to_the_package(tmp_path, monkeypatch):
-    import turtlebot3_dqn.task as task_mod
+    import turtlebot3_dqn.tasks.preset as task_mod
     presets = tmp_path / "presets"
     presets.mkdir()
     shutil.copy(PRESET_DIR / "stage_1.yaml", presets)
@@ -360,7 +360,7 @@ def test_a_format_1_checkpoint_with_other_settings_is_refused(tmp_path):
 
 def test_a_null_collision_range_comes_from_the_robot(tmp_path):
     from tb3_sim_bullet.robot import collision_range
-    from turtlebot3_dqn.inprocess import make_env
+    from turtlebot3_dqn.envs.inprocess import make_env
     path = tmp_path / "waffle.yaml"
     path.write_text("extends: stage_1\nstage: null\nrobot: waffle_pi\ntermination: {collision_range: null}\n")
     task = load_task(path)
@@ -385,7 +385,7 @@ def test_a_null_collision_range_comes_from_the_robot(tmp_path):
 def test_a_new_episode_gets_a_new_goal_only_when_a_goal_ends_the_episode(preset, moves):
     """Seed 004: "locations of the targets are changed in each new episode"; the reference keeps the goal where it
     is across resets (and respawns it when reached, within the episode)."""
-    from turtlebot3_dqn.inprocess import make_env
+    from turtlebot3_dqn.envs.inprocess import make_env
     env = make_env(preset, seed=0)
     try:
         goals = []

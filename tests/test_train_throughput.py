@@ -9,11 +9,11 @@ import pytest
 import torch
 
 from turtlebot3_dqn import train as train_cli
-from turtlebot3_dqn import train_multi
-from turtlebot3_dqn.agent import Agent
-from turtlebot3_dqn.checkpoint import load_checkpoint
-from turtlebot3_dqn.fast_agent import FastAgent
-from turtlebot3_dqn.task import load_task
+from turtlebot3_dqn.learning import multi_seed as train_multi
+from turtlebot3_dqn.learning.agent import Agent
+from turtlebot3_dqn.learning.checkpoint import load_checkpoint
+from turtlebot3_dqn.learning.fast_agent import FastAgent
+from turtlebot3_dqn.tasks.preset import load_task
 
 torch.set_num_threads(1)
 DATA = Path(__file__).parent / "data"

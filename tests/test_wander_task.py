@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from tb3_sim_bullet.free_space import FreeSpace, obstacle_distance
-from turtlebot3_dqn import state_reward as sr
-from turtlebot3_dqn.rewards import StepInfo, step_reward
-from turtlebot3_dqn.task import TaskError, load_task
+from turtlebot3_dqn.tasks import state as sr
+from turtlebot3_dqn.tasks.rewards import StepInfo, step_reward
+from turtlebot3_dqn.tasks.preset import TaskError, load_task
 
 ROOM = {"boxes": [  # a closed 2 x 2 m room (inner faces at +-1), walls 0.1 thick
     {"center": [0.0, 1.05], "size": [2.2, 0.1], "yaw": 0.0}, {"center": [0.0, -1.05], "size": [2.2, 0.1], "yaw": 0.0},
@@ -136,7 +136,7 @@ class StillBackend:
 
 
 def test_exploration_points_pay_once_within_the_radius():
-    from turtlebot3_dqn.env_core import Env
+    from turtlebot3_dqn.envs.engine import Env
     backend = StillBackend()
     env = Env(case(3), backend, seed=0)
     env.reset()
@@ -160,7 +160,7 @@ def test_exploration_points_pay_once_within_the_radius():
 
 
 def test_a_wander_episode_ends_by_collision_or_step_limit():
-    from turtlebot3_dqn.env_core import Env
+    from turtlebot3_dqn.envs.engine import Env
     backend = StillBackend(near=1.0)
     env = Env(load_task("seed003_case1", {"termination.max_steps": 5}), backend, seed=0)
     env.reset()
@@ -214,7 +214,7 @@ def test_wander_training_and_evaluation_write_a_run_folder(tmp_path):
 
 
 def test_flatten_episode_of_a_training_curve():
-    from turtlebot3_dqn.sweep_report import flatten_episode
+    from tb3_studies.sweep_report import flatten_episode
     ramp = np.concatenate([np.linspace(0, 100, 200), np.full(300, 100.0)])  # rises for 200 episodes, then flat
     e = flatten_episode(ramp)
     assert 180 <= e <= 225, e  # the window ends there: the average lags the curve by up to a window
@@ -243,7 +243,7 @@ def test_a_wander_experiment_reports_coverage_and_the_plateau(tmp_path):
           - {label: case3, preset: seed003_case3, algorithm: dqn}
         """))
     work = tmp_path / "work"
-    res = subprocess.run([sys.executable, "-m", "turtlebot3_dqn.experiment", str(spec), "--work", str(work), "--jobs",
+    res = subprocess.run([sys.executable, "-m", "tb3_studies.experiment", str(spec), "--work", str(work), "--jobs",
                           "2"], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "case3_s0: test coverage" in res.stdout and "collision-free" in res.stdout
@@ -264,8 +264,8 @@ def test_tb3_drl_wander_run_over_ros_equals_the_in_process_run(tmp_path):
     import sys
     from pathlib import Path
     from tb3_sim_bullet.harness import RosMaster, start_simulator, stop_process
-    from turtlebot3_dqn.agent import Agent
-    from turtlebot3_dqn.checkpoint import save_checkpoint
+    from turtlebot3_dqn.learning.agent import Agent
+    from turtlebot3_dqn.learning.checkpoint import save_checkpoint
     model = save_checkpoint(Agent("seed003_case3", "dqn", seed=5), tmp_path / "untrained", 0, "test")
     m = RosMaster().start()
     proc = None

@@ -109,8 +109,8 @@ def unsourced_env():
 
 
 def test_packages_import_from_the_venv_without_sourcing(tmp_path):
-    code = ("import sys, tb3_sim_bullet.harness, tb3_sim_bullet.atomicfile, turtlebot3_dqn.task, tb3_eval_gui\n"
-            "mods = [tb3_sim_bullet.harness, tb3_sim_bullet.atomicfile, turtlebot3_dqn.task, tb3_eval_gui]\n"
+    code = ("import sys, tb3_sim_bullet.harness, tb3_sim_bullet.atomicfile, turtlebot3_dqn.tasks.preset, tb3_eval_gui\n"
+            "mods = [tb3_sim_bullet.harness, tb3_sim_bullet.atomicfile, turtlebot3_dqn.tasks.preset, tb3_eval_gui]\n"
             "print('\\n'.join(m.__file__ for m in mods)); print('rospy' in sys.modules)\n")
     res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=unsourced_env(), capture_output=True,
                          text=True, timeout=120)

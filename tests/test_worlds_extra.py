@@ -448,7 +448,7 @@ GOAL_FILES = [(world, f"goals_{world}{part}.txt") for world in ("seed004_simple"
 
 @pytest.mark.parametrize("world,goals_file", GOAL_FILES)
 def test_every_goal_is_in_free_space(world, goals_file):
-    from turtlebot3_dqn.goals import load_goals
+    from turtlebot3_dqn.tasks.goals import load_goals
     w = load_world(world)
     goals = load_goals(WORKSPACE / goals_file)
     assert len(goals) == (13 if goals_file.endswith("_train.txt") else 99)
@@ -468,8 +468,8 @@ def test_every_goal_is_in_free_space(world, goals_file):
 def test_goal_files_are_made_by_the_list_sampler(world):
     """The test goals are 99 draws of the list sampler (seed 0) over the training list, as goals_stage_4.txt is over
     stage 4's; the presets train on that list and test on those goals."""
-    from turtlebot3_dqn import goals
-    from turtlebot3_dqn.task import load_task
+    from turtlebot3_dqn.tasks import goals
+    from turtlebot3_dqn.tasks.preset import load_task
     made = subprocess.run([".venv/bin/python", "-m", "turtlebot3_dqn.goals", "--count", "99", "--seed", "0",
                            "--train-file", f"goals_{world}_train.txt"], cwd=WORKSPACE, capture_output=True,
                           text=True, timeout=120)

@@ -6,7 +6,7 @@
 Candidates are the folder's `stage_N_<episode>.pt` checkpoints (every `--every` episodes, and the last), driven
 to `--val-goals` validation goals drawn by the stage's own respawn sampler with seed 1 (goals.txt, seed 0, is the
 test set and is never used to choose). The rule (validation, its cache, the choice: success, then fewer collisions,
-then the earlier episode) is `turtlebot3_dqn.selection`, which sweeps use too. The chosen one is shipped as
+then the earlier episode) is `turtlebot3_dqn.runs.selection`, which sweeps use too. The chosen one is shipped as
 save_model/stage_N_<algo>.{pt,json,csv,png}; its .json gains the selection record, training episodes and wall time.
 """
 from __future__ import annotations
@@ -18,8 +18,8 @@ import shutil
 import sys
 from pathlib import Path
 
-from turtlebot3_dqn.goals import format_goals, generate_goals
-from turtlebot3_dqn.selection import SelectionError, choose_checkpoint
+from turtlebot3_dqn.tasks.goals import format_goals, generate_goals
+from turtlebot3_dqn.runs.selection import SelectionError, choose_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -65,7 +65,7 @@ def main(argv=None) -> int:
     shutil.copyfile(src.with_suffix(".pt"), SAVE_MODEL / f"{name}.pt")
     (SAVE_MODEL / f"{name}.json").write_text(json.dumps(meta, indent=2) + "\n")
     shutil.copyfile(a.train_dir / "training.csv", SAVE_MODEL / f"{name}.csv")
-    from turtlebot3_dqn.curves import draw_curves
+    from turtlebot3_dqn.learning.curves import draw_curves
     draw_curves([SAVE_MODEL / f"{name}.csv"], SAVE_MODEL / f"{name}.png", labels=[name])
     print(f"shipped {SAVE_MODEL / name}.{{pt,json,csv,png}}")
     return 0

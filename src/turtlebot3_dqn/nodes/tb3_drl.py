@@ -15,9 +15,9 @@ one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched
 import argparse
 import sys
 
-from turtlebot3_dqn.drl_run import RunSetupError
-from turtlebot3_dqn.rosutil import require_master, running_node
-from turtlebot3_dqn.options import RunOptions
+from turtlebot3_dqn.runs.prepare import RunSetupError
+from turtlebot3_dqn.ros.master import require_master, running_node
+from turtlebot3_dqn.runs.options import RunOptions
 
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog="tb3_drl.py", description=__doc__.split("\n")[0])
@@ -62,7 +62,7 @@ def main():
     except ValueError as e:
         print(f"tb3_drl.py: {e}", file=sys.stderr, flush=True)
         return 2
-    from turtlebot3_dqn.drl_ros import run_on_ros
+    from turtlebot3_dqn.ros.drl_node import run_on_ros
     try:
         return run_on_ros(opts, log=lambda m: print(m, flush=True), command=" ".join(sys.argv))
     except RunSetupError as e:
@@ -77,7 +77,7 @@ def _main_then_end_launch():
     try:
         return main()
     finally:
-        from turtlebot3_dqn.rosutil import end_parent_launch
+        from turtlebot3_dqn.ros.master import end_parent_launch
         end_parent_launch()  # the infer launch files ask for it: the run is over, so is the launch
 
 

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from tb3_sim_bullet.transforms import yaw_from_quat
-from turtlebot3_dqn.run_format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, OUTCOMES, RUN_JSON, default_outcome,
+from turtlebot3_dqn.runs.format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, OUTCOMES, RUN_JSON, default_outcome,
                                        episode_line, step_file_name, step_header, step_line)
 
 from .geometry import BODY_MODEL, BODY_OFFSETS, label_models, tracked_specs

@@ -6,7 +6,7 @@ import numpy as np
 import pyqtgraph as pg
 from PyQt5 import QtCore, QtGui, QtWidgets
 
-from turtlebot3_dqn.run_format import default_label
+from turtlebot3_dqn.runs.format import default_label
 
 from .geometry import DEFAULT_RADIUS, box_corners, clean_world, world_bounds
 

@@ -1,6 +1,6 @@
 """Reader for run folders written by tb3_drl.py: `episodes.txt`, `<episode>.txt` step files and `run.json`.
 
-The format itself (names, columns, the parsers of each file) is turtlebot3_dqn.run_format, shared with the writers;
+The format itself (names, columns, the parsers of each file) is turtlebot3_dqn.runs.format, shared with the writers;
 this module opens folders. Every problem raises `RunFormatError` naming the file and, where there is one, the line,
 with one exception: a malformed LAST line of episodes.txt without its newline is a line torn by a killed writer (the
 writer itself drops it on resume), so it is left out with a warning. The files are only read, never changed.
@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from turtlebot3_dqn.run_format import (EPISODES_FILE, FORMAT, OUTCOMES, RUN_JSON, Episode, RunFormatError, Steps,
+from turtlebot3_dqn.runs.format import (EPISODES_FILE, FORMAT, OUTCOMES, RUN_JSON, Episode, RunFormatError, Steps,
                                        is_known_format, parse_episodes, parse_run_json, parse_steps, read_text,
                                        run_objective, run_robot, step_file_name)
 

@@ -6,7 +6,7 @@ TICK_RATE = 30
 TICK = 1.0 / TICK_RATE
 SCAN_PERIOD_TICKS = 6
 SCAN_PERIOD = SCAN_PERIOD_TICKS * TICK
-# The lockstep rule, one for the `gazebo` node (ros_bridge) and for in-process clients (turtlebot3_dqn.inprocess):
+# The lockstep rule, one for the `gazebo` node (ros_bridge) and for in-process clients (turtlebot3_dqn.envs.inprocess):
 # each command (a /cmd_vel message) sets the wheel command, then advances this many ticks, one scan period, and the
 # scan is taken at the tick the period ends on.
 LOCKSTEP_TICKS = SCAN_PERIOD_TICKS

@@ -8,7 +8,7 @@
 A cell is open when its centre is farther than `clearance` from every box and cylinder of the geometry
 (`World.geometry()`: static and moving shapes at their initial pose); the reachable cells are the open cells
 connected (4-neighbourhood) to the cell of `start`. Connectivity from the start bounds any arena, square or not,
-without knowing which boxes are its walls. Used for seed 003's exploration points (turtlebot3_dqn.env_core).
+without knowing which boxes are its walls. Used for seed 003's exploration points (turtlebot3_dqn.envs.engine).
 """
 from __future__ import annotations
 

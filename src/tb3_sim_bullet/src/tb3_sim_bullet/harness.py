@@ -23,7 +23,7 @@ from contextlib import closing
 from pathlib import Path
 
 # src/tb3_sim_bullet/src/tb3_sim_bullet/harness.py -> the workspace root (the harness runs from the source tree)
-WORKSPACE = Path(__file__).resolve().parents[4]
+from tb3_sim_bullet.paths import WORKSPACE  # noqa: E402  (re-exported)
 
 
 def free_port() -> int:

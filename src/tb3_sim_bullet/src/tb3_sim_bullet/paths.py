@@ -1,5 +1,6 @@
 """Where the package's data files live (worlds/, robots/, urdf/, models/), in the source tree or an install space."""
 import os
+from pathlib import Path
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -53,3 +54,14 @@ def goal_box_sdf():
 def read_goal_box_sdf():
     with open(goal_box_sdf(), encoding="utf-8") as f:
         return f.read()
+
+
+# The workspace (the checkout's root, the catkin workspace): src/tb3_sim_bullet/src/tb3_sim_bullet/paths.py -> root.
+# Files named in presets, specs and records (goals files, run folders) are relative to it.
+WORKSPACE = Path(__file__).resolve().parents[4]
+
+
+def workspace_path(name) -> Path:
+    """A path named relative to the workspace (goals.test_file, a spec's out, ...); an absolute one as is."""
+    path = Path(name).expanduser()
+    return path if path.is_absolute() else WORKSPACE / path

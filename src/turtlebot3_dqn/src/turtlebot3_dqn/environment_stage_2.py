@@ -1,13 +1,6 @@
-"""Compatibility shim: `from turtlebot3_dqn.environment_stage_2 import Env` as in the reference.
+"""Reference import path: `from turtlebot3_dqn.environment_stage_2 import Env` (the ROS `Env` on preset stage_2).
 
-The stage differences live in the task presets (presets/stage_2.yaml); this is `environment.Env` on stage_2."""
-from .environment import Env as _Env
-from .task import load_task
+The stage differences live in the task presets (presets/stage_2.yaml), not in code."""
+from turtlebot3_dqn.envs.ros_backend import stage_env_class
 
-
-class Env(_Env):
-    def __init__(self, action_size=None, **kw):
-        task = load_task("stage_2")
-        if action_size is not None and action_size != task.action_size:
-            raise ValueError(f"task {task.name} has {task.action_size} actions, got action_size={action_size}")
-        super().__init__(task=task, **kw)
+Env = stage_env_class("stage_2")

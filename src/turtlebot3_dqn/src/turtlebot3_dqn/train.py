@@ -17,10 +17,10 @@ import sys
 from dataclasses import fields
 from pathlib import Path
 
-from .agent import ALGORITHMS
-from .checkpoint import CheckpointError
-from .task import TaskError, load_task, preset_names
-from .train_loop import TrainConfig, TrainingFault, check_config, checkpoint_name, make_agent, train
+from turtlebot3_dqn.learning.agent import ALGORITHMS
+from turtlebot3_dqn.learning.checkpoint import CheckpointError
+from turtlebot3_dqn.tasks.preset import TaskError, load_task, overrides_of, preset_names
+from turtlebot3_dqn.learning.train_loop import TrainConfig, TrainingFault, check_config, checkpoint_name, make_agent, train
 
 def _defaults():
     return {f.name: (f.default, f.metadata.get("help", "")) for f in fields(TrainConfig)}
@@ -66,18 +66,6 @@ def parse_args(argv=None):
     return args
 
 
-def overrides_of(pairs, extra_terminal_rows: bool = False) -> dict:
-    out = {}
-    for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise TaskError(f"--set {pair!r}: expected FIELD=VALUE, e.g. learning.discount=0.9")
-        out[key.strip()] = value
-    if extra_terminal_rows:
-        out["learning.extra_terminal_rows"] = True
-    return out
-
-
 def main(argv=None) -> int:
     args = parse_args(argv)
     if args.list_presets:
@@ -103,7 +91,7 @@ def main(argv=None) -> int:
     except (CheckpointError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    from .inprocess import make_env  # imports pybullet; after argument checks
+    from turtlebot3_dqn.envs.inprocess import make_env  # imports pybullet; after argument checks
     env = make_env(task, seed=args.seed, noise_seeding=args.noise_seeding, world=args.world or None)
     log = (lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
     try:

@@ -1,0 +1,229 @@
+"""A paper's comparison in one command: train every configuration x seed, evaluate each on the test goals, report.
+
+    python -m tb3_studies.experiment seed001_optimisers [--jobs 2] [--work DIR] [--report DIR]
+    make experiment NAME=seed001_optimisers
+
+An experiment is a YAML file in experiments/ (or a path): name, paper, claim, claim_best (the label the claim says
+is best), paper_numbers, episodes, seeds, configs [{label, preset, algorithm}], optional test_goals (use the first
+N goals of the task's test goals). It is a sweep (sweep.py) with its configurations listed, not a grid, run on the
+local runner (each trial a process of its own, `--jobs` at a time; no Ray): every trial (config x seed) trains in
+process into WORK/<label>_s<seed>/train and its last checkpoint is evaluated in process (the run folder of
+tb3_drl.py) on the test goals, each goal driven from the spawn point (reset_each_episode), into
+WORK/<label>_s<seed>/eval (trial.py). A restarted experiment skips finished trials and resumes an interrupted
+training from its last checkpoint (and an interrupted evaluation where it stopped); a trial that fails is reported
+with its error and does not stop the others. Several runners may share one experiment (e.g. one per core or machine
+on a shared disk): each trial claims its folder while it works on it, and leaves claimed ones to their runner;
+`--report-only` then gathers everything.
+
+The report (REPORT/report.md, curves.png, eval/; sweep_report.py) gives, per configuration: the reward per episode
+(the mean over seeds of a moving average, with the range over seeds as a band), the average max Q, the rewards'
+range next to the paper's numbers, and success on the test goals with a t interval across seeds; then the grouped
+comparison of the evaluation package (paired by goal and seed, Holm-adjusted) and whether the paper's claim holds.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from turtlebot3_dqn.runs.prepare import WORKSPACE
+from turtlebot3_dqn.tasks.preset import load_task, read_yaml_mapping
+from tb3_studies.trial import Config
+
+EXPERIMENT_DIR = Path(__file__).resolve().parents[2] / "experiments"
+SAVE_EVERY = 50  # checkpoint interval of an experiment's trainings
+TRIAL_TIMEOUT = 12 * 3600.0  # seconds: a trial still running then is stopped and reported failed
+
+
+class ExperimentError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    path: Path
+    paper: str
+    claim: str
+    claim_best: str
+    paper_numbers: str
+    episodes: int
+    seeds: tuple
+    configs: tuple
+    test_goals: int = 0
+    test_world: str = ""  # wander experiments: the world of the test episodes (the task's own when empty)
+    test_episodes: int = 10  # wander experiments: test episodes per trial
+    plateau_reference: int = 0  # the episode where the paper says its training curve flattens (0: none)
+
+
+def load_spec(name_or_path) -> Spec:
+    text = str(name_or_path)
+    path = Path(text) if text.endswith((".yaml", ".yml")) or "/" in text else EXPERIMENT_DIR / f"{text}.yaml"
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in EXPERIMENT_DIR.glob("*.yaml")))
+        raise ExperimentError(f"no experiment {text!r} ({path} does not exist; known: {known})")
+    data = read_yaml_mapping(path, "experiment", ExperimentError)
+    fields = {"name": str, "paper": str, "claim": str, "claim_best": str, "paper_numbers": str, "episodes": int,
+              "seeds": list, "configs": list, "test_goals": int, "test_world": str, "test_episodes": int,
+              "plateau_reference": int}
+    optional = ("test_goals", "test_world", "test_episodes", "plateau_reference")
+    for k in data:
+        if k not in fields:
+            raise ExperimentError(f"{path}: {k}: unknown field (fields: {', '.join(fields)})")
+    for k, typ in fields.items():
+        if k in optional and k not in data:
+            continue
+        if not isinstance(data.get(k), typ) or isinstance(data.get(k), bool):
+            raise ExperimentError(f"{path}: {k}: must be {typ.__name__}, got {data.get(k)!r}")
+    if data["episodes"] < 1 or not data["seeds"] or not all(isinstance(s, int) for s in data["seeds"]):
+        raise ExperimentError(f"{path}: episodes must be >= 1 and seeds a list of integers")
+    configs = []
+    for i, c in enumerate(data["configs"]):
+        if not isinstance(c, dict) or set(c) != {"label", "preset", "algorithm"}:
+            raise ExperimentError(f"{path}: configs[{i}]: must be {{label, preset, algorithm}}, got {c!r}")
+        try:
+            load_task(c["preset"])
+        except ValueError as e:
+            raise ExperimentError(f"{path}: configs[{i}].preset: {e}") from None
+        configs.append(Config(str(c["label"]), str(c["preset"]), str(c["algorithm"])))
+    labels = [c.label for c in configs]
+    if len(set(labels)) != len(labels) or data["claim_best"] not in labels:
+        raise ExperimentError(f"{path}: config labels must be unique and claim_best one of them ({labels})")
+    return Spec(data["name"], path, data["paper"], data["claim"], data["claim_best"], data["paper_numbers"],
+                data["episodes"], tuple(data["seeds"]), tuple(configs), int(data.get("test_goals", 0)),
+                str(data.get("test_world", "")), int(data.get("test_episodes", 10)),
+                int(data.get("plateau_reference", 0)))
+
+
+def experiment_trials(spec: Spec, work: Path) -> list:
+    """The trials of an experiment: every configuration x seed, its last checkpoint evaluated on the test goals."""
+    from tb3_studies.sweep import plan_trials
+    return plan_trials(spec.configs, spec.seeds, work, episodes=spec.episodes, save_every=SAVE_EVERY, select="last",
+                       test_goals=spec.test_goals or None, test_world=spec.test_world,
+                       test_episodes=spec.test_episodes)
+
+
+def write_report(spec: Spec, trials: list, report: Path, failed: dict) -> Path:
+    from tb3_studies.sweep_report import body, collect
+    ev = collect(trials, report, failed)
+    verdict = wander_verdict(spec, ev) if ev.wander else claim_verdict(spec, ev.aggs, ev.comps)
+    test = (f"{spec.test_episodes} test episodes of each trial's last checkpoint in world "
+            f"{spec.test_world or 'of the task'}, each from the spawn pose" if ev.wander else
+            "the evaluation drives each trial's last checkpoint to every test goal from the spawn point")
+    lines = [f"# {spec.name}: {spec.claim}?", "",
+             f"Paper: *{spec.paper}*. Its numbers: {spec.paper_numbers}.", "",
+             f"Reproduce: `make experiment NAME={spec.name}` ({len(spec.configs)} configurations x "
+             f"{len(spec.seeds)} seeds x {spec.episodes} episodes; {test}).", "",
+             f"**Verdict: {verdict}**", ""]
+    if spec.plateau_reference:
+        lines += [plateau_line(spec, ev), ""]
+    lines += body(ev, failed)
+    out = report / "report.md"
+    out.write_text("\n".join(lines).rstrip() + "\n")
+    return out
+
+
+def plateau_line(spec: Spec, ev) -> str:
+    """The paper's 'the curve flattens after episode N' next to where this experiment's curves flatten."""
+    from tb3_studies.sweep_report import FLATTEN_SHARE, FLATTEN_WINDOW
+    parts = []
+    for label, eps in ev.flatten.items():
+        found = [e for e in eps if e is not None]
+        mean = f"mean {sum(found) / len(found):.0f}" if found else "none"
+        parts.append(f"{label}: {', '.join('no rise' if e is None else str(e) for e in eps)} ({mean})")
+    return (f"**Plateau:** the paper's curve flattens after episode {spec.plateau_reference}. Here (first episode at "
+            f"which the {FLATTEN_WINDOW}-episode moving average of the reward has made {FLATTEN_SHARE:.0%} of its "
+            f"rise, per seed): {'; '.join(parts) or 'no training curves'}.")
+
+
+def wander_verdict(spec: Spec, ev) -> str:
+    """Wander experiments compare coverage (all test episodes of a run): `holds` when the claimed configuration
+    covers more than every other (the paired difference across seeds significant after Holm), `refuted` when
+    another covers more than it, else not shown."""
+    best = spec.claim_best
+    if best not in ev.wander or len(ev.wander) < 2:
+        return "not tested (the claimed configuration has no evaluated trial)"
+    wins, losses = [], []
+    for cmp in ev.wander_comps:
+        if best not in (cmp.a, cmp.b):
+            continue
+        other = cmp.b if cmp.a == best else cmp.a
+        higher = next(e for e in cmp.effects if e.name == "coverage").higher(cmp.a, cmp.b)
+        if higher is not None:
+            (wins if higher == best else losses).append(other)
+    cov = ", ".join(f"{k} {100 * w.summaries['coverage'].mean:.1f} %" for k, w in ev.wander.items())
+    if losses:
+        return f"refuted: {', '.join(losses)} cover more than {best} ({cov})"
+    if len(wins) == len(ev.wander) - 1:
+        return f"holds: {best} covers more than every other configuration ({cov})"
+    return (f"not shown: {best} does not cover more than {', '.join(k for k in ev.wander if k != best and k not in wins)}"
+            f" beyond seed noise ({cov})")
+
+
+def claim_verdict(spec: Spec, aggs: dict, comps: list) -> str:
+    """`holds` when the claimed configuration is better on test success than every other (the pooled paired test
+    significant after Holm and the difference above the practical threshold); `refuted` when another one is better
+    than it; else not shown. Either way it says when the interval across seeds still includes no difference."""
+    best = spec.claim_best
+    if best not in aggs or len(aggs) < 2:
+        return "not tested (the claimed configuration has no evaluated trial)"
+    wins, losses, wide = [], [], []
+    for cmp in comps:
+        if best not in (cmp.a, cmp.b):
+            continue
+        other = cmp.b if cmp.a == best else cmp.a
+        e = cmp.effect("success_rate")
+        if e.better in (best, other):
+            (wins if e.better == best else losses).append(other)
+            if not (e.ci_low > 0 or e.ci_high < 0):  # the interval across seeds includes no difference
+                wide.append(other)
+    rates = ", ".join(f"{k} {100 * a.success_seeds.mean:.1f} %" for k, a in aggs.items())
+    caveat = (f"; but the 95 % interval across seeds includes no difference for {', '.join(wide)}, so this holds for "
+              f"these trained models on these goals, not yet for the method in general" if wide else "")
+    if losses:
+        return f"refuted: {', '.join(losses)} beat {best} on test-goal success ({rates}){caveat}"
+    if len(wins) == len(aggs) - 1:
+        return f"holds: {best} beats every other configuration on test-goal success ({rates}){caveat}"
+    return (f"not shown: {best} is not better than {', '.join(k for k in aggs if k != best and k not in wins)} "
+            f"beyond seed noise on test-goal success ({rates})")
+
+
+def main(argv=None) -> int:
+    from tb3_studies.progress import Progress
+    from tb3_studies.sweep import failures, run_sweep
+    from tb3_studies.trial_runners import LocalRunner
+    ap = argparse.ArgumentParser(prog="python -m tb3_studies.experiment", description=__doc__.split("\n\n")[0])
+    ap.add_argument("name", help="an experiment in experiments/ (e.g. seed001_optimisers) or a .yaml path")
+    ap.add_argument("--jobs", type=int, default=2, help="trials run side by side (default 2: one per core)")
+    ap.add_argument("--work", help="trial folders (default training/experiments/<name>)")
+    ap.add_argument("--report", help="report folder (default <work>/report)")
+    ap.add_argument("--report-only", action="store_true", help="write the report from the trials there are")
+    a = ap.parse_args(argv)
+    try:
+        spec = load_spec(a.name)
+    except ExperimentError as e:
+        print(f"experiment: {e}", file=sys.stderr)
+        return 2
+    if a.jobs < 1:
+        print("experiment: --jobs must be >= 1", file=sys.stderr)
+        return 2
+    work = Path(a.work).resolve() if a.work else WORKSPACE / "training" / "experiments" / spec.name
+    report = Path(a.report) if a.report else work / "report"
+    trials = experiment_trials(spec, work)
+    print(f"experiment {spec.name}: {len(spec.configs)} configurations x {len(spec.seeds)} seeds, "
+          f"{spec.episodes} episodes each, in {work}", flush=True)
+    outcomes, interrupted = {}, False
+    if not a.report_only:
+        outcomes, interrupted = run_sweep(trials, lambda: LocalRunner(a.jobs), Progress(len(trials)), TRIAL_TIMEOUT)
+    if interrupted:
+        return 130
+    failed = failures(outcomes)
+    out = write_report(spec, trials, report, failed)
+    print(f"report: {out}")
+    print(next(line for line in out.read_text().splitlines() if line.startswith("**Verdict")))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

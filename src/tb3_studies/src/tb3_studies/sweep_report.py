@@ -1,0 +1,211 @@
+"""The report of a sweep or an experiment: what its trials' folders show, per configuration.
+
+`collect` reads every trial (training.csv, result.json, the eval run folder), draws curves.png (the reward per
+episode, average max Q and goals per attempt: the mean over seeds of a moving average, the range over seeds as a
+band) and writes the evaluation package's report of the test runs into <report>/eval. `body` gives the markdown
+that follows a report's own heading: the training table, the curves, success on the test goals per configuration
+with a 95 % t interval across seeds, the grouped comparison (paired by goal and seed, Holm-adjusted; only between
+configurations that ran the same test goals), one line per trial, and the trials that failed.
+"""
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from tb3_studies.trial import finished_result
+
+WINDOW = 20  # episodes in the curves' moving average
+FINAL = 50  # episodes in the "final reward" window
+FLATTEN_WINDOW = 50  # episodes in the moving average whose rise `flatten_episode` measures
+FLATTEN_SHARE = 0.9  # share of the moving average's rise after which the curve counts as flat
+
+
+def flatten_episode(scores, window: int = FLATTEN_WINDOW, share: float = FLATTEN_SHARE) -> int | None:
+    """The episode where the training curve flattens: the first episode at which the moving average of the reward
+    over `window` episodes has made `share` of its rise from its first value (episode `window`) to its final value
+    (the last episode). None when the curve does not rise (its final average is not above its first) or is shorter
+    than two windows."""
+    x = np.asarray(scores, dtype=float)
+    if len(x) < 2 * window:
+        return None
+    ma = np.convolve(x, np.ones(window) / window, mode="valid")  # ma[k]: episodes k+1 .. k+window
+    rise = ma[-1] - ma[0]
+    if not rise > 0:
+        return None
+    return int(np.argmax(ma >= ma[0] + share * rise)) + window
+
+
+def t_interval(values) -> tuple[float, float, float]:
+    """Mean and 95 % Student-t interval (nan for fewer than 2 values)."""
+    from tb3_eval_gui.stats import describe
+    s = describe(np.asarray(values, dtype=float))
+    return s.mean, s.ci_low, s.ci_high
+
+
+@dataclass
+class Evidence:
+    rows: list = field(default_factory=list)  # (config, seeds, final reward CI, min, max, max-Q CI)
+    png: Path | None = None
+    aggs: dict = field(default_factory=dict)  # config label -> seedstats.GroupAggregate
+    comps: list = field(default_factory=list)  # seedstats.GroupComparison
+    uncompared: list = field(default_factory=list)  # labels whose test goals no other configuration ran
+    results: dict = field(default_factory=dict)  # trial name -> result.json (finished trials)
+    trials: list = field(default_factory=list)
+    group_errors: list = field(default_factory=list)
+    flatten: dict = field(default_factory=dict)  # config label -> [flatten_episode per seed]
+    wander: dict = field(default_factory=dict)  # config label -> wanderstats.WanderGroup (wander tasks' tests)
+    wander_comps: list = field(default_factory=list)  # wanderstats.WanderComparison
+
+
+def collect(trials: list, report: Path, failed: dict) -> Evidence:
+    """`trials`: every Trial of the report (in configuration order); `failed`: {trial name: error} of this run."""
+    from tb3_eval_gui.groups import GroupSpec, load_groups
+    from tb3_eval_gui.report import write_report as write_eval_report
+    from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
+    from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
+    from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
+    report.mkdir(parents=True, exist_ok=True)
+    ev = Evidence(trials=list(trials))
+    by_config = {}
+    for t in trials:
+        by_config.setdefault(t.config.label, (t.config, []))[1].append(t)
+        result = finished_result(t)
+        if result is not None:
+            ev.results[t.name] = result
+    curves, specs, goals_of = {}, [], {}
+    for label, (c, ts) in by_config.items():
+        ok = [t for t in ts if t.name not in failed and (t.train_dir / "training.csv").is_file()]
+        cols = []
+        for t in ok:
+            try:
+                cols.append(read_training_csv(t.train_dir / "training.csv"))
+            except ValueError:
+                continue
+        if cols:
+            curves[label] = cols
+            ev.flatten[label] = [flatten_episode(x["score"]) for x in cols]
+            final = [float(np.mean(x["score"][-FINAL:])) for x in cols]
+            qs = [float(np.mean(x["max_q"][-FINAL:])) for x in cols]
+            ev.rows.append((c, len(cols), t_interval(final), float(min(x["score"].min() for x in cols)),
+                            float(max(x["score"].max() for x in cols)), t_interval(qs)))
+        done = [t for t in ts if t.name in ev.results]
+        if done:
+            specs.append(GroupSpec(label, tuple(t.eval_dir for t in done)))
+            goals_of[label] = {ev.results[t.name]["test"].get("goals_sha256") for t in done}
+    ev.png = draw_bands(curves, report / "curves.png", WINDOW) if curves else None
+    groups, ev.group_errors = load_groups(specs) if specs else ([], [])
+    wander = [g for g in groups if is_wander_group(g)]
+    groups = [g for g in groups if not is_wander_group(g)]
+    ev.wander = {g.name: aggregate_wander_group(g) for g in wander}
+    ev.wander_comps = compare_all_wander_groups(wander)
+    ev.aggs = {g.name: aggregate_group(g, "all") for g in groups}
+    # compare only configurations that drove the same test goals (one goals file, the same for every trial)
+    families = {}
+    for g in groups:
+        shas = goals_of.get(g.name, set())
+        families.setdefault(next(iter(shas)) if len(shas) == 1 else id(g), []).append(g)
+    for fam in families.values():
+        if len(fam) > 1:
+            ev.comps += compare_all_groups(fam)
+        elif len(groups) > 1:
+            ev.uncompared.append(fam[0].name)
+    if groups or wander:
+        write_eval_report(report / "eval", [f"{s.name}={','.join(str(p) for p in s.paths)}" for s in specs],
+                          log=io.StringIO())
+    return ev
+
+
+def body(ev: Evidence, failed: dict) -> list[str]:
+    lines = ["## Training (in process, lockstep)", "",
+             f"| config | preset | algorithm | seeds | reward, last {FINAL} episodes (mean, 95 % CI across seeds) | "
+             f"reward range (min .. max) | average max Q, last {FINAL} episodes |",
+             "|---|---|---|---|---|---|---|"]
+    for c, n, (m, lo, hi), rmin, rmax, (qm, qlo, qhi) in ev.rows:
+        lines.append(f"| {c.label} | {c.preset} | {c.algorithm} | {n} | {m:.1f} [{lo:.1f}, {hi:.1f}] | "
+                     f"{rmin:.0f} .. {rmax:.0f} | {qm:.2f} [{qlo:.2f}, {qhi:.2f}] |")
+    if ev.flatten:
+        lines += ["", f"Where each training curve flattens (the first episode at which the {FLATTEN_WINDOW}-episode "
+                      f"moving average of the reward has made {FLATTEN_SHARE:.0%} of its rise from episode "
+                      f"{FLATTEN_WINDOW} to the last; 'no rise' when it ends no higher than it began), per seed: "
+                      + "; ".join(f"{k} {', '.join('no rise' if e is None else str(e) for e in v)}"
+                                  for k, v in ev.flatten.items()) + "."]
+    if ev.png:
+        lines += ["", f"![reward per episode, average max Q and goals per attempt, mean over seeds with the range "
+                      f"over seeds as a band (moving average over {WINDOW} episodes)](curves.png)"]
+    if ev.wander:
+        lines += wander_lines(ev)
+    if ev.aggs:
+        lines += ["", "## Test goals (tb3_drl run folders, in process)", "",
+                  "| config | runs | episodes | success, mean over seeds (95 % CI across seeds) | pooled success "
+                  "(Wilson 95 %) | collisions | timeouts |", "|---|---|---|---|---|---|---|"]
+    for name, a in ev.aggs.items():
+        s, p = a.success_seeds, a.success
+        lines.append(f"| {name} | {a.runs} | {a.episodes} | {100 * s.mean:.1f} % [{100 * s.ci_low:.1f}, "
+                     f"{100 * s.ci_high:.1f}] | {100 * p.rate:.1f} % [{100 * p.ci_low:.1f}, {100 * p.ci_high:.1f}] | "
+                     f"{a.collisions} | {a.timeouts} |")
+    if ev.comps:
+        lines += ["", "Success differences (a - b; mean over seeds of the per-seed difference, t interval across "
+                      "seeds; exact McNemar on all goal pairs, Holm-adjusted over the whole comparison):", "",
+                  "| a | b | difference | 95 % CI | Holm p | better |", "|---|---|---|---|---|---|"]
+        for cmp in ev.comps:
+            e = cmp.effect("success_rate")
+            lines.append(f"| {cmp.a} | {cmp.b} | {100 * e.mean:+.1f} pp | [{100 * e.ci_low:+.1f}, "
+                         f"{100 * e.ci_high:+.1f}] | {e.p_holm:.3g} | {e.better or 'neither'} |")
+        lines += ["", "Path length, curvature and travel time of the reached goals: eval/summary.md."]
+    if ev.uncompared:
+        lines += ["", f"Not compared (no other configuration ran their test goals): {', '.join(ev.uncompared)}."]
+    lines += ["", "## Trials", "", "| trial | checkpoint (chosen by) | validation success | test success | "
+              "collisions / timeouts | wall time of the last attempt |", "|---|---|---|---|---|---|"]
+    for t in ev.trials:
+        r = ev.results.get(t.name)
+        if r is None:
+            lines.append(f"| {t.name} | {'failed: ' + failed[t.name] if t.name in failed else 'not finished'} "
+                         f"| | | | |")
+            continue
+        v, x = r.get("validation"), r["test"]
+        val = f"{100 * v['success']:.1f} % of {v['episodes']}" if v else ""
+        if x.get("objective") == "wander":
+            lines.append(f"| {t.name} | {r['checkpoint']['episode']} ({r['checkpoint']['chosen_by']}) | | coverage "
+                         f"{100 * x['coverage']:.1f} %, collision-free {100 * x['success']:.1f} % of "
+                         f"{x['episodes']} | {x['collisions']} / {x['timeouts']} | {r.get('wall_seconds', 0):.0f} s |")
+            continue
+        lines.append(f"| {t.name} | {r['checkpoint']['episode']} ({r['checkpoint']['chosen_by']}) | {val} | "
+                     f"{100 * x['success']:.1f} % of {x['episodes']} | {x['collisions']} / {x['timeouts']} | "
+                     f"{r.get('wall_seconds', 0):.0f} s |")
+    if failed or ev.group_errors:
+        lines += ["", "## Trials that failed", ""] + [f"- {k}: {v}" for k, v in failed.items()] + \
+                 [f"- {e}" for e in ev.group_errors]
+    return lines
+
+
+def wander_lines(ev: Evidence) -> list[str]:
+    """The wander tasks' test: coverage and the other wander metrics per configuration (mean and 95 % t interval
+    across seeds), then the paired differences (by training seed, Holm-adjusted per comparison)."""
+    lines = ["", "## Wander test episodes (run folders, in process)", "",
+             "Coverage: the share of the test world's free area swept by the robot's footprint (tb3_eval_gui, "
+             "\"Wander metrics\"); all episodes of a run together, and the mean of the episodes' own.", "",
+             "| config | runs | episodes | coverage, all episodes (95 % CI across seeds) | coverage per episode | "
+             "distance (m) | collisions | collision-free episodes | time to first collision (s) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+
+    def ci(s, pct=False):
+        f = (lambda v: f"{100 * v:.1f} %") if pct else (lambda v: f"{v:.1f}")
+        return f"{f(s.mean)} [{f(s.ci_low)}, {f(s.ci_high)}]" if s.n >= 2 else (f(s.mean) if s.n else "—")
+    for name, w in ev.wander.items():
+        s = w.summaries
+        lines.append(f"| {name} | {len(w.runs)} | {w.episodes} | {ci(s['coverage'], True)} | "
+                     f"{ci(s['episode_coverage'], True)} | {ci(s['distance'])} | {w.collisions} | "
+                     f"{ci(s['collision_free_rate'], True)} | {ci(s['time_to_first_collision'])} |")
+    if ev.wander_comps:
+        lines += ["", "Differences a - b (mean of the per-seed differences, t interval across seeds, paired t test, "
+                      "Holm-adjusted over each comparison's quantities):", "",
+                  "| a | b | coverage | 95 % CI | Holm p | distance (m) | 95 % CI | Holm p |", "|---|---|---|---|---|---|---|---|"]
+        for cmp in ev.wander_comps:
+            e = {x.name: x for x in cmp.effects}
+            c, d = e["coverage"], e["distance"]
+            lines.append(f"| {cmp.a} | {cmp.b} | {100 * c.mean:+.1f} pp | [{100 * c.ci_low:+.1f}, {100 * c.ci_high:+.1f}] "
+                         f"| {c.p_holm:.3g} | {d.mean:+.1f} | [{d.ci_low:+.1f}, {d.ci_high:+.1f}] | {d.p_holm:.3g} |")
+    return lines

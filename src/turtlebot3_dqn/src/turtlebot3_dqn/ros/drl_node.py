@@ -1,0 +1,327 @@
+"""tb3_drl.py over ROS: the GoalRunner with the ROS backend, result topics and an optional bag (rosbags)."""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import rospy
+from gazebo_msgs.msg import ModelStates
+from gazebo_msgs.srv import GetModelState
+from geometry_msgs.msg import PointStamped
+from std_msgs.msg import String
+
+from turtlebot3_dqn.runs.prepare import RunSetupError, arena_warnings, goal_env, prepare_run, run_guarded
+from turtlebot3_dqn.envs.ros_backend import RosBackend, SimulatorTimeout
+from turtlebot3_dqn.runs.goal_runner import GoalRunner, summarize, tracked_positions
+from turtlebot3_dqn.runs.options import RunOptions
+from turtlebot3_dqn.envs.goal_marker import Respawn, RespawnError
+from turtlebot3_dqn.runs.folder import BAG_NAME
+from turtlebot3_dqn.tasks.state import yaw_from_quaternion
+
+GOAL_TOPIC, RESULT_TOPIC, INFO_TOPIC = "/tb3_drl/goal", "/tb3_drl/result", "/tb3_drl/run_info"
+
+
+class BagRecorder:
+    """Writes what the evaluation needs into a ROS 1 bag: per step /odom and /gazebo/model_states, and the
+    run's /tb3_drl/* messages. Raw rospy serialisation with the classes' own definitions and md5sums.
+
+    A bag file cannot be appended to in place: with `append`, the new bag is written beside it (`<bag>.tmp`), the
+    old one's messages copied in first, and it replaces the old one only on close, so an interrupted resume
+    leaves the old bag as it was."""
+
+    def __init__(self, path: Path, append: bool = False):
+        from rosbags.rosbag1 import Writer
+        from nav_msgs.msg import Odometry
+        self.path = Path(path)
+        self.tmp = self.path.with_name(self.path.name + ".tmp")
+        self.tmp.unlink(missing_ok=True)  # left by an interrupted resume: the bag itself is intact
+        self.writer = Writer(self.tmp)
+        self.writer.open()
+        self.conns = {}
+        self._t = 0
+        for topic, cls in (("/odom", Odometry), ("/gazebo/model_states", ModelStates), (GOAL_TOPIC, PointStamped),
+                           (RESULT_TOPIC, String), (INFO_TOPIC, String)):
+            pkg, name = cls._type.split("/")
+            self.conns[topic] = self.writer.add_connection(topic, f"{pkg}/msg/{name}", msgdef=cls._full_text,
+                                                           md5sum=cls._md5sum, callerid="/tb3_drl")
+        self.last_episode = -1  # of the results copied from the old bag
+        self.copied = self._copy(self.path) if append and self.path.exists() else 0
+
+    def _copy(self, old: Path) -> int:
+        from rosbags.rosbag1 import Reader
+        n = 0
+        with Reader(old) as reader:
+            for conn, t, raw in reader.messages():
+                if conn.topic in self.conns:
+                    self.writer.write(self.conns[conn.topic], t, raw)
+                    self._t = max(self._t, t)
+                    n += 1
+                    if conn.topic == RESULT_TOPIC:
+                        self.last_episode = max(self.last_episode, json.loads(raw[4:].decode())["episode"])
+        return n
+
+    def write(self, topic: str, msg) -> None:
+        """Record time is wall time (strictly increasing, as `rosbag record` does): sim time goes back to 0 at
+        every reset, so it cannot order a bag; the messages keep their sim-time header stamps."""
+        from io import BytesIO
+        buf = BytesIO()
+        msg.serialize(buf)
+        self._t = max(time.time_ns(), self._t + 1)
+        self.writer.write(self.conns[topic], self._t, buf.getvalue())
+
+    def close(self) -> None:
+        self.writer.close()
+        os.replace(self.tmp, self.path)
+
+
+def bag_plan(bag_opt, folder, total: int, log):
+    """(path, append) of the bag to write, or None; refuses (RunSetupError) a path that holds another file, a
+    missing directory, and a bag that would hold no episode. Records which episodes the bag holds in run.json."""
+    text = str(bag_opt or "").strip()
+    if text.lower() in ("", "false", "0", "no", "off"):
+        return None
+    own = folder.path / BAG_NAME
+    path = own if text.lower() in ("true", "1", "yes", "on") else Path(text).expanduser()
+    recorded = folder.meta.get("bag") or {}
+    is_own = path.resolve() in (own.resolve(), Path(recorded.get("path", own)).resolve())
+    if not path.parent.is_dir():
+        raise RunSetupError(f"bag {path}: directory {path.parent} does not exist; nothing was recorded")
+    if path.exists() and not is_own:
+        raise RunSetupError(f"bag {path} already exists and is not this run's bag; nothing was changed: give a "
+                            f"path that does not exist yet (or {own})")
+    done = len(folder.done)
+    if done >= total:
+        if path.exists():
+            log(f"bag: the run is complete; its bag {path} is kept as it is")
+            return None
+        raise RunSetupError(f"{folder.path} holds a complete run ({total} episodes) recorded without a bag; a bag "
+                            f"now would hold no episode. Nothing was changed: run with overwrite to record the run "
+                            f"again with a bag, or use a new out folder")
+    append = path.exists() and done > 0
+    if append:
+        first = int(recorded.get("first_episode", 0))
+        log(f"bag: appending episodes {done}..{total - 1} to {path} (it holds episodes {first}..{done - 1})")
+    else:
+        first = done
+        if done:
+            log(f"bag: {path} records episodes {done}..{total - 1} only; episodes 0..{done - 1} were run "
+                f"without a bag (run with overwrite for a bag of the whole run)")
+    folder.meta["bag"] = {"path": str(path.resolve()), "first_episode": first}
+    return path, append
+
+
+class RosModelPoses:
+    """Poses of the tracked obstacle models, by get_model_state on a persistent connection (exact in lockstep:
+    nothing moves between the scan and the next command)."""
+
+    def __init__(self, timeout: float):
+        rospy.wait_for_service("/gazebo/get_model_state", timeout=timeout)
+        self.proxy = rospy.ServiceProxy("/gazebo/get_model_state", GetModelState, persistent=True)
+        self.last = {}
+
+    def pose(self, name: str):
+        try:
+            r = self.proxy(name, "world")
+        except rospy.ServiceException:  # a persistent connection dropped: reconnect once
+            self.proxy = rospy.ServiceProxy("/gazebo/get_model_state", GetModelState, persistent=True)
+            r = self.proxy(name, "world")
+        if not r.success:
+            raise SimulatorTimeout(f"get_model_state {name!r}: {r.status_message}")
+        p, q = r.pose.position, r.pose.orientation
+        self.last[name] = r.pose, r.twist
+        return p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w)
+
+
+def simulator_settings() -> dict:
+    """The simulator's timing and sensor settings, read from the `gazebo` node's parameters."""
+    lockstep = bool(rospy.get_param("/gazebo/lockstep", False))
+    return {"mode": "ros-lockstep" if lockstep else "ros-realtime", "lockstep": lockstep,
+            "real_time_factor": float(rospy.get_param("/gazebo/real_time_factor", 1.0)),
+            "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24)),
+            "robot": str(rospy.get_param("/gazebo/robot_model", "burger")),
+            "noise_seeding": str(rospy.get_param("/gazebo/noise_seeding", "fixed"))}  # kept for wander runs only
+
+
+RECORDER_PREFIX = "/record"  # `rosbag record` names itself /record_<pid>_<time>
+
+
+def wait_for_recorders(pubs: dict, timeout: float, log=print, poll: float = 0.05) -> None:
+    """Give every running `rosbag record` time to subscribe to (and connect to) our topics before the first goal:
+    `rosbag record -a` finds new topics by polling the master about once a second, and in lockstep the first
+    episodes would be over by then. Waits at most `timeout` s, then says which recorder was not connected."""
+    import rosgraph
+    master = rosgraph.Master(rospy.get_name())
+
+    def missing():
+        _pubs, subs, _srvs = master.getSystemState()
+        subscribers = {topic: set(nodes) for topic, nodes in subs}
+        recorders = {n for nodes in subscribers.values() for n in nodes if n.startswith(RECORDER_PREFIX)}
+        out = []
+        for topic, pub in pubs.items():
+            for rec in recorders - subscribers.get(topic, set()):
+                out.append(f"{rec} to subscribe to {topic}")
+            if pub.get_num_connections() < len(recorders):
+                out.append(f"a recorder to connect to {topic}")
+        return out
+    deadline = time.monotonic() + timeout
+    left = missing()
+    while left and time.monotonic() < deadline and not rospy.is_shutdown():
+        time.sleep(poll)
+        left = missing()
+    if left:
+        log(f"warning: after {timeout:.0f} s still waiting for {', '.join(left)}; a bag may miss the first episodes")
+
+
+def announced_world(timeout: float):
+    """The simulator's latched /gazebo/world (dict), or None when it announces none within `timeout` s."""
+    try:
+        msg = rospy.wait_for_message("/gazebo/world", String, timeout=timeout)
+        return json.loads(msg.data)
+    except (rospy.ROSException, ValueError):
+        return None
+
+
+def _check_task_world(opts: RunOptions, announced, log):
+    """Refuse a run whose task's world is not the one running (unless allow_world_mismatch)."""
+    from tb3_sim_bullet.world import WorldError, load_world
+    from turtlebot3_dqn.learning.checkpoint import CheckpointError, read_checkpoint
+    from turtlebot3_dqn.runs.prepare import check_world, run_task
+    try:
+        _meta, _sd, model_task = read_checkpoint(Path(opts.model).expanduser(), task=opts.task_name or None)
+        task = run_task(opts, model_task)
+        world = load_world(task.world)
+    except (CheckpointError, RunSetupError, WorldError, ValueError, KeyError, TypeError):
+        return  # prepare_run reports these with the file named
+    for w in check_world(task, world, announced, opts.allow_world_mismatch):
+        log("warning: " + w)
+
+
+def run_on_ros(opts: RunOptions, log=print, command: str = "") -> int:
+    """The whole tb3_drl run; returns the exit code (0 done, 130 / 143 stopped by SIGINT / SIGTERM, 1 shut
+    down by ROS). Setup problems and faults are RunSetupError (one line; the finished episodes are kept)."""
+    timeout = opts.timeout
+    try:
+        rospy.wait_for_service("/gazebo/reset_simulation", timeout=timeout)
+    except rospy.ROSException:
+        raise RunSetupError(f"no simulator: /gazebo/reset_simulation not advertised within {timeout:.0f} s "
+                            f"(start one, e.g. roslaunch tb3_sim_bullet turtlebot3_stage_3.launch)") from None
+    settings = simulator_settings()
+    announced = announced_world(min(timeout, 5.0))
+    _check_task_world(opts, announced, log)
+    prep = prepare_run(opts, settings, command, announced_world=announced)
+    reason = []
+    rospy.core.add_preshutdown_hook(reason.append)
+    return run_guarded(prep, "tb3_drl.py", log, lambda intr: _run(prep, opts, settings, timeout, intr, log, reason))
+
+
+def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
+    if settings.get("robot") and settings["robot"] != prep.task.robot:
+        raise RunSetupError(f"the simulator runs a {settings['robot']} but task {prep.task.name} is for a "
+                            f"{prep.task.robot}; start the simulator with model:={prep.task.robot} (or unset "
+                            f"TURTLEBOT3_MODEL)")
+    if settings["lidar_beams"] != prep.task.lidar.beams:
+        raise RunSetupError(f"the simulator's lidar has {settings['lidar_beams']} beams but task {prep.task.name} "
+                            f"states hold {prep.task.lidar.beams}; start the simulator with "
+                            f"lidar_beams:={prep.task.lidar.beams}")
+    for w in arena_warnings(prep.goals, prep.world):
+        log("warning: " + w)
+    if not prep.task.has_goal and len(prep.goals) > 1 and settings.get("noise_seeding") == "fixed":
+        log("warning: the simulator reseeds its lidar noise identically at every reset (noise_seeding fixed): "
+            "every wander episode starts at the spawn pose and will repeat the first; launch it with "
+            "noise_seeding:=per_reset")
+    if prep.folder.done and not settings["lockstep"]:
+        log("warning: resuming in real-time mode: the finished episodes are replayed, which only reproduces "
+            "them in lockstep")
+    plan = bag_plan(opts.bag, prep.folder, len(prep.goals), log)
+    if plan is None and len(prep.folder.done) == len(prep.goals):
+        log(f"the run in {prep.folder.path} is complete ({len(prep.goals)} episodes); nothing to do")
+        log("summary: " + summarize(prep.folder.done).line())
+        return 0
+    prep.folder.write_meta()
+    pub_goal = rospy.Publisher(GOAL_TOPIC, PointStamped, queue_size=10)
+    pub_result = rospy.Publisher(RESULT_TOPIC, String, queue_size=10)
+    pub_info = rospy.Publisher(INFO_TOPIC, String, queue_size=1, latch=True)
+    info = String(data=json.dumps(prep.folder.meta, sort_keys=True))
+    pub_info.publish(info)
+    wait_for_recorders({GOAL_TOPIC: pub_goal, RESULT_TOPIC: pub_result}, min(timeout, 10.0), log)
+    bag = None
+    if plan is not None:
+        bag = BagRecorder(*plan)
+        if not bag.copied:
+            bag.write(INFO_TOPIC, info)
+        elif bag.last_episode != len(prep.folder.done) - 1:  # e.g. a kill -9 lost the bag of a later session
+            log(f"warning: bag {bag.path} holds episodes up to {bag.last_episode}; episodes "
+                f"{bag.last_episode + 1}..{len(prep.folder.done) - 1} of the run folder are not in it")
+    try:
+        try:
+            respawn = Respawn(timeout=timeout, quiet_period=0.02)
+            backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
+            poses = RosModelPoses(timeout)
+        except (RespawnError, SimulatorTimeout, rospy.ROSException) as e:
+            raise RunSetupError(f"simulator not answering: {e}") from None
+
+        obstacles = lambda _pose, _t: tracked_positions(prep.tracked, poses.pose)  # noqa: E731
+        if bag is not None:
+            obstacles = _recording(obstacles, poses, bag)
+
+        def on_goal(ep, x, y, t):
+            msg = PointStamped()
+            msg.header.stamp = rospy.Time.from_sec(t)
+            msg.header.frame_id = f"episode {ep}"
+            msg.point.x, msg.point.y = x, y
+            pub_goal.publish(msg)
+            if bag is not None:
+                bag.write(GOAL_TOPIC, msg)
+
+        def on_result(r):
+            msg = String(data=json.dumps({"episode": r.episode, "goal_x": r.goal_x, "goal_y": r.goal_y,
+                                          "travel_time": round(r.travel_time, 3), "succeeded": r.succeeded,
+                                          "outcome": r.outcome}))
+            pub_result.publish(msg)
+            if bag is not None:
+                bag.write(RESULT_TOPIC, msg)
+
+        env = goal_env(prep, backend, backend.range_min)
+        runner = GoalRunner(env, prep.agent.greedy_action, obstacles, prep.folder,
+                            reset_each_episode=opts.reset_each_episode, log=log, on_goal=on_goal,
+                            on_result=on_result, stop_requested=rospy.is_shutdown, deferred=intr.deferred)
+        try:
+            runner.run(prep.goals)
+        except (SimulatorTimeout, RespawnError) as e:
+            raise RunSetupError(f"{e}; stopped after {len(prep.folder.done)} finished episodes (kept in "
+                                f"{prep.folder.path}/episodes.txt; run again to resume)") from None
+    finally:
+        if bag is not None:
+            bag.close()
+        log(f"run folder: {prep.folder.path}" + (f" (bag {bag.path})" if bag is not None else ""))
+    if len(prep.folder.done) < len(prep.goals):
+        log(f"tb3_drl.py: ROS shut this node down ({'; '.join(map(str, reason)) or 'no reason given'}) after "
+            f"{len(prep.folder.done)} of {len(prep.goals)} episodes; run again to resume")
+        return 1
+    return 0
+
+
+def _recording(obstacles, poses, bag):
+    """Wrap the obstacle probe so that each step also writes the step's odom pose and model states to the bag."""
+    import math
+    from nav_msgs.msg import Odometry
+
+    def probe(robot_pose, t):
+        pts = obstacles(robot_pose, t)
+        odom = Odometry()
+        odom.header.stamp = rospy.Time.from_sec(t)
+        odom.header.frame_id, odom.child_frame_id = "odom", "base_footprint"
+        x, y, yaw = robot_pose
+        odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
+        odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        bag.write("/odom", odom)
+        states = ModelStates()
+        for name, (pose, twist) in poses.last.items():
+            states.name.append(name)
+            states.pose.append(pose)
+            states.twist.append(twist)
+        bag.write("/gazebo/model_states", states)
+        return pts
+    return probe

@@ -1,0 +1,215 @@
+"""The ROS nodes' bodies (the scripts in nodes/ call these): training nodes and obstacle movers.
+
+Training node `turtlebot3_dqn_stage_N`, private params (defaults; the rest from train_loop.TrainConfig):
+    ~preset (stage_N)  ~algorithm (dqn)  ~episodes (3000)  ~seed (0)
+    ~save_dir ($ROS_HOME/turtlebot3_dqn/<preset>_<algorithm>)  ~save_every (10)  ~resume ("")
+    ~stop_at_success (-1 = off)  ~overwrite (false)  ~scan_timeout (10 s)
+publishes `result` [score, max Q] per episode and `get_action` [action, score, reward] per step (reference 3.1).
+
+Movers `moving_obstacle`, `combination_obstacle_1`, `combination_obstacle_2` drive the obstacles through the
+/gazebo/set_model_state topic at 10 ticks per second of ROS time (sim time under use_sim_time), from the latest
+/gazebo/model_states of a persistent subscriber (the reference slept 0.1 s of wall time per tick).
+`moving_obstacle` sends the group's pose + a 0.5 rad/s twist every 0.115 s of ROS time, from the model_states
+message just received, as the reference did (0.1 s sleep + the wait for the next message); ground friction stops
+the group in between, so it turns at ~0.10 rad/s on average, as in Gazebo.
+"""
+from __future__ import annotations
+
+import os
+import shlex
+import sys
+import threading
+
+import rospy
+from gazebo_msgs.msg import ModelState, ModelStates
+from std_msgs.msg import Float32MultiArray
+
+from turtlebot3_dqn.envs.movers import kicks, mover_for
+
+
+def _training_command(stage: int, params: dict) -> str:
+    args = " ".join(f"_{k}:={shlex.quote(str(v))}" for k, v in params.items())
+    return f"rosrun turtlebot3_dqn turtlebot3_dqn_stage_{stage} {args}".strip()
+
+
+TRAIN_PARAMS = ("task", "algorithm", "episodes", "seed", "save_dir", "save_every", "resume", "stop_at_success",
+                "overwrite")  # private params (~preset for `task`), defaults from train_loop.TrainConfig
+
+
+def train_node(stage: int) -> int:
+    import torch
+    torch.set_num_threads(1)
+    from dataclasses import fields
+    from turtlebot3_dqn.learning.checkpoint import CheckpointError
+    from turtlebot3_dqn.envs.ros_backend import Env, SimulatorTimeout
+    from turtlebot3_dqn.envs.goal_marker import RespawnError
+    from turtlebot3_dqn.tasks.state import StateError
+    from turtlebot3_dqn.learning.train_loop import TrainConfig, TrainingFault, checkpoint_name, make_agent, train
+
+    # signals are the training loop's (guard.Interrupts): Ctrl-C saves the last finished episode at once, even
+    # while a service call to a simulator that is shutting down blocks
+    rospy.init_node(f"turtlebot3_dqn_stage_{stage}", disable_signals=True)
+    defaults = {f.name: f.default for f in fields(TrainConfig)}
+    defaults.update(task=f"stage_{stage}", algorithm="dqn", save_dir="", resume="", stop_at_success=-1.0)
+    try:
+        params = {}
+        for name in TRAIN_PARAMS:
+            pname = "preset" if name == "task" else name
+            default = defaults[name]
+            value = rospy.get_param("~" + pname, default)
+            try:
+                params[name] = _typed(value, type(default))
+            except ValueError:
+                raise ValueError(f"_{pname}:={value!r} is not "
+                                 f"{'an integer' if type(default) is int else 'a ' + type(default).__name__}")
+        default_dir = os.path.join(os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
+                                   f"{params['task']}_{params['algorithm']}")
+        params["save_dir"] = params["save_dir"] or default_dir
+        scan_timeout = _typed(rospy.get_param("~scan_timeout", 10.0), float)
+        if not scan_timeout > 0:
+            raise ValueError(f"_scan_timeout:={scan_timeout} must be > 0")
+    except ValueError as exc:
+        rospy.logfatal("%s", exc)
+        return 2
+    recorded = {("preset" if k == "task" else k): v for k, v in params.items()}
+    cfg = TrainConfig(task=params["task"], algorithm=params["algorithm"], episodes=params["episodes"],
+                      seed=params["seed"], save_dir=params["save_dir"], save_every=params["save_every"],
+                      resume=params["resume"] or None,
+                      stop_at_success=params["stop_at_success"] if params["stop_at_success"] >= 0 else None,
+                      overwrite=params["overwrite"], command=_training_command(stage, recorded))
+    pub_result = rospy.Publisher("result", Float32MultiArray, queue_size=5)
+    pub_get_action = rospy.Publisher("get_action", Float32MultiArray, queue_size=5)
+
+    def on_step(action, score, reward):
+        pub_get_action.publish(Float32MultiArray(data=[float(action), float(score), float(reward)]))
+
+    def on_episode(score, max_q):
+        pub_result.publish(Float32MultiArray(data=[float(score), float(max_q)]))
+
+    try:
+        task = cfg.resolved_task()
+        agent, first = make_agent(cfg)
+        sim_robot = str(rospy.get_param("/gazebo/robot_model", "burger"))
+        if sim_robot != task.robot:
+            raise ValueError(f"the simulator runs a {sim_robot} but task {task.name} is for a {task.robot}; start it "
+                             f"with model:={task.robot} (or unset TURTLEBOT3_MODEL)")
+        env = Env(task=task, seed=cfg.seed, scan_timeout=scan_timeout)
+        rospy.loginfo("training %s on task %s, episodes %d..%d, save dir %s", cfg.algorithm, task.name, first,
+                      cfg.episodes, cfg.save_dir)
+        result = train(env, agent, cfg, first, log=rospy.loginfo, on_step=on_step, on_episode=on_episode,
+                       should_stop=rospy.is_shutdown)
+    except (CheckpointError, ValueError, SimulatorTimeout, RespawnError, TrainingFault, StateError) as exc:
+        rospy.logfatal("%s", exc)
+        return 1
+    except KeyboardInterrupt:  # before the loop took over the signals (connecting to the simulator)
+        rospy.logfatal("interrupted before the first episode; nothing was written")
+        return 130
+    rospy.loginfo("%s: episodes %d..%d, log %s", result.stopped, result.first_episode, result.last_episode,
+                  result.csv_path)
+    if result.signum:
+        rospy.logwarn("stopped by %s after episode %d; checkpoint saved, resume with _resume:=%s",
+                      "SIGINT" if result.signum == 2 else "SIGTERM", result.last_episode,
+                      f"{checkpoint_name(cfg.save_dir, task, 'latest')}.pt")
+    return result.exit_code
+
+
+def _typed(value, typ):
+    if typ is bool:
+        if isinstance(value, bool):
+            return value
+        if str(value).lower() in ("true", "1", "yes", "false", "0", "no", ""):
+            return str(value).lower() in ("true", "1", "yes")
+        raise ValueError(value)
+    return typ(value)
+
+
+class _LatestStates:
+    """Persistent /gazebo/model_states subscriber keeping the newest message."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self.msg = None
+        self.sub = rospy.Subscriber("gazebo/model_states", ModelStates, self._cb, queue_size=1)
+
+    def _cb(self, msg):
+        with self._lock:
+            self.msg = msg
+
+    def _entry(self, name, field):
+        with self._lock:
+            msg = self.msg
+        if msg is None or name not in msg.name:
+            return None
+        return getattr(msg, field)[msg.name.index(name)]
+
+    def pose_of(self, name):
+        return self._entry(name, "pose")
+
+    def twist_of(self, name):
+        return self._entry(name, "twist")
+
+
+def _run_ticks(node_name: str, tick, period: float) -> int:
+    rospy.init_node(node_name)
+    rate = rospy.Rate(1.0 / period)  # ROS time: sim time under use_sim_time
+    states = _LatestStates()
+    pub = rospy.Publisher("gazebo/set_model_state", ModelState, queue_size=1)
+    while not rospy.is_shutdown():
+        tick(states, pub)
+        try:
+            rate.sleep()
+        except rospy.ROSTimeMovedBackwardsException:  # reset_simulation sets sim time back to 0
+            continue
+        except rospy.ROSInterruptException:
+            break
+    return 0
+
+
+def moving_obstacle() -> int:
+    """Stage 3: every kick period (0.115 s) of ROS time set the group `obstacle` spinning at 0.5 rad/s, at the pose of the
+    model_states message just received (so the pose is not older than the message), as the reference node does;
+    ground friction stops the group in between (in the simulator as in Gazebo)."""
+    rospy.init_node("moving_obstacle")
+    spec = kicks(str(rospy.get_param("~world", "stage_3")))  # the world file's kick rate and period
+    pub = rospy.Publisher("gazebo/set_model_state", ModelState, queue_size=1)
+    next_kick = [None]
+
+    def on_states(states):
+        if "obstacle" not in states.name:
+            return
+        now = rospy.get_time()
+        due = next_kick[0]
+        if due is not None and due - spec.period <= now < due:
+            return  # not yet (a `now` before the last kick: time went back at a reset; kick at once)
+        # on schedule: n * spec.period, whatever the spacing of the model_states messages; after a jump: from now
+        on_time = due is not None and due <= now < due + spec.period
+        next_kick[0] = (due if on_time else now) + spec.period
+        msg = ModelState(model_name="obstacle", pose=states.pose[states.name.index("obstacle")])
+        msg.twist.angular.z = spec.rate
+        pub.publish(msg)
+
+    rospy.Subscriber("gazebo/model_states", ModelStates, on_states, queue_size=1)
+    rospy.spin()
+    return 0
+
+
+def combination_obstacle(model_name: str) -> int:
+    """Stage 4: the waypoint loop of `obstacle_1` or `obstacle_2` (from the stage-4 world file)."""
+    mover = mover_for(model_name)
+
+    def tick(states, pub):
+        pose = states.pose_of(model_name)
+        if pose is None:
+            return
+        x, y = mover.step(pose.position.x, pose.position.y)
+        msg = ModelState(model_name=model_name, pose=pose)
+        msg.pose.position.x, msg.pose.position.y = x, y
+        pub.publish(msg)
+    return _run_ticks("combination_" + model_name, tick, mover.period)
+
+
+def run(fn, *args) -> None:
+    """Entry point for the scripts in nodes/: one clear line and exit 1 when no master runs."""
+    from turtlebot3_dqn.ros.master import require_master
+    require_master(os.path.basename(sys.argv[0]))
+    sys.exit(fn(*args))

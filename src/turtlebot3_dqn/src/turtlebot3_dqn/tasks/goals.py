@@ -1,0 +1,200 @@
+"""Goal positions: the reference respawnGoal samplers (reference section 5), a goals-file parser and generator.
+
+Samplers share one interface: `initial()` gives the first goal (no sampling), `next()` a new one.
+They draw from a seeded `numpy.random.Generator`, so a seed fixes the whole goal sequence (the reference used
+the unseeded `random` module).
+
+Run `python -m turtlebot3_dqn.goals --count 99 --seed 0 --stage 1` to print a goals file.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from tb3_sim_bullet.paths import WORKSPACE, workspace_path
+
+
+FIRST_GOAL = (0.6, 0.0)  # the reference's first goal (tasks may set goals.first)
+# Stages 1-3: centres of the axis-aligned exclusion squares (|dx| <= 0.4 and |dy| <= 0.4), the four cylinders'
+# initial positions and the spawn point; applied in stage 1 too, as in the reference (quirk 15).
+GRID_EXCLUSIONS = ((0.6, 0.6), (0.6, -0.6), (-0.6, 0.6), (-0.6, -0.6), (0.0, 0.0))
+GRID_EXCLUSION_HALF = 0.4
+GRID_STEPS = (-12, 13)  # x, y = k / 10 for k in -12..12
+LAST_GOAL_MIN_SHIFT = 1.0  # the new goal must differ from the last by >= 1 m in x or in y
+
+# Stage 4: the fixed list, drawn by index (reference section 5).
+STAGE4_GOALS = ((0.6, 0.0), (1.9, -0.5), (0.5, -1.9), (0.2, 1.5), (-0.8, -0.9), (-1.0, 1.0), (-1.9, 1.1),
+                (0.5, -1.5), (2.0, 1.5), (0.5, 1.8), (0.0, -1.0), (-0.1, 1.6), (-2.0, -0.8))
+
+
+def _rng(seed_or_rng) -> np.random.Generator:
+    if isinstance(seed_or_rng, np.random.Generator):
+        return seed_or_rng
+    return np.random.default_rng(seed_or_rng)
+
+
+def grid_goal_allowed(x: float, y: float, last: tuple[float, float]) -> bool:
+    """The stage 1-3 acceptance test, with the reference's float arithmetic (limits inclusive)."""
+    for cx, cy in GRID_EXCLUSIONS:
+        if abs(x - cx) <= GRID_EXCLUSION_HALF and abs(y - cy) <= GRID_EXCLUSION_HALF:
+            return False
+    return not (abs(x - last[0]) < LAST_GOAL_MIN_SHIFT and abs(y - last[1]) < LAST_GOAL_MIN_SHIFT)
+
+
+class GridGoals:
+    """Stages 1-3: x, y drawn independently from {-1.2, -1.1, ..., 1.2} until `grid_goal_allowed`."""
+
+    def __init__(self, seed=0, first=FIRST_GOAL):
+        self.rng = _rng(seed)
+        self.first = tuple(first)
+        self.last = self.first
+
+    def initial(self) -> tuple[float, float]:
+        self.last = self.first
+        return self.first
+
+    def next(self) -> tuple[float, float]:
+        while True:
+            x = int(self.rng.integers(*GRID_STEPS)) / 10.0
+            y = int(self.rng.integers(*GRID_STEPS)) / 10.0
+            if grid_goal_allowed(x, y, self.last):
+                self.last = (x, y)
+                return x, y
+
+
+class ListGoals:
+    """Stage 4: a uniform index into STAGE4_GOALS (or goals.train_file's list), redrawn while it equals the previous
+    index (starts at 0: entry 0 is taken to be the first goal)."""
+
+    def __init__(self, seed=0, goals=STAGE4_GOALS, first=FIRST_GOAL):
+        self.rng = _rng(seed)
+        self.goals = tuple(goals)
+        self.first = tuple(first)
+        self.last_index = 0
+
+    def initial(self) -> tuple[float, float]:
+        self.last_index = 0
+        return self.first
+
+    def next(self) -> tuple[float, float]:
+        while True:
+            index = int(self.rng.integers(0, len(self.goals)))
+            if index != self.last_index:
+                self.last_index = index
+                return self.goals[index]
+
+
+class GoalSequence:
+    """Goals from a list (e.g. goals.txt) in order: initial() is the first, next() the following ones."""
+
+    def __init__(self, goals):
+        self.goals = [tuple(map(float, g)) for g in goals]
+        if not self.goals:
+            raise ValueError("GoalSequence needs at least one goal")
+        self.index = 0
+
+    def initial(self) -> tuple[float, float]:
+        self.index = 0
+        return self.goals[0]
+
+    def next(self) -> tuple[float, float]:
+        self.index += 1
+        if self.index >= len(self.goals):
+            raise IndexError(f"all {len(self.goals)} goals used")
+        return self.goals[self.index]
+
+
+def make_sampler(task, seed=0):
+    """The training goal sampler of a task (a `task.Task`, a preset name, or a reference stage number), seeded."""
+    from turtlebot3_dqn.tasks.preset import load_task, reference_task
+    task = reference_task(task) if isinstance(task, int) else load_task(task)
+    if task.goals.sampler == "list":
+        return ListGoals(seed, goals=train_goals(task), first=task.goals.first)
+    return GridGoals(seed, first=task.goals.first)
+
+
+def train_goals(task) -> tuple:
+    """The goals the list sampler draws from: goals.train_file (a goals file, relative to the workspace) or, when it
+    is null, the reference stage-4 list."""
+    if task.goals.train_file is None:
+        return STAGE4_GOALS
+    return tuple(load_goals(workspace_path(task.goals.train_file)))
+
+
+
+
+class GoalsFileError(ValueError):
+    pass
+
+
+def load_goals(path) -> list[tuple[float, float]]:
+    """Parse a goals file: `x y` a line (whitespace separated), `#` starts a comment, blank lines skipped."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise GoalsFileError(f"{path}: cannot read goals file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise GoalsFileError(f"{path}: not a UTF-8 text file (byte {exc.start}); a goals file is `x y` a line") from None
+    goals = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        content = line.split("#", 1)[0].strip()
+        if not content:
+            continue
+        fields = content.split()
+        try:
+            if len(fields) != 2:
+                raise ValueError
+            x, y = float(fields[0]), float(fields[1])
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise ValueError
+        except ValueError:
+            raise GoalsFileError(f"{path}:{lineno}: expected two finite numbers 'x y', got {line.strip()!r}") from None
+        goals.append((x, y))
+    if not goals:
+        raise GoalsFileError(f"{path}: no goals in file")
+    return goals
+
+
+def generate_goals(n: int, seed: int = 0, world="stage_1") -> list[tuple[float, float]]:
+    """n goals from the stage's reference sampler seeded with `seed`, each a `next()` after the first goal (0.6, 0).
+
+    `world` is a task (preset name or Task) or a reference stage number."""
+    sampler = make_sampler(int(world) if str(world).isdigit() else world, seed)
+    sampler.initial()
+    return [sampler.next() for _ in range(int(n))]
+
+
+def format_goals(goals, header: str = "") -> str:
+    lines = [f"# {h}" for h in header.splitlines()] + ["# x y"]
+    lines += [f"{x:.3f} {y:.3f}" for x, y in goals]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description="Print goals drawn by the reference respawn sampler of a stage.")
+    parser.add_argument("--count", type=int, default=99)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--stage", type=int, default=1)
+    parser.add_argument("--train-file", default="", help="draw with the list sampler from this goals file (relative "
+                                                         "to the workspace), as goals.train_file; --stage is unused")
+    args = parser.parse_args(argv)
+    if args.train_file:
+        sampler = ListGoals(args.seed, goals=load_goals(workspace_path(args.train_file)))
+        sampler.initial()
+        goals = [sampler.next() for _ in range(args.count)]
+        what = f"list sampler over {args.train_file}"
+    else:
+        goals = generate_goals(args.count, args.seed, args.stage)
+        what = f"reference stage-{args.stage} sampler"
+    command = "python -m turtlebot3_dqn.goals " + " ".join(sys.argv[1:] if argv is None else argv)
+    sys.stdout.write(format_goals(goals, f"{args.count} goals, {what}, seed {args.seed}\nmade by: {command.strip()}"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
