@@ -85,7 +85,7 @@ def test_lockstep_step_is_one_scan_period():
 
 def test_lidar_config_matches_gazebo():
     with Simulator("stage_1", lidar_beams=360) as s:
-        assert s.lidar.beams == 360 and s.lidar.angle_increment == pytest.approx(6.28319 / 359)
+        assert s.lidar.samples == 360 and s.lidar.angle_increment == pytest.approx(6.28319 / 359)
         assert s.scan().shape == (360,) and s.scan().dtype == np.float32
     with Simulator("stage_1") as s:
         assert (s.lidar.angle_min, s.lidar.angle_max, s.lidar.range_min, s.lidar.range_max) == (0.0, 6.28319, 0.12, 3.5)

@@ -15,8 +15,7 @@ import pytest
 from tb3_sim_bullet.harness import WORKSPACE, RosMaster, node_output, start_node, start_simulator, stop_process
 from tb3_sim_bullet import paths
 from tb3_sim_bullet.errors import RobotError, SimError, WorldError
-from tb3_sim_bullet.lidar import LidarConfig
-from tb3_sim_bullet.robot import (BURGER, COLLISION_MARGIN, REFERENCE_COLLISION_RANGE, ROBOT_MODELS, WAFFLE_PI,
+from tb3_sim_bullet.robot import (BURGER, COLLISION_MARGIN, REFERENCE_COLLISION_RANGE, ROBOT_MODELS, WAFFLE_PI, Lds,
                                   beam_angles, collision_range, collision_ranges, get_robot, lds_reach, load_robot,
                                   outline_distances, support_distances)
 from tb3_sim_bullet.shapes import Shape
@@ -118,7 +117,7 @@ def test_collision_ranges_of_both_robots():
 
 def test_beam_angles_are_the_simulators():
     for beams in (1, 11, 24, 37, 360):
-        assert np.array_equal(beam_angles(BURGER, beams), LidarConfig(beams=beams).angles())
+        assert np.array_equal(beam_angles(BURGER, beams), BURGER.lds.with_samples(beams).angles())
 
 
 def test_burger_is_bit_identical_to_the_former_python_literals():
@@ -136,7 +135,7 @@ def test_burger_is_bit_identical_to_the_former_python_literals():
     assert BURGER.shapes == former
     assert (BURGER.scan_offset, BURGER.wheel_separation, BURGER.wheel_radius) == ((-0.032, 0.0, 0.182), 0.160, 0.033)
     with Simulator("stage_1") as s:
-        assert s.lidar == LidarConfig(beams=24)
+        assert s.lidar == Lds(pos=(-0.032, 0.0, 0.182), samples=24)
 
 
 def _urdf_collisions(path):
@@ -262,7 +261,7 @@ def test_world_robot_entry_and_the_model_override(tmp_path):
 def test_the_waffle_pi_in_every_stage(world):
     with Simulator(world, robot="waffle_pi") as s:
         assert s.robot_name == "turtlebot3_waffle_pi" and s.model_names()[-1] == "turtlebot3_waffle_pi"
-        assert s.robot_model is WAFFLE_PI and s.lidar.beams == 24 and s.clearance() > 0.1
+        assert s.robot_model is WAFFLE_PI and s.lidar.samples == 24 and s.clearance() > 0.1
         assert s.get_model_state("turtlebot3_waffle_pi")[0][:2] == ((-0.7, 0.0) if world == "stage_4" else (0.0, 0.0))
 
 

@@ -5,8 +5,6 @@ below range_min is reported (as -inf, REP 117) instead of being hidden. Each sca
 the generator, hit or miss, so the noise sequence depends only on the seed and the number of scans.
 """
 import math
-from dataclasses import dataclass
-
 from operator import itemgetter
 
 import numpy as np
@@ -15,34 +13,17 @@ import pybullet as p
 _FRACTION = itemgetter(2)  # rayTestBatch result: (objectUniqueId, linkIndex, hitFraction, hitPosition, hitNormal)
 
 
-@dataclass(frozen=True)
-class LidarConfig:
-    beams: int = 24
-    angle_min: float = 0.0
-    angle_max: float = 6.28319
-    range_min: float = 0.12
-    range_max: float = 3.5
-    noise_std: float = 0.01
-
-    @property
-    def angle_increment(self):
-        """Gazebo's rule: (max - min) / (samples - 1), so both ends are sampled."""
-        return (self.angle_max - self.angle_min) / (self.beams - 1) if self.beams > 1 else 0.0
-
-    def angles(self):
-        return self.angle_min + self.angle_increment * np.arange(self.beams, dtype=np.float64)
-
-
 class Lidar:
-    def __init__(self, client, config, mount):
-        """`client` is the PyBullet world rays are cast in; `mount` the base_scan origin (x, y, z) in base_footprint."""
-        if config.beams < 1:
-            raise ValueError(f"lidar beams must be >= 1, got {config.beams}")
-        self.config = config
+    def __init__(self, client, lds):
+        """`client` is the PyBullet world rays are cast in; `lds` the robot.Lds to cast (its samples are the beams,
+        its pos the base_scan origin (x, y, z) in base_footprint)."""
+        if lds.samples < 1:
+            raise ValueError(f"lidar beams must be >= 1, got {lds.samples}")
+        self.lds = lds
         self._client = client
-        self._mx, self._my, mz = mount
-        a = config.angles()
-        n = config.beams
+        self._mx, self._my, mz = lds.pos
+        a = lds.angles()
+        n = lds.samples
         self._dirs = np.stack([np.cos(a), np.sin(a)], axis=1)  # unit directions in base_scan
         self._rot = np.empty((2, 2))
         self._from = np.empty((n, 3))
@@ -51,8 +32,8 @@ class Lidar:
         self._to[:, 2] = mz
         self._to_xy = np.empty((n, 2))
         self._out = np.empty(n)
-        self._std = config.noise_std
-        self._rmin, self._rmax = config.range_min, config.range_max
+        self._std = lds.noise_stddev
+        self._rmin, self._rmax = lds.range_min, lds.range_max
 
     def true_ranges(self, x, y, yaw):
         """Noise-free distances from base_scan to the first hit (range_max where nothing is hit)."""

@@ -10,7 +10,7 @@ pose: `collision_range(model)` is one number, safe in every direction; `collisio
 """
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -34,8 +34,9 @@ _AXIS_QUAT = {"z": IDENTITY_QUAT, "y": quat_from_rpy(-math.pi / 2, 0.0, 0.0), "x
 
 @dataclass(frozen=True)
 class Lds:
-    """The laser distance sensor: frame, origin in base_footprint (its orientation is base_footprint's), native
-    sample count and the Gazebo ray sensor's angles, range and noise."""
+    """The laser distance sensor: frame, origin in base_footprint (its orientation is base_footprint's), sample
+    count and the Gazebo ray sensor's angles, range and noise. A robot file gives the native sample count (360);
+    the simulator casts `with_samples(lidar_beams)` of it (lidar.py)."""
     frame: str = "base_scan"
     pos: tuple = (0.0, 0.0, 0.0)
     samples: int = 360
@@ -45,6 +46,19 @@ class Lds:
     range_max: float = 3.5
     noise_stddev: float = 0.01
     update_rate: float = 5.0
+
+    @property
+    def angle_increment(self):
+        """Gazebo's rule: (max - min) / (samples - 1), so both ends are sampled."""
+        return (self.angle_max - self.angle_min) / (self.samples - 1) if self.samples > 1 else 0.0
+
+    def angles(self):
+        """The sample angles in base_scan (rad): angle_min + k * angle_increment."""
+        return self.angle_min + self.angle_increment * np.arange(self.samples, dtype=np.float64)
+
+    def with_samples(self, samples):
+        """This LDS with `samples` rays over the same angles."""
+        return replace(self, samples=samples)
 
 
 @dataclass(frozen=True)
@@ -257,12 +271,10 @@ def _directions(angles):
 def beam_angles(model, beams):
     """The beam angles in base_scan of `beams` beams over the robot's LDS angles, by Gazebo's rule (as the simulator's
     lidar): angle_min + k (angle_max - angle_min) / (beams - 1)."""
-    lds = get_robot(model).lds
     beams = int(beams)
     if beams < 1:
         raise ValueError(f"beams must be >= 1, got {beams}")
-    inc = (lds.angle_max - lds.angle_min) / (beams - 1) if beams > 1 else 0.0
-    return lds.angle_min + inc * np.arange(beams, dtype=np.float64)
+    return get_robot(model).lds.with_samples(beams).angles()
 
 
 def outline_distances(model, angles):

@@ -254,7 +254,7 @@ class GazeboNode:
         scan.angle_min, scan.angle_max, scan.angle_increment = cfg.angle_min, cfg.angle_max, cfg.angle_increment
         scan.time_increment, scan.scan_time = 0.0, 0.0
         scan.range_min, scan.range_max = cfg.range_min, cfg.range_max
-        scan.intensities = [0.0] * cfg.beams
+        scan.intensities = [0.0] * cfg.samples
         self._scan = scan
         self._ms = ModelStates()
         self._ms_names = None
@@ -315,7 +315,7 @@ class GazeboNode:
         mode = "lockstep" if node.lockstep else f"real time x{node.rtf:g}" if node.rtf else "as fast as possible"
         rospy.loginfo(f"gazebo_sim: world {world.name} ({world.path}), robot {sim.robot_name} "
                       f"({sim.robot_model.name}), {mode}, seed {sim.seed}, "
-                      f"{sim.lidar.beams} beams, scripted motion {'on' if sim.scripted_motion else 'off'}, "
+                      f"{sim.lidar.samples} beams, scripted motion {'on' if sim.scripted_motion else 'off'}, "
                       f"lidar noise reseeded {sim.noise_seeding.replace('_', ' ')}")
         return node
 

@@ -52,9 +52,6 @@ class ModelSpec:
     def collision_shapes(self):
         return tuple(s for s in self.shapes if s.collision)
 
-    def visual_shapes(self):
-        return tuple(s for s in self.shapes if s.visual)
-
     def reach(self):
         """Farthest distance of any collision point from the model origin (0 for a model without collision)."""
         return max((s.reach() for s in self.collision_shapes()), default=0.0)

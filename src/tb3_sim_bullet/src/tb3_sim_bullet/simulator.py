@@ -16,7 +16,7 @@ from .entity import Entity, ZERO_TWIST as _ZERO_TWIST
 from .clock import LOCKSTEP_TICKS, TICK, TICK_RATE, SCAN_PERIOD_TICKS
 from .contact import SLOP, ContactMover
 from .errors import RobotError, SimError
-from .lidar import Lidar, LidarConfig
+from .lidar import Lidar
 from .robot import ROBOT_MODELS
 from .sdf import parse_sdf
 from .shapes import ModelSpec
@@ -75,10 +75,8 @@ class Simulator:
         self._robot_body, _ = create_body(self._client, self._robot_model.shapes, (0, 0, 0, 0, 0, 0, 1),
                                           visuals=self.gui)
         self._mover = ContactMover(self._client, self._robot_body, self._robot_model.reach())
-        lds = self._robot_model.lds
-        self.lidar = LidarConfig(beams=beams, angle_min=lds.angle_min, angle_max=lds.angle_max,
-                                 range_min=lds.range_min, range_max=lds.range_max, noise_std=lds.noise_stddev)
-        self._lidar = Lidar(self._ray_client, self.lidar, self._robot_model.scan_offset)
+        self.lidar = self._robot_model.lds.with_samples(beams)  # the LDS as cast: `lidar_beams` samples
+        self._lidar = Lidar(self._ray_client, self.lidar)
         self._handed_over = set()  # models whose script was switched off by an external set_model_state
         self._models = []   # load order, then spawn order; None marks the robot's place
         self._by_name = {}
@@ -188,7 +186,7 @@ class Simulator:
 
     # -- sensing -------------------------------------------------------------------------------------------------
     def scan(self):
-        """One lidar scan at the current state (float32, `lidar.beams` values)."""
+        """One lidar scan at the current state (float32, `lidar.samples` values)."""
         self._flush()
         return self._lidar.scan(self._x, self._y, self._yaw, self._rng)
 
