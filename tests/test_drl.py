@@ -46,7 +46,7 @@ def drl(master, model, out, goals, *extra, timeout=240, check=True):
 
 
 def read_run(path):
-    from tb3_eval_gui.runfolder import read_run as reader
+    from tb3_eval_gui.run_reader import read_run as reader
     return reader(path)
 
 

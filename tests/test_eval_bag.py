@@ -12,7 +12,7 @@ from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 import evalfixtures as fx
 from tb3_eval_gui import analysis
 from tb3_eval_gui.bag_import import BagImportError, MODEL_STATES_MSG, import_bag
-from tb3_eval_gui.runfolder import read_run
+from tb3_eval_gui.run_reader import read_run
 
 STORE = get_typestore(Stores.ROS1_NOETIC)
 STORE.register(get_types_from_msg(MODEL_STATES_MSG, "gazebo_msgs/msg/ModelStates"))
@@ -118,7 +118,7 @@ def test_round_trip(tmp_path, with_scan, odom_hz):
     a = ROT * (s0.t[5] + 0.0)
     c, s = math.cos(a), math.sin(a)
     assert s0.obstacles[5, 3] == pytest.approx([0.6 * c - 0.6 * s, 0.6 * s + 0.6 * c], abs=2e-3)
-    m = analysis.evaluate(run)
+    m = analysis.measure(run)
     assert m.metrics[0].path_length == pytest.approx(0.3, abs=1e-3)
     assert m.metrics[1].path_length == pytest.approx(0.15, abs=1e-3)
     assert m.metrics[0].path_curvature == pytest.approx(0.0, abs=1e-6)

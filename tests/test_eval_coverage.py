@@ -15,8 +15,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import evalfixtures as fx  # noqa: E402
-from tb3_eval_gui import coverage as cv, report, runfolder, tables, wanderstats  # noqa: E402
-from tb3_eval_gui.analysis import evaluate  # noqa: E402
+from tb3_eval_gui import coverage as cv, report, run_reader, tables, wanderstats  # noqa: E402
+from tb3_eval_gui.analysis import measure  # noqa: E402
 from turtlebot3_dqn.runs import format as rf  # noqa: E402
 
 NODE = Path(__file__).resolve().parents[1] / "src" / "tb3_eval_gui" / "nodes" / "tb3_eval_gui"
@@ -65,7 +65,7 @@ def test_unparseable_wander_lines_name_file_and_line(tmp_path, line, message):
     d = fx.write_wander_run(tmp_path / "w", "w", [fx.line_path((0, 0), (0.5, 0), 5)], ["timeout"])
     (d / rf.EPISODES_FILE).write_text(rf.EPISODES_HEADER + "\n0 nan nan 1.000 True timeout\n" + line + "\n")
     with pytest.raises(rf.RunFormatError) as err:
-        runfolder.read_run(d)
+        run_reader.read_run(d)
     assert str(err.value).startswith(f"{d / rf.EPISODES_FILE}:3: ") and message in str(err.value)
 
 
@@ -77,17 +77,17 @@ def test_objective_and_robot_from_run_json(tmp_path):
     assert rf.run_robot({"settings": {"robot": "waffle_pi"}, "task": {"robot": "burger"}}) == "waffle_pi"
     assert rf.run_robot({"task": {"robot": "burger"}}) == "burger" and rf.run_robot({}) is None
     d = fx.write_wander_run(tmp_path / "w", "w", [fx.line_path((0, 0), (0.5, 0), 5)], ["timeout"], robot="waffle_pi")
-    run = runfolder.read_run(d)
+    run = run_reader.read_run(d)
     assert (run.objective, run.is_wander, run.robot, run.warnings) == ("wander", True, "waffle_pi", [])
     info = json.loads((d / rf.RUN_JSON).read_text())
     info["task"]["objective"] = "explore"
     (d / rf.RUN_JSON).write_text(json.dumps(info))
     with pytest.raises(rf.RunFormatError, match=r"run\.json: task\.objective 'explore'"):
-        runfolder.read_run(d)
+        run_reader.read_run(d)
     bare = fx.write_wander_run(tmp_path / "bare", "b", [fx.line_path((0, 0), (0.5, 0), 5)], ["timeout"],
                                run_json=False)
-    assert runfolder.read_run(bare).objective == "wander"  # no run.json: every goal is nan nan
-    goal = runfolder.read_run(fx.write_run(tmp_path / "g", n_episodes=2))
+    assert run_reader.read_run(bare).objective == "wander"  # no run.json: every goal is nan nan
+    goal = run_reader.read_run(fx.write_run(tmp_path / "g", n_episodes=2))
     assert goal.objective == "goal" and not goal.is_wander
 
 
@@ -95,7 +95,7 @@ def test_episodes_that_do_not_fit_the_objective_are_warned(tmp_path):
     d = fx.write_wander_run(tmp_path / "w", "w", [fx.line_path((0, 0), (0.5, 0), 5)] * 2, ["timeout", "collision"])
     (d / rf.EPISODES_FILE).write_text(rf.EPISODES_HEADER + "\n0 nan nan 1.000 True timeout\n"
                                                            "1 0.500 0.000 1.000 True goal\n")
-    run = runfolder.read_run(d)
+    run = run_reader.read_run(d)
     assert run.objective == "wander"
     assert any("a wander run, but 1 episode(s) have a goal: 1" in w for w in run.warnings)
 
@@ -208,7 +208,7 @@ def two_episode_run(tmp_path, robot="burger"):
 
 
 def test_distance_collisions_per_km_and_time_to_first_collision(tmp_path):
-    m = evaluate(runfolder.read_run(two_episode_run(tmp_path)))
+    m = measure(run_reader.read_run(two_episode_run(tmp_path)))
     w = m.wander
     assert m.warnings == [] and (w.robot, w.radius) == ("burger", pytest.approx(BURGER))
     assert w.distance == pytest.approx(1.5) and w.collisions == 1 and w.timeouts == 1
@@ -220,23 +220,23 @@ def test_distance_collisions_per_km_and_time_to_first_collision(tmp_path):
                                                                               (1, "collision", 6, 12.0)]
     assert w.episode_coverage == pytest.approx((w.episodes[0].coverage + w.episodes[1].coverage) / 2)
     assert w.coverage == pytest.approx(w.map.run_coverage())
-    assert evaluate(runfolder.read_run(two_episode_run(tmp_path, "waffle_pi"))).wander.coverage > w.coverage
+    assert measure(run_reader.read_run(two_episode_run(tmp_path, "waffle_pi"))).wander.coverage > w.coverage
 
 
 def test_a_run_without_collisions_has_no_time_to_first_collision(tmp_path):
     d = fx.write_wander_run(tmp_path / "calm", "calm", [fx.line_path((0, 0), (0.4, 0), 4)] * 2,
                             ["timeout", "timeout"])
-    w = evaluate(runfolder.read_run(d)).wander
+    w = measure(run_reader.read_run(d)).wander
     assert math.isnan(w.time_to_first_collision) and w.first_collision_episode is None
     assert w.collisions_per_km == 0.0
-    _, rows = tables.wander_run_table([evaluate(runfolder.read_run(d), "calm")])
+    _, rows = tables.wander_run_table([measure(run_reader.read_run(d), "calm")])
     assert ["Time to first collision [s]", "none"] in rows and ["first collision in episode", "none"] in rows
 
 
 def test_unreadable_step_files_and_unknown_robots_are_warned(tmp_path):
     d = two_episode_run(tmp_path, robot="tank")
     (d / "1.txt").write_text("# robot_x robot_y t\n0 0 0\n0 zz 1\n")
-    m = evaluate(runfolder.read_run(d))
+    m = measure(run_reader.read_run(d))
     w = m.wander
     assert any("unknown robot model 'tank'" in x for x in m.warnings) and w.radius == pytest.approx(BURGER)
     assert any("1.txt:3" in x for x in m.warnings)  # named once, by the goal metrics' reader
@@ -253,7 +253,7 @@ def test_wander_rows_for_scripts(tmp_path):
     assert [r["group"] for r in rows] == ["wide", "narrow"] and all(list(r) == wanderstats.row_fields() for r in rows)
     w, n = rows
     assert (w["runs"], w["episodes"], w["collisions"], w["runs_without_collision"]) == (3, 9, 1, 2)
-    per_run = [evaluate(runfolder.read_run(p)).wander.coverage for p in wide]
+    per_run = [measure(run_reader.read_run(p)).wander.coverage for p in wide]
     assert w["coverage_mean"] == pytest.approx(np.mean(per_run)) and w["coverage_n"] == 3
     assert w["coverage_ci_low"] < w["coverage_mean"] < w["coverage_ci_high"]
     assert w["coverage_mean"] > n["coverage_mean"] and w["collisions_per_km_mean"] < n["collisions_per_km_mean"]
@@ -273,8 +273,8 @@ def test_wander_groups_compared_across_seed_pairs(tmp_path):
     c = wanderstats.compare_wander_groups(*gs)
     assert c.pairing == "by the training seed in run.json" and len(c.run_pairs) == 3
     cov = next(e for e in c.effects if e.name == "coverage")
-    a = [evaluate(runfolder.read_run(p)).wander.coverage for p in wide]
-    b = [evaluate(runfolder.read_run(p)).wander.coverage for p in narrow]
+    a = [measure(run_reader.read_run(p)).wander.coverage for p in wide]
+    b = [measure(run_reader.read_run(p)).wander.coverage for p in narrow]
     assert cov.per_pair == pytest.approx(list(np.subtract(a, b))) and cov.mean == pytest.approx(np.mean(cov.per_pair))
     assert cov.ci_low < cov.mean < cov.ci_high and cov.higher("wide", "narrow") == "wide"
     ttfc = next(e for e in c.effects if e.name == "time_to_first_collision")
@@ -311,7 +311,7 @@ def test_report_and_tables_with_goal_and_wander_runs_together(tmp_path):
     assert {r["group"] for r in csv.DictReader(open(tmp_path / "rep" / "summary.csv"))} == {"d3qn"}
     md = (tmp_path / "rep" / "summary.md").read_text()
     assert "**d3qn** alone" in md and "**two** alone (1 wander run(s))" in md
-    models = [evaluate(runfolder.read_run(goal)), evaluate(runfolder.read_run(wander))]
+    models = [measure(run_reader.read_run(goal)), measure(run_reader.read_run(wander))]
     _, rows = tables.episode_table(models, 0)
     by = {r[0]: r[1:] for r in rows}
     assert by["goal (x, y) [m]"][1] == tables.NA and by["Final distance to goal [m]"][1] == tables.NA

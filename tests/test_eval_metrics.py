@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from tb3_eval_gui import metrics as M
-from tb3_eval_gui.runfolder import Episode, Steps
+from tb3_eval_gui.run_reader import Episode, Steps
 
 PI = math.pi
 

@@ -6,7 +6,7 @@ import pytest
 
 import evalfixtures as fx
 from tb3_eval_gui import analysis, groups, seedstats, stats, tables
-from tb3_eval_gui.runfolder import read_run
+from tb3_eval_gui.run_reader import read_run
 
 T_975_DF4 = 2.7764451051977987
 
@@ -61,7 +61,7 @@ def test_mcnemar():
 
 
 def test_aggregate_counts(tmp_path):
-    model = analysis.evaluate(read_run(fx.write_run(tmp_path / "r", n_episodes=12, seed=3)))
+    model = analysis.measure(read_run(fx.write_run(tmp_path / "r", n_episodes=12, seed=3)))
     agg = analysis.aggregate(model)
     outcomes = [m.outcome for m in model.metrics]
     assert agg.episodes == 12

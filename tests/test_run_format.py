@@ -1,5 +1,5 @@
 """turtlebot3_dqn.runs.format: the one definition of the run-folder format, shared by the writer (run_folder), the
-reader (tb3_eval_gui.runfolder), the bag importer and the test fixtures."""
+reader (tb3_eval_gui.run_reader), the bag importer and the test fixtures."""
 import json
 import os
 import subprocess
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tb3_eval_gui import runfolder
+from tb3_eval_gui import run_reader
 from tb3_eval_gui.bag_import import import_bag
 from turtlebot3_dqn.runs import folder as run_folder
 from turtlebot3_dqn.runs import format as rf
@@ -65,7 +65,7 @@ def test_the_writer_writes_the_format_and_the_reader_reads_it_back(tmp_path):
     assert (d / "1.txt").read_text().splitlines()[:2] == [rf.step_header(LABELS), "0.0000 -0.0000 0.6000 -0.6000 "
                                                                                   "-0.6000 0.6000 0.000"]
     assert json.loads((d / rf.RUN_JSON).read_text())["format"] == rf.FORMAT
-    run = runfolder.read_run(d)
+    run = run_reader.read_run(d)
     assert run.warnings == [] and run.obstacle_labels == tuple(LABELS)
     assert [(e.number, e.travel_time, e.succeeded, e.outcome) for e in run.episodes] == [
         (0, 2.0, True, "goal"), (1, 3.0, False, "collision"), (2, 4.0, False, "timeout")]
@@ -88,8 +88,8 @@ def test_resume_and_reader_report_a_bad_line_with_the_same_message(tmp_path, tex
     d = write_run(tmp_path / "run", ())
     episodes = d / rf.EPISODES_FILE
     episodes.write_text(rf.EPISODES_HEADER + "\n" + text)
-    with pytest.raises(runfolder.RunFormatError) as read_err:
-        runfolder.read_run(d)
+    with pytest.raises(run_reader.RunFormatError) as read_err:
+        run_reader.read_run(d)
     with pytest.raises(run_folder.RunFolderError) as resume_err:
         run_folder.RunFolder(d, META)
     assert str(read_err.value) == str(resume_err.value) and str(resume_err.value).startswith(f"{episodes}:{message}")
@@ -103,7 +103,7 @@ def test_resume_accepts_what_the_reader_accepts_and_still_checks_the_order(tmp_p
     f = run_folder.RunFolder(d, META)
     f.close(False)
     assert [(r.episode, r.outcome) for r in f.done] == [(0, "goal"), (1, "collision")]
-    assert [(e.number, e.outcome) for e in runfolder.read_run(d).episodes] == [(0, "goal"), (1, "collision")]
+    assert [(e.number, e.outcome) for e in run_reader.read_run(d).episodes] == [(0, "goal"), (1, "collision")]
     episodes.write_text(rf.EPISODES_HEADER + "\n0 0 0 1 True goal\n2 0 0 1 True goal\n")
     with pytest.raises(run_folder.RunFolderError, match=r"episodes\.txt:3: episode 2 out of order \(expected 1\)"):
         run_folder.RunFolder(d, META)
@@ -114,7 +114,7 @@ def test_torn_last_line_is_left_out_by_the_reader_and_dropped_by_the_writer(tmp_
     episodes = d / rf.EPISODES_FILE
     whole = episodes.read_text()
     episodes.write_text(whole + "3 0.512 -1.")
-    run = runfolder.read_run(d)
+    run = run_reader.read_run(d)
     assert len(run.episodes) == 3 and any("torn last line left out" in w for w in run.warnings)
     assert episodes.read_text() == whole + "3 0.512 -1."  # the reader changes nothing
     f = run_folder.RunFolder(d, META)
@@ -137,7 +137,7 @@ def test_run_json_identity_and_owned_names():
 def test_bag_import_writes_the_writers_lines(tmp_path):
     from test_eval_bag import write_bag
     d = import_bag(write_bag(tmp_path / "run.bag"), tmp_path / "imported")
-    run = runfolder.read_run(d)
+    run = run_reader.read_run(d)
     lines = [rf.EPISODES_HEADER] + [run_folder.EpisodeResult(e.number, e.goal_x, e.goal_y, e.travel_time,
                                                               e.outcome).line() for e in run.episodes]
     assert (d / rf.EPISODES_FILE).read_text() == "\n".join(lines) + "\n" and len(lines) == 3
@@ -153,13 +153,13 @@ def test_the_old_public_names_are_the_format_modules():
     for name in ("FORMAT", "EPISODES_HEADER", "OUTCOMES", "IDENTITY_KEYS", "BAG_NAME"):
         assert getattr(run_folder, name) is getattr(rf, name), name
     for name in ("FORMAT", "OUTCOMES", "Episode", "Steps", "RunFormatError"):
-        assert getattr(runfolder, name) is getattr(rf, name), name
+        assert getattr(run_reader, name) is getattr(rf, name), name
 
 
 def test_fixture_runs_are_written_in_the_format(tmp_path):
     import evalfixtures as fx
     d = fx.write_run(tmp_path / "r", "d3qn", 3, seed=2)
-    run = runfolder.read_run(d)
+    run = run_reader.read_run(d)
     assert (d / rf.EPISODES_FILE).read_text() == "".join(l + "\n" for l in [rf.EPISODES_HEADER] + [
         rf.episode_line(e.number, e.goal_x, e.goal_y, e.travel_time, e.succeeded, e.outcome) for e in run.episodes])
     s = run.steps(1)
@@ -171,7 +171,7 @@ def test_fixture_runs_are_written_in_the_format(tmp_path):
 def test_reader_and_format_import_without_ros_torch_or_qt():
     """With only the two packages' src/ on the path (no devel): the reader, the bag importer and the writer's pure
     modules load neither rospy nor torch (nor Qt), and the reader's format is turtlebot3_dqn's run_format."""
-    code = ("import json, sys; import tb3_eval_gui.runfolder as r, tb3_eval_gui.bag_import, tb3_eval_gui.analysis, "
+    code = ("import json, sys; import tb3_eval_gui.run_reader as r, tb3_eval_gui.bag_import, tb3_eval_gui.analysis, "
             "turtlebot3_dqn.runs.folder, turtlebot3_dqn.runs.format as f; "
             "loaded = sorted(m for m in ('rospy', 'torch', 'PyQt5', 'pyqtgraph') if m in sys.modules); "
             "same = r.RunFormatError is f.RunFormatError and r.read_episodes.__globals__['parse_episodes'] is "

@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .metrics import METRICS, EpisodeMetrics, episode_metrics
-from .runfolder import Run, RunFormatError, read_run
-from .wander import WanderRun, evaluate_wander
+from .run_reader import Run, RunFormatError, read_run
+from .wander import WanderRun, wander_metrics
 from . import stats
 
 SUBSETS = ("success", "all")
@@ -67,7 +67,7 @@ class Comparison:
     pairs: list = field(default_factory=list, repr=False)  # (a, b) EpisodeMetrics on the same goal
 
 
-def evaluate(run: Run, label: str | None = None) -> Model:
+def measure(run: Run, label: str | None = None) -> Model:
     """Metrics of every episode. An unreadable, empty or header-only step file gives NaN path metrics (the episode
     is left out of the path statistics, whose n shows it) and a warning, not an error and not a 0 m path. Warnings
     are summarised per run (the first few files named, then a count)."""
@@ -94,7 +94,7 @@ def evaluate(run: Run, label: str | None = None) -> Model:
                      f"left out of the path statistics (n = {n - len(unreadable) - len(empty)} of {n} episodes)")
     wander = None
     if run.is_wander:
-        wander = evaluate_wander(run, name_unreadable=False)  # unreadable step files are named above
+        wander = wander_metrics(run, name_unreadable=False)  # unreadable step files are named above
         warns += wander.warnings
     return Model(run, label or run.label, out, warns, wander)
 
@@ -122,10 +122,10 @@ def read_runs(paths) -> tuple[list, list[str]]:
 
 
 def load_models(paths) -> tuple[list[Model], list[str]]:
-    """Open and evaluate run folders; returns the models and the error messages of those that failed."""
+    """Open and measure run folders; returns the models and the error messages of those that failed."""
     runs, errors = read_runs(paths)
     labels = unique_labels([r.label for r in runs])
-    return [evaluate(r, lab) for r, lab in zip(runs, labels)], errors
+    return [measure(r, lab) for r, lab in zip(runs, labels)], errors
 
 
 def aggregate(model: Model, subset: str = "success") -> Aggregate:

@@ -16,7 +16,7 @@ from PyQt5 import QtCore, QtGui, QtWidgets
 
 from . import groups as grp, seedstats, tables, wanderstats
 from .drawing import EpisodeView, group_colours
-from .runfolder import RunFormatError
+from .run_reader import RunFormatError
 
 COVERAGE_SCOPES = (("union", "all episodes (union)"), ("episode", "this episode"))
 MAX_COLUMN = 250  # px; longer cells are elided, the full text is the tooltip

@@ -16,8 +16,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .analysis import Model, evaluate, read_runs, unique_labels
-from .runfolder import is_run_folder
+from .analysis import Model, measure, read_runs, unique_labels
+from .run_reader import is_run_folder
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,7 @@ def training_seed(info: dict) -> int | None:
 
 
 def load_groups(specs, taken: list[str] = ()) -> tuple[list[Group], list[str]]:
-    """Read and evaluate every group's runs; returns the groups with at least one run and one error message per run
+    """Read and measure every group's runs; returns the groups with at least one run and one error message per run
     that could not be read. Group names are made unique (also against `taken`, the names already open)."""
     groups, errors = [], []
     for spec in specs:
@@ -90,7 +90,7 @@ def load_groups(specs, taken: list[str] = ()) -> tuple[list[Group], list[str]]:
             labels = [f"{name} seed {s}" for s in seeds]
         else:
             labels = [f"{name} run {i + 1}" for i in range(len(runs))]
-        groups.append(Group(name, [evaluate(r, lab) for r, lab in zip(runs, labels)], seeds))
+        groups.append(Group(name, [measure(r, lab) for r, lab in zip(runs, labels)], seeds))
     names = unique_labels(list(taken) + [g.name for g in groups])[len(taken):]
     for g, n in zip(groups, names):
         if n != g.name:

@@ -150,7 +150,7 @@ class EpisodeMetrics:
 
 
 def episode_metrics(episode, steps) -> EpisodeMetrics:
-    """All metrics of one episode (`episode`: runfolder.Episode, `steps`: runfolder.Steps or None when unreadable)."""
+    """All metrics of one episode (`episode`: run_reader.Episode, `steps`: run_reader.Steps or None when unreadable)."""
     nan = float("nan")
     if steps is None or len(steps) == 0:  # unreadable or empty step file: no path, not a 0 m path
         return EpisodeMetrics(episode.number, episode.goal_x, episode.goal_y, episode.succeeded, episode.outcome,

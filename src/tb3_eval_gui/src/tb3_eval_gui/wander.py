@@ -22,7 +22,7 @@ import numpy as np
 
 from .coverage import CELL, DEFAULT_ROBOT, CoverageMap, coverage_map, coverage_radius
 from .metrics import MetricInfo, path_length
-from .runfolder import Run, RunFormatError
+from .run_reader import Run, RunFormatError
 
 NAN = float("nan")
 
@@ -93,7 +93,7 @@ def time_to_first_collision(episodes: list[WanderEpisode]) -> tuple[float, int |
     return NAN, None
 
 
-def evaluate_wander(run: Run, cell: float = CELL, name_unreadable: bool = True) -> WanderRun:
+def wander_metrics(run: Run, cell: float = CELL, name_unreadable: bool = True) -> WanderRun:
     """The wander metrics of `run` (any run: a goal run's goals are ignored). Unreadable step files are left out
     of distance and coverage and named in the warnings (unless `name_unreadable` is False: the caller does); an
     unknown robot is warned about too (DEFAULT_ROBOT's radius is used)."""

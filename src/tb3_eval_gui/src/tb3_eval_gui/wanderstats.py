@@ -24,7 +24,7 @@ from . import stats
 from .coverage import CELL
 from .groups import Group, GroupSpec, load_groups
 from .seedstats import ALPHA, pair_runs
-from .wander import WANDER_METRICS, WanderRun, evaluate_wander
+from .wander import WANDER_METRICS, WanderRun, wander_metrics
 
 
 @dataclass
@@ -162,7 +162,7 @@ def wander_groups(groups, cell: float = CELL) -> list[WanderGroup]:
         raise ValueError("; ".join(errors))
     for m in (m for g in gs for m in g.models):
         if m.wander is None or cell != CELL:  # a goal run's path is measured the same way
-            m.wander = evaluate_wander(m.run, cell)
+            m.wander = wander_metrics(m.run, cell)
     return [aggregate_wander_group(g) for g in gs]
 
 

@@ -1,4 +1,4 @@
-"""tb3_eval_gui.runfolder: reading run folders, and clear errors on bad ones."""
+"""tb3_eval_gui.run_reader: reading run folders, and clear errors on bad ones."""
 import json
 from pathlib import Path
 
@@ -8,7 +8,7 @@ import pytest
 
 import evalfixtures as fx
 from tb3_eval_gui import analysis
-from tb3_eval_gui.runfolder import RunFormatError, read_run, read_steps, read_episodes, is_run_folder
+from tb3_eval_gui.run_reader import RunFormatError, read_run, read_steps, read_episodes, is_run_folder
 
 
 def test_reads_a_run(tmp_path):
@@ -64,7 +64,7 @@ def test_bad_step_line_names_path_and_line(tmp_path):
         run.steps(1)
     assert f"{f}:4:" in str(err.value) and "'abc' is not a number" in str(err.value)
     assert err.value.line == 4 and err.value.path == str(f)
-    model = analysis.evaluate(run)  # the other episodes still count; this one is warned about
+    model = analysis.measure(run)  # the other episodes still count; this one is warned about
     assert any("1.txt:4" in w for w in model.warnings)
     assert np.isnan(model.metrics[1].path_length) and np.isfinite(model.metrics[0].path_length)
 
@@ -174,7 +174,7 @@ def test_empty_run(tmp_path):
     (d / "episodes.txt").write_text("# episode goal_x goal_y travel_time succeeded outcome\n")
     run = read_run(d)
     assert run.episodes == [] and any("empty run" in w for w in run.warnings)
-    agg = analysis.aggregate(analysis.evaluate(run))
+    agg = analysis.aggregate(analysis.measure(run))
     assert agg.episodes == 0 and np.isnan(agg.success.rate)
 
 
@@ -195,7 +195,7 @@ def test_empty_and_header_only_step_files_are_left_out_with_a_warning(tmp_path):
     (run_dir / "3.txt").write_text("# robot_x robot_y obstacle_1_x obstacle_1_y obstacle_2_x obstacle_2_y "
                                    "obstacle_3_x obstacle_3_y obstacle_4_x obstacle_4_y t\n")
     before = snapshot(run_dir)
-    model = analysis.evaluate(read_run(run_dir))
+    model = analysis.measure(read_run(run_dir))
     warn = [w for w in model.warnings if "no steps" in w]
     assert len(warn) == 1 and "2 step file(s) with no steps (empty or header only): 1.txt, 3.txt" in warn[0]
     assert "left out of the path statistics (n = 4 of 6 episodes)" in warn[0]
@@ -254,7 +254,7 @@ def test_complete_last_line_without_newline_is_kept(tmp_path):
 def test_package_imports_neither_rospy_nor_torch():
     import subprocess
     import sys
-    code = ("import sys; import tb3_eval_gui.runfolder, tb3_eval_gui.metrics, tb3_eval_gui.stats, "
+    code = ("import sys; import tb3_eval_gui.run_reader, tb3_eval_gui.metrics, tb3_eval_gui.stats, "
             "tb3_eval_gui.analysis, tb3_eval_gui.groups, tb3_eval_gui.seedstats, tb3_eval_gui.tables, "
             "tb3_eval_gui.report, tb3_eval_gui.bag_import, "
             "tb3_eval_gui.cli, tb3_eval_gui.drawing, tb3_eval_gui.render, tb3_eval_gui.app; "
