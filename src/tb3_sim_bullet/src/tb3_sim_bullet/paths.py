@@ -11,7 +11,7 @@ def package_dir():
     if os.path.isfile(os.path.join(src, "package.xml")):
         return src
     try:  # installed: data is under share/tb3_sim_bullet
-        import rospkg
+        import rospkg  # local: only an install space needs ROS's rospkg; every module imports paths without ROS
         return rospkg.RosPack().get_path("tb3_sim_bullet")
     except Exception as e:  # pragma: no cover - only without a source tree
         raise FileNotFoundError(f"cannot find the tb3_sim_bullet package directory (looked in {src}): {e}")

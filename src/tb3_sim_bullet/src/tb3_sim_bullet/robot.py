@@ -8,6 +8,7 @@ The collision range (the LDS reading below which a collision is declared) follow
 pose: `collision_range(model)` is one number, safe in every direction; `collision_ranges(model, beams)` one per beam.
 `python -m tb3_sim_bullet.robot` prints both for every robot.
 """
+import argparse
 import math
 import os
 from dataclasses import dataclass, field, replace
@@ -457,7 +458,6 @@ def _report(beams, margin):
 
 
 if __name__ == "__main__":  # python -m tb3_sim_bullet.robot [--beams 24] [--margin 0.02]
-    import argparse
     ap = argparse.ArgumentParser(description="The robots' footprints and collision ranges.")
     ap.add_argument("--beams", type=int, default=24)
     ap.add_argument("--margin", type=float, default=COLLISION_MARGIN)

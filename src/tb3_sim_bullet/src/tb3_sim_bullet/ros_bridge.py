@@ -8,20 +8,39 @@ scan time all the same, so the noise sequence never depends on who is connected.
 """
 import math
 import socket
+import struct
 import sys
 import threading
 import time
 import warnings
+import xmlrpc.client
+
+import rosgraph
+import rosgraph.names
+import rospy
+import rospy.impl.simtime
+import rospy.impl.tcpros_pubsub
+from gazebo_msgs.msg import ModelState, ModelStates
+from gazebo_msgs.srv import (DeleteModel, DeleteModelResponse, GetModelState, GetModelStateResponse, SetModelState,
+                             SetModelStateResponse, SpawnModel, SpawnModelResponse)
+from geometry_msgs.msg import Pose, TransformStamped, Twist
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan
+from std_srvs.srv import Empty, EmptyResponse
+from tf2_msgs.msg import TFMessage
 
 from .clock import LOCKSTEP_TICKS, SCAN_PERIOD_TICKS, TICK, ticks_to_stamp
 from .errors import SimError
+from .ros_extras import Announcer
+from .simulator import Simulator
+from .world import load_world
 
 _NO_MASTER = ("gazebo_sim: no ROS master at {uri} (ROS_MASTER_URI); start one with `roscore` first, or use "
               "`roslaunch tb3_sim_bullet turtlebot3_stage_1.launch`, which starts one")
 
 
 def master_online(timeout=3.0):
-    import rosgraph
     old = socket.getdefaulttimeout()
     socket.setdefaulttimeout(timeout)
     try:
@@ -32,7 +51,6 @@ def master_online(timeout=3.0):
 
 def main(argv=None):
     """Entry point of nodes/gazebo_sim. Returns the exit code."""
-    import rosgraph
     if not master_online():
         print(_NO_MASTER.format(uri=rosgraph.get_master_uri()), file=sys.stderr)
         return 1
@@ -42,7 +60,6 @@ def main(argv=None):
               "a second one would replace it. Use the running one (e.g. `simulator:=false` on the workspace's infer "
               "launch files, or `rosrun turtlebot3_dqn tb3_drl.py ...`), or stop it first", file=sys.stderr)
         return 1
-    import rospy
     rospy.init_node("gazebo", argv=argv)
     try:
         node = GazeboNode.from_params()
@@ -59,12 +76,9 @@ def main(argv=None):
 def running_simulator(argv=None, timeout=3.0):
     """The name of a live node with this node's name (default /gazebo) on the master, or "" (a node registering
     under a taken name makes the master shut the other one down: refuse before that)."""
-    import xmlrpc.client
-    import rosgraph
-    from rosgraph import names
     argv = list(argv or [])
     name = next((a.split(":=", 1)[1] for a in argv if a.startswith("__name:=")), "gazebo")
-    full = names.ns_join(names.get_ros_namespace(argv=argv), name)
+    full = rosgraph.names.ns_join(rosgraph.names.get_ros_namespace(argv=argv), name)
     old = socket.getdefaulttimeout()
     socket.setdefaulttimeout(timeout)
     try:
@@ -79,7 +93,6 @@ def running_simulator(argv=None, timeout=3.0):
 
 def _param(name, typ, default):
     """A private param converted to `typ`, or a ValueError naming it (`_seed:=abc` is not an integer)."""
-    import rospy
     value = rospy.get_param("~" + name, default)
     try:
         return typ(value)
@@ -89,7 +102,6 @@ def _param(name, typ, default):
 
 def _pose_param(name):
     """A spawn-pose param as a float; None when unset or empty (turtlebot3_world.launch's default: the world's)."""
-    import rospy
     value = rospy.get_param("~" + name, None)
     return None if value is None or value == "" else _param(name, float, None)
 
@@ -101,7 +113,7 @@ def _low_latency_sockets():
     message written while the previous one is unacknowledged waits (Nagle) for the subscriber's delayed ACK, up to
     40 ms, when the client runs on another machine; on loopback Linux acknowledges at once, so this makes no
     measurable difference there."""
-    import rospy.impl.tcpros_pubsub as tp
+    tp = rospy.impl.tcpros_pubsub
     original = tp._configure_pub_socket
     if getattr(original, "_tb3_nodelay", False):
         return
@@ -116,7 +128,7 @@ def _own_clock():
     """With use_sim_time rospy subscribes this node to /clock, i.e. to itself: every tick would be sent back to us
     and parsed. Drop that subscription; run() sets this process's ROS time directly instead. Returns whether it
     did (so the caller knows to set the time)."""
-    import rospy.impl.simtime as st
+    st = rospy.impl.simtime
     sub = getattr(st, "_clock_sub", None)
     if sub is None:
         return False
@@ -151,32 +163,29 @@ def _uncork(socks):
             pass
 
 
-def _fast_odometry():
+_HEAD, _SEVEN, _SIX = struct.Struct("<3I"), struct.Struct("<7d"), struct.Struct("<6d")
+
+
+class _FastOdometry(Odometry):
     """An Odometry whose frame ids and covariances are packed once (freeze()); same type, md5 and bytes."""
-    import struct
-    from nav_msgs.msg import Odometry
-    head, seven, six = struct.Struct("<3I"), struct.Struct("<7d"), struct.Struct("<6d")
+    __slots__ = ("_frames", "_pcov", "_tcov")
 
-    class FastOdometry(Odometry):
-        __slots__ = ("_frames", "_pcov", "_tcov")
+    def freeze(self):
+        f, c = self.header.frame_id.encode(), self.child_frame_id.encode()
+        self._frames = struct.pack(f"<I{len(f)}sI{len(c)}s", len(f), f, len(c), c)
+        self._pcov = struct.pack("<36d", *self.pose.covariance)
+        self._tcov = struct.pack("<36d", *self.twist.covariance)
 
-        def freeze(self):
-            f, c = self.header.frame_id.encode(), self.child_frame_id.encode()
-            self._frames = struct.pack(f"<I{len(f)}sI{len(c)}s", len(f), f, len(c), c)
-            self._pcov = struct.pack("<36d", *self.pose.covariance)
-            self._tcov = struct.pack("<36d", *self.twist.covariance)
-
-        def serialize(self, buff):
-            h = self.header
-            buff.write(head.pack(h.seq, h.stamp.secs, h.stamp.nsecs))
-            buff.write(self._frames)
-            p, o = self.pose.pose.position, self.pose.pose.orientation
-            buff.write(seven.pack(p.x, p.y, p.z, o.x, o.y, o.z, o.w))
-            buff.write(self._pcov)
-            lin, ang = self.twist.twist.linear, self.twist.twist.angular
-            buff.write(six.pack(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z))
-            buff.write(self._tcov)
-    return FastOdometry
+    def serialize(self, buff):
+        h = self.header
+        buff.write(_HEAD.pack(h.seq, h.stamp.secs, h.stamp.nsecs))
+        buff.write(self._frames)
+        p, o = self.pose.pose.position, self.pose.pose.orientation
+        buff.write(_SEVEN.pack(p.x, p.y, p.z, o.x, o.y, o.z, o.w))
+        buff.write(self._pcov)
+        lin, ang = self.twist.twist.linear, self.twist.twist.angular
+        buff.write(_SIX.pack(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z))
+        buff.write(self._tcov)
 
 
 class _FairLock:
@@ -201,17 +210,6 @@ class _FairLock:
 
 class GazeboNode:
     def __init__(self, sim, lockstep=False, real_time_factor=1.0, publish_scan_tf=True):
-        import rospy
-        from geometry_msgs.msg import Twist, Pose, TransformStamped
-        from nav_msgs.msg import Odometry
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import LaserScan
-        from tf2_msgs.msg import TFMessage
-        from std_srvs.srv import Empty
-        from gazebo_msgs.msg import ModelState, ModelStates
-        from gazebo_msgs.srv import SpawnModel, DeleteModel, SetModelState, GetModelState
-        self._rospy = rospy
-        self._Pose, self._Twist = Pose, Twist
         self.sim = sim
         self.lockstep = bool(lockstep)
         self.rtf = float(real_time_factor)
@@ -223,11 +221,15 @@ class GazeboNode:
         self._reanchor = True      # the real-time pacing restarts from now (after reset / unpause)
         self._set_time = _own_clock()
         _low_latency_sockets()
+        self._build_messages(publish_scan_tf)
+        self._advertise()
 
-        # messages are built once and refilled (publish serialises synchronously, so reuse is safe)
+    def _build_messages(self, publish_scan_tf):
+        """The published messages, built once and refilled (publish serialises synchronously, so reuse is safe)."""
+        sim = self.sim
         self._stamp = rospy.Time(0, 0)
         self._clock = Clock(clock=self._stamp)
-        odom = _fast_odometry()()
+        odom = _FastOdometry()
         odom.header.frame_id, odom.child_frame_id = "odom", "base_footprint"
         odom.header.stamp = self._stamp
         cov = [0.0] * 36
@@ -259,6 +261,9 @@ class GazeboNode:
         self._ms = ModelStates()
         self._ms_names = None
 
+    def _advertise(self):
+        """Gazebo's publishers, the extras (/gazebo/world, /joint_states, /gazebo/markers), subscribers and
+        services."""
         with warnings.catch_warnings():
             # queue_size=None: synchronous writes from the simulating thread, the lowest latency for lockstep
             warnings.simplefilter("ignore")
@@ -267,8 +272,7 @@ class GazeboNode:
             self.pub_scan = rospy.Publisher("scan", LaserScan, queue_size=None)
             self.pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=None)
             self.pub_states = rospy.Publisher("~model_states", ModelStates, queue_size=None)
-        from .ros_extras import Announcer
-        self._extras = Announcer(sim)  # /gazebo/world, /joint_states, /gazebo/markers
+        self._extras = Announcer(self.sim)
         self._subs = [
             rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=None, tcp_nodelay=True),  # every command: one period each
             rospy.Subscriber("~set_model_state", ModelState, self._on_set_model_state_topic, queue_size=10,
@@ -284,18 +288,9 @@ class GazeboNode:
             rospy.Service("~set_model_state", SetModelState, self._set_state),
             rospy.Service("~get_model_state", GetModelState, self._get_state),
         ]
-        from std_srvs.srv import EmptyResponse
-        from gazebo_msgs.srv import (SpawnModelResponse, DeleteModelResponse, SetModelStateResponse,
-                                     GetModelStateResponse)
-        self._EmptyResponse = EmptyResponse
-        self._SpawnResp, self._DeleteResp = SpawnModelResponse, DeleteModelResponse
-        self._SetResp, self._GetResp = SetModelStateResponse, GetModelStateResponse
 
     @classmethod
     def from_params(cls):
-        import rospy
-        from .simulator import Simulator
-        from .world import load_world
         world = load_world(rospy.get_param("~world", "stage_1"))
         world = world.with_robot_pose(_pose_param("x_pos"), _pose_param("y_pos"), _pose_param("yaw"))
         model = str(rospy.get_param("~model", "") or "").strip()
@@ -327,7 +322,7 @@ class GazeboNode:
 
     def _set_ros_time(self):
         if self._set_time:
-            self._rospy.rostime._set_rostime(self._rospy.Time(self._stamp.secs, self._stamp.nsecs))
+            rospy.rostime._set_rostime(rospy.Time(self._stamp.secs, self._stamp.nsecs))
 
     def _publish_tick(self, listeners=None):
         st = self._stamp
@@ -363,8 +358,8 @@ class GazeboNode:
         if names != self._ms_names:
             self._ms_names = names
             ms.name = names
-            ms.pose = [self._Pose() for _ in names]
-            ms.twist = [self._Twist() for _ in names]
+            ms.pose = [Pose() for _ in names]
+            ms.twist = [Twist() for _ in names]
         for (_, p, v), pose, tw in zip(states, ms.pose, ms.twist):
             pose.position.x, pose.position.y, pose.position.z = p[0], p[1], p[2]
             o = pose.orientation
@@ -378,7 +373,7 @@ class GazeboNode:
         try:
             self._extras.publish(self._stamp)
         except Exception as e:  # the extras must never cost a client its scan
-            self._rospy.logwarn_throttle(5.0, f"gazebo_sim: markers / joint states: {type(e).__name__}: {e}")
+            rospy.logwarn_throttle(5.0, f"gazebo_sim: markers / joint states: {type(e).__name__}: {e}")
         if self.pub_scan.get_num_connections():
             self._scan.ranges = ranges.tolist()
             self.pub_scan.publish(self._scan)
@@ -403,7 +398,7 @@ class GazeboNode:
         v, w = msg.linear.x, msg.angular.z
         finite = math.isfinite(v) and math.isfinite(w)
         if not finite:
-            self._rospy.logwarn_throttle(5.0, f"gazebo_sim: ignoring non-finite cmd_vel (v={v}, w={w}); the last "
+            rospy.logwarn_throttle(5.0, f"gazebo_sim: ignoring non-finite cmd_vel (v={v}, w={w}); the last "
                                               "command is kept")
         with self._lock:
             if finite:
@@ -414,7 +409,7 @@ class GazeboNode:
     def _on_set_model_state_topic(self, msg):
         ok, why = self._apply_model_state(msg)
         if not ok:
-            self._rospy.logwarn_throttle(5.0, f"gazebo_sim: /gazebo/set_model_state: {why}")
+            rospy.logwarn_throttle(5.0, f"gazebo_sim: /gazebo/set_model_state: {why}")
 
     def _apply_model_state(self, ms):
         p, o, t = ms.pose.position, ms.pose.orientation, ms.twist
@@ -425,7 +420,7 @@ class GazeboNode:
                     (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z),
                     reference_frame=ms.reference_frame)
             if note:
-                self._rospy.loginfo(f"gazebo_sim: {note}")
+                rospy.loginfo(f"gazebo_sim: {note}")
             return True, "SetModelState: set model state done"
         except SimError as e:
             return False, f"SetModelState: {e}"
@@ -448,14 +443,14 @@ class GazeboNode:
                 if self.lockstep:
                     self._publish_scan()
         except Exception as e:
-            self._rospy.logerr(f"gazebo_sim: reset failed: {type(e).__name__}: {e}")
-        return self._EmptyResponse()
+            rospy.logerr(f"gazebo_sim: reset failed: {type(e).__name__}: {e}")
+        return EmptyResponse()
 
     def _pause(self, paused):
         with self._lock:
             self.paused = paused
             self._reanchor = True
-        return self._EmptyResponse()
+        return EmptyResponse()
 
     def _spawn(self, req):
         p, o = req.initial_pose.position, req.initial_pose.orientation
@@ -464,29 +459,29 @@ class GazeboNode:
                 self.sim.spawn_sdf(req.model_name, req.model_xml, (p.x, p.y, p.z, o.x, o.y, o.z, o.w),
                                    reference_frame=req.reference_frame)
                 self._model_list_changed()
-            return self._SpawnResp(True, f"SpawnModel: Successfully spawned entity {req.model_name}")
+            return SpawnModelResponse(True, f"SpawnModel: Successfully spawned entity {req.model_name}")
         except SimError as e:
-            return self._SpawnResp(False, f"SpawnModel: Failure - {e}")
+            return SpawnModelResponse(False, f"SpawnModel: Failure - {e}")
         except Exception as e:
-            return self._SpawnResp(False, f"SpawnModel: Failure - {type(e).__name__}: {e}")
+            return SpawnModelResponse(False, f"SpawnModel: Failure - {type(e).__name__}: {e}")
 
     def _delete(self, req):
         try:
             with self._lock:
                 self.sim.delete_model(req.model_name)
                 self._model_list_changed()
-            return self._DeleteResp(True, f"DeleteModel: successfully deleted model {req.model_name}")
+            return DeleteModelResponse(True, f"DeleteModel: successfully deleted model {req.model_name}")
         except SimError as e:
-            return self._DeleteResp(False, f"DeleteModel: {e}")
+            return DeleteModelResponse(False, f"DeleteModel: {e}")
         except Exception as e:
-            return self._DeleteResp(False, f"DeleteModel: {type(e).__name__}: {e}")
+            return DeleteModelResponse(False, f"DeleteModel: {type(e).__name__}: {e}")
 
     def _set_state(self, req):
         ok, why = self._apply_model_state(req.model_state)
-        return self._SetResp(ok, why)
+        return SetModelStateResponse(ok, why)
 
     def _get_state(self, req):
-        resp = self._GetResp()
+        resp = GetModelStateResponse()
         try:
             with self._lock:
                 pose, tw = self.sim.get_model_state(req.model_name, req.relative_entity_name)
@@ -497,7 +492,7 @@ class GazeboNode:
         except Exception as e:
             resp.success, resp.status_message = False, f"GetModelState: {type(e).__name__}: {e}"
             return resp
-        resp.header.stamp = self._rospy.Time(secs, nsecs)
+        resp.header.stamp = rospy.Time(secs, nsecs)
         resp.header.frame_id = req.relative_entity_name
         pp, o = resp.pose.position, resp.pose.orientation
         pp.x, pp.y, pp.z, o.x, o.y, o.z, o.w = pose
@@ -508,7 +503,6 @@ class GazeboNode:
 
     # -- main loop --------------------------------------------------------------------------------------------
     def run(self):
-        rospy = self._rospy
         with self._lock:
             self._publish_tick()
             if self.lockstep:

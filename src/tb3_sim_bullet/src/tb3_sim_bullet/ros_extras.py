@@ -17,6 +17,11 @@ import hashlib
 import json
 import math
 
+import rospy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from visualization_msgs.msg import Marker, MarkerArray
+
 WORLD_TOPIC, MARKER_TOPIC, JOINT_TOPIC = "/gazebo/world", "/gazebo/markers", "/joint_states"
 WHEEL_JOINTS = ("wheel_left_joint", "wheel_right_joint")
 GOAL_MODEL = "goal"
@@ -39,11 +44,7 @@ class Announcer:
     """Publishers of the world info, wheel joint states and markers over a `Simulator` (call with its lock held)."""
 
     def __init__(self, sim):
-        import rospy
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import String
-        from visualization_msgs.msg import MarkerArray
-        self._rospy, self.sim = rospy, sim
+        self.sim = sim
         info = world_info(sim.world)
         for key in ("name", "path", "sha256"):
             rospy.set_param(f"/gazebo/world_{key}", info[key])
@@ -61,7 +62,7 @@ class Announcer:
 
     def publish(self, stamp):
         """Joint states and markers at sim time `stamp` (a rospy.Time); nothing is built when nobody listens."""
-        stamp = self._rospy.Time(stamp.secs, stamp.nsecs)  # the caller refills its stamp in place
+        stamp = rospy.Time(stamp.secs, stamp.nsecs)  # the caller refills its stamp in place
         t = stamp.to_sec()
         if self._last_t is None or t < self._last_t:  # first call or after a reset: restart the integration
             self._last_t = t
@@ -80,7 +81,6 @@ class Announcer:
             self.pub_markers.publish(self._markers(stamp))
 
     def _markers(self, stamp):
-        from visualization_msgs.msg import Marker, MarkerArray
         out = MarkerArray()
 
         def marker(ns, kind, x, y, z, sx, sy, sz, rgba):
