@@ -33,7 +33,6 @@ from tf2_msgs.msg import TFMessage
 from .clock import LOCKSTEP_TICKS, SCAN_PERIOD_TICKS, TICK, ticks_to_stamp
 from .errors import SimError
 from .ros_extras import Announcer
-from .simulator import Simulator
 from .world import load_world
 
 _NO_MASTER = ("gazebo_sim: no ROS master at {uri} (ROS_MASTER_URI); start one with `roscore` first, or use "
@@ -291,6 +290,9 @@ class GazeboNode:
 
     @classmethod
     def from_params(cls):
+        # local: pybullet prints its build banner on import, which the one-line "no ROS master" refusal of main()
+        # must not carry; it loads once a node is really built
+        from .simulator import Simulator
         world = load_world(rospy.get_param("~world", "stage_1"))
         world = world.with_robot_pose(_pose_param("x_pos"), _pose_param("y_pos"), _pose_param("yaw"))
         model = str(rospy.get_param("~model", "") or "").strip()
