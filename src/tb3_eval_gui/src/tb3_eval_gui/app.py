@@ -14,7 +14,7 @@ import numpy as np
 import pyqtgraph as pg
 from PyQt5 import QtCore, QtGui, QtWidgets
 
-from . import groups as grp, seedstats, tables, wanderstats
+from . import groups as grp, render, seedstats, tables, wanderstats
 from .drawing import EpisodeView, group_colours
 from .run_reader import RunFormatError
 
@@ -75,6 +75,29 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # --- construction --------------------------------------------------------------------------------------
     def _build(self) -> None:
+        """The window: on the left the plot with its scale sliders and the episode, step and coverage rows; on the
+        right the tables' tabs."""
+        rows = (self._build_plot(), self._build_episode_row(), self._build_step_row())
+        coverage_row = self._build_coverage_row()
+        left = QtWidgets.QWidget()
+        lv = QtWidgets.QVBoxLayout(left)
+        lv.addLayout(rows[0], 1)
+        lv.addLayout(rows[1])
+        lv.addLayout(rows[2])
+        lv.addWidget(coverage_row)
+        tabs = self._build_tabs()
+        split = QtWidgets.QSplitter()
+        split.addWidget(left)
+        split.addWidget(tabs)
+        split.setStretchFactor(0, 3)
+        split.setStretchFactor(1, 2)
+        split.setSizes([720, 530])
+        self.setCentralWidget(split)
+        self._menus()
+        self._set_enabled(False)
+
+    def _build_plot(self) -> QtWidgets.QGridLayout:
+        """The episode plot between its y (left) and x (below) scale sliders and the equal-aspect option."""
         pg.setConfigOptions(antialias=True, background="w", foreground="k")
         self.plot = pg.PlotWidget()
         self.view = EpisodeView(self.plot.getPlotItem())
@@ -111,7 +134,9 @@ class MainWindow(QtWidgets.QMainWindow):
         plot_box.addWidget(self.plot, 0, 1)
         plot_box.addLayout(xbox, 1, 1)
         self._scale_labels()
+        return plot_box
 
+    def _build_episode_row(self) -> QtWidgets.QHBoxLayout:
         self.ep_slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         self.ep_spin = QtWidgets.QSpinBox()
         self.prev_btn = QtWidgets.QPushButton("< Prev")
@@ -123,7 +148,10 @@ class MainWindow(QtWidgets.QMainWindow):
         ep_row = QtWidgets.QHBoxLayout()
         for w in (QtWidgets.QLabel("Episode"), self.prev_btn, self.ep_slider, self.ep_spin, self.next_btn):
             ep_row.addWidget(w)
+        return ep_row
 
+    def _build_step_row(self) -> QtWidgets.QHBoxLayout:
+        """The step slider and the replay (Play, a 60 ms timer)."""
         self.step_slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
         self.step_slider.valueChanged.connect(self._step_changed)
         self.step_label = QtWidgets.QLabel("step -")
@@ -137,7 +165,10 @@ class MainWindow(QtWidgets.QMainWindow):
         step_row = QtWidgets.QHBoxLayout()
         for w in (QtWidgets.QLabel("Step"), self.play_btn, self.step_slider, self.step_label):
             step_row.addWidget(w)
+        return step_row
 
+    def _build_coverage_row(self) -> QtWidgets.QWidget:
+        """The coverage controls: hidden until wander runs are open."""
         self.cov_box = QtWidgets.QCheckBox("coverage map")
         self.cov_box.setToolTip("the cells the robot's footprint swept, over the free area (wander runs)")
         self.cov_run = QtWidgets.QComboBox()
@@ -155,14 +186,10 @@ class MainWindow(QtWidgets.QMainWindow):
             cov_layout.addWidget(w)
         cov_layout.addStretch(1)
         self.cov_row.hide()  # shown when wander runs are open
+        return self.cov_row
 
-        left = QtWidgets.QWidget()
-        lv = QtWidgets.QVBoxLayout(left)
-        lv.addLayout(plot_box, 1)
-        lv.addLayout(ep_row)
-        lv.addLayout(step_row)
-        lv.addWidget(self.cov_row)
-
+    def _build_tabs(self) -> QtWidgets.QTabWidget:
+        """Episode, Statistics, Per run, Comparison (with its note) and Messages."""
         self.ep_table = QtWidgets.QTableWidget()
         self.stats_table = QtWidgets.QTableWidget()
         self.runs_table = QtWidgets.QTableWidget()
@@ -184,16 +211,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.tabs.addTab(cmp_page, "Comparison")
         self.tabs.addTab(self.msg_list, "Messages")
         self.msg_tab = self.tabs.indexOf(self.msg_list)
-
-        split = QtWidgets.QSplitter()
-        split.addWidget(left)
-        split.addWidget(self.tabs)
-        split.setStretchFactor(0, 3)
-        split.setStretchFactor(1, 2)
-        split.setSizes([720, 530])
-        self.setCentralWidget(split)
-        self._menus()
-        self._set_enabled(False)
+        return self.tabs
 
     def _menus(self) -> None:
         m = self.menuBar().addMenu("&File")
@@ -529,8 +547,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # --- export ----------------------------------------------------------------------------------------------
     def export_png(self, path) -> None:
-        from .render import export_png
-        export_png(self.plot.getPlotItem(), path, width=max(800, self.plot.width()))
+        render.export_png(self.plot.getPlotItem(), path, width=max(800, self.plot.width()))
         self.status(f"view written to {path}")
 
     def export_csv(self, path) -> list[Path]:

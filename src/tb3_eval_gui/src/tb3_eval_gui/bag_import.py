@@ -69,6 +69,7 @@ class _Goal:
 
 
 def _typestore(reader):
+    # local, as in _read: rosbags (a PyPI package, not ROS) loads only when a bag is read, not with the CLI
     from rosbags.typesys import Stores, get_typestore, get_types_from_msg
     store = get_typestore(Stores.ROS1_NOETIC)
     for conn in reader.connections:
@@ -97,7 +98,7 @@ def _episode_number(header) -> int | None:
 
 
 def _read(bag: Path):
-    from rosbags.rosbag1 import Reader
+    from rosbags.rosbag1 import Reader  # local: rosbags loads only when a bag is read (see _typestore)
     data = {"info": None, "goals": [], "results": [], "odom": [], "states": [], "scan": [], "markers": []}
     try:
         reader_cm = Reader(bag)
@@ -279,42 +280,12 @@ def _nearest(times, t) -> int:
 def import_bag(bag, out, step_period: float | None = None, label: str | None = None) -> Path:
     """Write the run folder `out` (must not hold a run already) from `bag`; returns its path."""
     bag, out = Path(bag), Path(out)
-    if not bag.is_file():
-        raise BagImportError(f"{bag}: no such bag file")
-    if (out / EPISODES_FILE).exists():
-        raise BagImportError(f"{out}: already holds a run ({EPISODES_FILE}); choose another folder")
-    if step_period is not None and not step_period > 0:
-        raise BagImportError(f"step period must be > 0, got {step_period}")
+    _check_arguments(bag, out, step_period)
     d = _read(bag)
-    info = dict(d["info"] or {})
-    if not info:
-        info = {"format": FORMAT, "label": bag.stem, "finished": None}
-    info["format"] = info.get("format", FORMAT)
-    if label:
-        info["label"] = label
-    info.setdefault("label", bag.stem)
-    labels = info.get("obstacles")
-    if labels is None:
-        labels = _default_labels(d["states"])
-        info["obstacles"] = labels
-    info["imported_from"] = {"bag": str(bag.resolve())}
-    locator = _Locator(labels, info.get("world"))
-
-    odom = d["odom"]
-    odom_t = [o[0] for o in odom]
-    odom_stamp = [o[1] for o in odom]
-    states_t = [s[0] for s in d["states"]]
-    markers_t = [m[0] for m in d["markers"]]
-    period = step_period or DEFAULT_PERIOD
-    if step_period is not None:
-        scans, how = None, f"every {period} s of /odom time"
-    elif d["scan"]:
-        scans, how = [s[0] for s in d["scan"]], "one per /scan"
-    elif len(odom_stamp) > 1 and float(np.median(np.diff(odom_stamp))) >= PER_MESSAGE_DT:
-        scans, how = "odom", "one per /odom message"
-    else:
-        scans, how = None, f"every {period} s of /odom time"
-    info["imported_from"]["steps"] = how
+    info = _run_info(d, bag, label)
+    labels = info["obstacles"]
+    steps = _StepBuilder(bag, d, labels, _Locator(labels, info.get("world")), step_period)
+    info["imported_from"]["steps"] = steps.how
 
     out.mkdir(parents=True, exist_ok=True)
     header = step_header(labels)
@@ -323,57 +294,125 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
     results = sorted(d["results"], key=lambda r: r[0])
     if not results:
         raise BagImportError(f"{bag}: no {TOPIC_RESULT} message, so no finished episode")
-    scan_pos = 0  # episodes follow each other in the scan sequence
     for rt, res in results:
-        started = [g for g in goals if g.bag_t <= rt]
-        if not started:
-            raise BagImportError(f"{bag}: a {TOPIC_RESULT} message at {rt} ns comes before any goal")
-        goal = started[-1]
-        same = [g for g in goals if g.numbered and g.number == res.get("episode")]
-        if same:  # by number: the goal and result topics need not be ordered against each other in bag time
-            goal = same[-1]
-        try:
-            number = int(res.get("episode", goal.number))
-            gx = float(res.get("goal_x", goal.x))
-            gy = float(res.get("goal_y", goal.y))
-            travel = float(res["travel_time"])
-            ok = res["succeeded"]
-            ok = ok.strip().lower() == "true" if isinstance(ok, str) else bool(ok)
-            outcome = str(res.get("outcome", default_outcome(ok)))
-            if outcome not in OUTCOMES:
-                raise ValueError(f"outcome {outcome!r} is not one of {', '.join(OUTCOMES)}")
-        except (KeyError, TypeError, ValueError) as exc:
-            raise BagImportError(f"{bag}: {TOPIC_RESULT} message {res!r} lacks a field or has a bad one: {exc}") \
-                from None
-        lo = bisect.bisect_left(odom_t, goal.bag_t)
-        hi = bisect.bisect_right(odom_t, rt)
-        lines = []
-        matched = _stamp_matched_steps(goal, travel, d["scan"], scan_pos, odom, odom_t, odom_stamp, d["markers"],
-                                       markers_t) if scans is not None and scans != "odom" else None
-        steps = None
-        if matched is not None:
-            steps, scan_pos = matched
-            info["imported_from"]["steps"] = how = ("one per /scan, poses by header stamp "
-                                                    f"({TOPIC_MARKERS} or {TOPIC_ODOM})")
-        if steps is None:
-            steps = [(odom[j][2], odom[j][3], odom[j][1], None, j)
-                     for j in _step_indices(odom_t, odom_stamp, lo, hi, scans, period)]
-        for x, y, stamp, scan_t, j in steps:
-            obstacles = []
-            if labels:
-                stamped = None if scan_t is None else _marker_points(d["markers"], markers_t, scan_t, stamp, labels)
-                if stamped is None and not states_t:
-                    raise BagImportError(f"{bag}: obstacles {labels} but no {TOPIC_STATES} messages")
-                if stamped is not None:  # the simulator's markers of this very scan: exact
-                    obstacles = stamped
-                else:  # with a scan: the last model states sent before it, else the nearest in bag time
-                    k = _nearest(states_t, odom_t[j]) if scan_t is None else \
-                        max(0, bisect.bisect_right(states_t, scan_t) - 1)
-                    _, names, poses = d["states"][k]
-                    obstacles = locator.positions(names, poses)
-            lines.append(step_line((x, y), obstacles, stamp))
+        goal = _goal_of(bag, goals, rt, res)
+        number, gx, gy, travel, ok, outcome = _result_fields(bag, res, goal)
+        lines = steps.episode_lines(goal, travel, rt)
+        info["imported_from"]["steps"] = steps.how
         (out / step_file_name(number)).write_text(header + "\n" + "".join(s + "\n" for s in lines))
         ep_lines.append(episode_line(number, gx, gy, travel, ok, outcome))
     (out / EPISODES_FILE).write_text("\n".join(ep_lines) + "\n")
     (out / RUN_JSON).write_text(json.dumps(info, indent=1) + "\n")
     return out
+
+
+def _check_arguments(bag: Path, out: Path, step_period: float | None) -> None:
+    if not bag.is_file():
+        raise BagImportError(f"{bag}: no such bag file")
+    if (out / EPISODES_FILE).exists():
+        raise BagImportError(f"{out}: already holds a run ({EPISODES_FILE}); choose another folder")
+    if step_period is not None and not step_period > 0:
+        raise BagImportError(f"step period must be > 0, got {step_period}")
+
+
+def _run_info(d: dict, bag: Path, label: str | None) -> dict:
+    """run.json: the bag's run info (or a minimal one), the label, the obstacle labels (from the model states when
+    it names none) and where it was imported from."""
+    info = dict(d["info"] or {})
+    if not info:
+        info = {"format": FORMAT, "label": bag.stem, "finished": None}
+    info["format"] = info.get("format", FORMAT)
+    if label:
+        info["label"] = label
+    info.setdefault("label", bag.stem)
+    if info.get("obstacles") is None:
+        info["obstacles"] = _default_labels(d["states"])
+    info["imported_from"] = {"bag": str(bag.resolve())}
+    return info
+
+
+def _goal_of(bag: Path, goals: list, rt: int, res: dict) -> _Goal:
+    """The goal of the result at bag time `rt`: the one of its episode number, else the last one sent before it."""
+    started = [g for g in goals if g.bag_t <= rt]
+    if not started:
+        raise BagImportError(f"{bag}: a {TOPIC_RESULT} message at {rt} ns comes before any goal")
+    goal = started[-1]
+    same = [g for g in goals if g.numbered and g.number == res.get("episode")]
+    if same:  # by number: the goal and result topics need not be ordered against each other in bag time
+        goal = same[-1]
+    return goal
+
+
+def _result_fields(bag: Path, res: dict, goal: _Goal) -> tuple:
+    """(episode number, goal x, goal y, travel time, succeeded, outcome) of a result message."""
+    try:
+        number = int(res.get("episode", goal.number))
+        gx = float(res.get("goal_x", goal.x))
+        gy = float(res.get("goal_y", goal.y))
+        travel = float(res["travel_time"])
+        ok = res["succeeded"]
+        ok = ok.strip().lower() == "true" if isinstance(ok, str) else bool(ok)
+        outcome = str(res.get("outcome", default_outcome(ok)))
+        if outcome not in OUTCOMES:
+            raise ValueError(f"outcome {outcome!r} is not one of {', '.join(OUTCOMES)}")
+    except (KeyError, TypeError, ValueError) as exc:
+        raise BagImportError(f"{bag}: {TOPIC_RESULT} message {res!r} lacks a field or has a bad one: {exc}") \
+            from None
+    return number, gx, gy, travel, ok, outcome
+
+
+class _StepBuilder:
+    """The step lines of each episode from the bag's messages: which messages are steps (`how`, chosen once per
+    bag and refined by the first episode whose scans match by header stamp) and where the tracked obstacles were at
+    each step. Episodes follow each other in the scan sequence."""
+
+    def __init__(self, bag: Path, d: dict, labels, locator, step_period: float | None):
+        self.bag, self.d, self.labels, self.locator = bag, d, labels, locator
+        self.odom = d["odom"]
+        self.odom_t = [o[0] for o in self.odom]
+        self.odom_stamp = [o[1] for o in self.odom]
+        self.states_t = [s[0] for s in d["states"]]
+        self.markers_t = [m[0] for m in d["markers"]]
+        self.period = step_period or DEFAULT_PERIOD
+        if step_period is not None:
+            self.scans, self.how = None, f"every {self.period} s of /odom time"
+        elif d["scan"]:
+            self.scans, self.how = [s[0] for s in d["scan"]], "one per /scan"
+        elif len(self.odom_stamp) > 1 and float(np.median(np.diff(self.odom_stamp))) >= PER_MESSAGE_DT:
+            self.scans, self.how = "odom", "one per /odom message"
+        else:
+            self.scans, self.how = None, f"every {self.period} s of /odom time"
+        self.scan_pos = 0
+
+    def episode_lines(self, goal: _Goal, travel: float, rt: int) -> list[str]:
+        """The step lines of the episode from `goal` to its result at bag time `rt`."""
+        d, odom, odom_t = self.d, self.odom, self.odom_t
+        lo = bisect.bisect_left(odom_t, goal.bag_t)
+        hi = bisect.bisect_right(odom_t, rt)
+        matched = _stamp_matched_steps(goal, travel, d["scan"], self.scan_pos, odom, odom_t, self.odom_stamp,
+                                       d["markers"], self.markers_t) \
+            if self.scans is not None and self.scans != "odom" else None
+        steps = None
+        if matched is not None:
+            steps, self.scan_pos = matched
+            self.how = f"one per /scan, poses by header stamp ({TOPIC_MARKERS} or {TOPIC_ODOM})"
+        if steps is None:
+            steps = [(odom[j][2], odom[j][3], odom[j][1], None, j)
+                     for j in _step_indices(odom_t, self.odom_stamp, lo, hi, self.scans, self.period)]
+        return [step_line((x, y), self._obstacles(stamp, scan_t, j), stamp) for x, y, stamp, scan_t, j in steps]
+
+    def _obstacles(self, stamp, scan_t, j) -> list:
+        """The tracked obstacle points of one step: the simulator's markers of its scan (exact), else the last model
+        states sent before the scan, else (no scan) the model states nearest in bag time to its odom."""
+        if not self.labels:
+            return []
+        d = self.d
+        stamped = None if scan_t is None else _marker_points(d["markers"], self.markers_t, scan_t, stamp, self.labels)
+        if stamped is None and not self.states_t:
+            raise BagImportError(f"{self.bag}: obstacles {self.labels} but no {TOPIC_STATES} messages")
+        if stamped is not None:
+            return stamped
+        k = _nearest(self.states_t, self.odom_t[j]) if scan_t is None else \
+            max(0, bisect.bisect_right(self.states_t, scan_t) - 1)
+        _, names, poses = d["states"][k]
+        return self.locator.positions(names, poses)

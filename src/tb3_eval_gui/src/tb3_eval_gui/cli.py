@@ -5,6 +5,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
+
+from .bag_import import BagImportError, import_bag
+from .groups import parse_specs
+from .report import parse_episodes, write_report
 
 TABS = ("episode", "statistics", "runs", "comparison", "messages")
 COVERAGE = ("union", "episode", "off")
@@ -50,7 +55,6 @@ def _fail(msg: str) -> int:
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     if args.import_bag:
-        from .bag_import import BagImportError, import_bag
         try:
             out = import_bag(args.import_bag[0], args.import_bag[1], step_period=args.step_period,
                              label=args.label)
@@ -62,7 +66,6 @@ def main(argv=None) -> int:
     if args.report:
         if not args.runs:
             return _fail("--report needs at least one RUN folder")
-        from .report import parse_episodes, write_report
         try:
             files = write_report(args.report, args.runs, parse_episodes(args.episodes), args.over)
         except (ValueError, OSError) as exc:
@@ -85,7 +88,7 @@ def main(argv=None) -> int:
 
 
 def _app():
-    from .render import ensure_app
+    from .render import ensure_app  # local: Qt (render, app, PyQt5) loads only for the window and --screenshot
     return ensure_app()
 
 
@@ -95,8 +98,6 @@ def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: st
     With wander runs open, `coverage` ("union", "episode" or "off") and `coverage_run` (a run label) choose the
     coverage map. An existing FILE is replaced only when it is a PNG (a screenshot from before); anything else is
     refused."""
-    from pathlib import Path
-    from .groups import parse_specs
     out = Path(path)
     if out.suffix.lower() != ".png":
         return _fail(f"--screenshot {path}: the file name must end in .png")
@@ -115,7 +116,7 @@ def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: st
     except ValueError as exc:
         return _fail(str(exc))
     app = _app()
-    from .app import MainWindow
+    from .app import MainWindow  # local: Qt (see _app)
     win = MainWindow(runs, subset)
     try:
         if not win.models:
@@ -156,9 +157,8 @@ def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: st
 
 
 def run_window(runs, subset: str = "success") -> int:
-    from PyQt5 import QtWidgets
+    from PyQt5 import QtWidgets  # local: Qt (see _app)
     from .app import MainWindow
-    from .groups import parse_specs
     try:
         parse_specs(runs)
     except ValueError as exc:

@@ -26,6 +26,7 @@ from functools import lru_cache
 import numpy as np
 
 from tb3_sim_bullet.free_space import obstacle_distance, reachable
+from tb3_sim_bullet.robot import RobotError, get_robot
 
 from .geometry import box_corners, clean_world
 
@@ -37,8 +38,7 @@ _CHUNK = 1_000_000  # candidate (sample, cell) pairs tested at once
 @lru_cache(maxsize=None)
 def coverage_radius(robot: str | None) -> float:
     """Half the width (y extent) of the robot model `robot` (None: DEFAULT_ROBOT), in m. ValueError naming the
-    robot when tb3_sim_bullet has no such model. tb3_sim_bullet.robot reads the robot files; it needs no PyBullet."""
-    from tb3_sim_bullet.robot import RobotError, get_robot
+    robot when tb3_sim_bullet has no such model (tb3_sim_bullet.robot reads the robot files; it needs no PyBullet)."""
     try:
         (_, _), (y0, y1), _ = get_robot(robot or DEFAULT_ROBOT).extents()
     except RobotError as exc:

@@ -1,4 +1,6 @@
-"""Offscreen PNG rendering with pyqtgraph: the paths of chosen episodes and the per-metric distributions."""
+"""Offscreen PNG rendering with pyqtgraph: the paths of chosen episodes and the per-metric distributions.
+
+A Qt module (like drawing and app): report imports it only when it draws, so its tables load without Qt."""
 from __future__ import annotations
 
 import gc
@@ -6,13 +8,19 @@ import math
 import os
 
 import numpy as np
+import pyqtgraph as pg
+import pyqtgraph.exporters
+from PyQt5 import QtCore, QtWidgets
+
+from .drawing import EpisodeView, colour
+from .metrics import METRICS
 
 
 def ensure_app():
-    """The QApplication; without a display, the offscreen platform is used (set before Qt is imported)."""
+    """The QApplication; without a display, the offscreen platform is used (QT_QPA_PLATFORM, set before the
+    application is made)."""
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from PyQt5 import QtWidgets
     app = QtWidgets.QApplication.instance()
     if app is None:
         app = QtWidgets.QApplication(["tb3_eval_gui"])
@@ -23,8 +31,7 @@ def export_png(item, path, width: int | None = None) -> None:
     """Render a pyqtgraph item or scene to PNG (ImageExporter). The exporter's parameter tree (QObjects in reference
     cycles) is collected here: left to a later garbage collection, it was freed inside some paint event of another
     window and crashed it (AxisItem "wrapped C/C++ object has been deleted", then a segfault; seen in the tests)."""
-    import pyqtgraph.exporters as pex
-    exp = pex.ImageExporter(item)
+    exp = pyqtgraph.exporters.ImageExporter(item)
     if width:
         exp.parameters()["width"] = int(width)
     exp.export(str(path))
@@ -38,10 +45,8 @@ def _grid(n: int, cols: int):
 
 
 def _layout(width: int, height: int):
-    import pyqtgraph as pg
     app = ensure_app()
     pg.setConfigOptions(antialias=True, background="w", foreground="k")
-    from PyQt5 import QtCore
     win = pg.GraphicsLayoutWidget()
     win.setAttribute(QtCore.Qt.WA_DontShowOnScreen, True)  # laid out at its size, never on screen
     win.resize(width, height)
@@ -65,7 +70,6 @@ def dispose(app, win) -> None:
 def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=None) -> list[str]:
     """One plot per episode number with every model's path, the world and the obstacles at the end; returns
     messages about what could not be drawn."""
-    from .drawing import EpisodeView, colour
     episodes = list(episodes) or [0]
     c, r = _grid(len(episodes), cols)
     app, win = _layout(c * cell, r * cell)
@@ -101,7 +105,6 @@ def paths_png(models, episodes, path, cols: int = 3, cell: int = 460, colours=No
 
 
 def _box(plot, x: float, v: np.ndarray, col: str, rng) -> None:
-    import pyqtgraph as pg
     q1, med, q3 = np.percentile(v, [25, 50, 75])
     iqr = q3 - q1
     lo = v[v >= q1 - 1.5 * iqr].min()
@@ -120,8 +123,6 @@ def _box(plot, x: float, v: np.ndarray, col: str, rng) -> None:
 
 def distributions_png(models, path, subset: str = "success", cols: int = 4, cell: int = 330, colours=None) -> None:
     """One plot per metric: a box plot (quartiles, 1.5 IQR whiskers) and the points of each model."""
-    from .drawing import colour
-    from .metrics import METRICS
     c, r = _grid(len(METRICS), cols)
     app, win = _layout(c * cell, r * cell + 30)
     over = "reached goals" if subset == "success" else "all episodes"
@@ -147,8 +148,6 @@ def distributions_png(models, path, subset: str = "success", cols: int = 4, cell
 def coverage_png(models, path, cols: int = 3, cell: int = 460, colours=None) -> list[str]:
     """One plot per wander run: the world, the coverage map of all its episodes and every episode's path; returns
     messages about runs without a map."""
-    import pyqtgraph as pg
-    from .drawing import EpisodeView, colour
     models = [m for m in models if m.wander is not None]
     c, r = _grid(max(1, len(models)), cols)
     app, win = _layout(c * cell, r * cell)

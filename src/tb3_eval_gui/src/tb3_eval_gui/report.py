@@ -240,6 +240,8 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
     if episodes is None:
         numbers = sorted({e.episode for m in models for e in m.metrics})
         episodes = numbers[:6]
+    # local: render and drawing are Qt (pyqtgraph, PyQt5), loaded only when the PNGs are drawn, so that importing
+    # report (the CLI, e.g. for --import-bag) loads no Qt
     from . import render
     from .drawing import group_colours
     cols = group_colours(gs)
