@@ -147,3 +147,21 @@ def test_the_package_imports_ray_only_for_a_sweep_on_ray():
             "tb3_studies.trial\nprint('ray' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "False", out.stderr[-2000:]
+
+
+def test_a_set_grid_keeps_every_seed_in_its_group_under_its_label(tmp_path):
+    """A configuration label holds '=' (`stage_1-d3qn-max_steps=40`): the report's groups are passed as structured
+    specs, never as `NAME=RUN,...` words to re-split, so no seed is dropped and the group keeps its whole label."""
+    out = tmp_path / "out"
+    spec = tmp_path / "grid.yaml"
+    spec.write_text("presets: [stage_1]\nalgorithms: [d3qn]\nseeds: [0, 1, 2]\nset:\n  termination.max_steps: [40]\n"
+                    f"episodes: 1\nsave_every: 1\nvalidation_goals: 2\ntest_goals: 2\nout: {out}\n")
+    res = run_sweep(spec, "--runner", "local", "--jobs", "1", timeout=600)
+    assert res.returncode == 0, res.stdout + res.stderr
+    label = "stage_1-d3qn-max_steps=40"
+    summary = (out / "report" / "eval" / "summary.md").read_text()
+    assert f"**{label}** alone (3 run(s))" in summary, summary[:600]
+    for seed in (0, 1, 2):
+        assert f"- **{label} seed {seed}** (group {label}): " in summary, summary[:1500]
+    rows = (out / "report" / "eval" / "summary.csv").read_text()
+    assert label in rows and "stage_1-d3qn-max_steps," not in rows

@@ -213,11 +213,13 @@ def write_wander_episodes_csv(path, groups) -> None:
 
 
 def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.stderr) -> list[Path]:
-    """Evaluate the runs or groups (`groups.parse_spec` words: RUN, NAME=RUN,RUN,... or a folder of runs) and write
-    the report into `out`; returns the files written. Raises ValueError if no run could be opened. Groups of wander
-    runs get the wander files and sections, the others the goal ones."""
+    """Evaluate the runs or groups and write the report into `out`; returns the files written. `run_args`: command-line
+    words (`groups.parse_spec`: RUN, NAME=RUN,RUN,... or a folder of runs) or `groups.GroupSpec`s, which programs
+    pass so that a name holding '=' or ',' is never re-split. Raises ValueError if no run could be opened. Groups of
+    wander runs get the wander files and sections, the others the goal ones."""
     out = Path(out)
-    gs, errors = grp.load_groups(grp.parse_specs(run_args))
+    specs = [a if isinstance(a, grp.GroupSpec) else grp.parse_spec(str(a)) for a in run_args]
+    gs, errors = grp.load_groups(specs)
     for e in errors:
         print(f"tb3_eval_gui: error: {e}", file=log)
     if not gs:

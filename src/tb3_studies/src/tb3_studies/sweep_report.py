@@ -113,8 +113,8 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
         elif len(groups) > 1:
             ev.uncompared.append(fam[0].name)
     if groups or wander:
-        write_eval_report(report / "eval", [f"{s.name}={','.join(str(p) for p in s.paths)}" for s in specs],
-                          log=io.StringIO())
+        write_eval_report(report / "eval", specs, log=io.StringIO())  # GroupSpecs: a label may hold '='
+
     return ev
 
 
