@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import stats
 from .metrics import METRICS, EpisodeMetrics, episode_metrics
 from .run_reader import Run, RunFormatError, read_run
 from .wander import WanderRun, wander_metrics
-from . import stats
 
 SUBSETS = ("success", "all")
 
@@ -86,8 +86,9 @@ def measure(run: Run, label: str | None = None) -> Model:
     n = len(run.episodes)
     if unreadable:
         more = f"; and {len(unreadable) - 3} more" if len(unreadable) > 3 else ""
-        warns.append(f"{run.path}: {len(unreadable)} step file(s) missing or unreadable, left out of the path statistics "
-                     f"(n = {n - len(unreadable) - len(empty)} of {n} episodes): {'; '.join(unreadable[:3])}{more}")
+        warns.append(f"{run.path}: {len(unreadable)} step file(s) missing or unreadable, left out of the path "
+                     f"statistics (n = {n - len(unreadable) - len(empty)} of {n} episodes): "
+                     f"{'; '.join(unreadable[:3])}{more}")
     if empty:
         shown = ", ".join(empty[:10]) + (", ..." if len(empty) > 10 else "")
         warns.append(f"{run.path}: {len(empty)} step file(s) with no steps (empty or header only): {shown}; "

@@ -14,7 +14,8 @@ import numpy as np
 import pyqtgraph as pg
 from PyQt5 import QtCore, QtGui, QtWidgets
 
-from . import groups as grp, render, seedstats, tables, wanderstats
+from . import groups as grp
+from . import render, seedstats, tables, wanderstats
 from .drawing import EpisodeView, group_colours
 from .run_reader import RunFormatError
 
@@ -575,8 +576,8 @@ class MainWindow(QtWidgets.QMainWindow):
                 self.status(f"cannot write {path}: {exc}", error=True)
 
     def export_csv_dialog(self) -> None:
-        path = self._save_dialog("Export tables (writes <name>_episode.csv, _statistics.csv, _runs.csv, _comparison.csv)",
-                                 "tables.csv", "CSV files (*.csv)")
+        path = self._save_dialog("Export tables (writes <name>_episode.csv, _statistics.csv, _runs.csv, "
+                                 "_comparison.csv)", "tables.csv", "CSV files (*.csv)")
         if path:
             try:
                 self.export_csv(path)

@@ -34,8 +34,18 @@ from pathlib import Path
 import numpy as np
 
 from tb3_sim_bullet.transforms import yaw_from_quat
-from turtlebot3_dqn.runs.format import (EPISODES_FILE, EPISODES_HEADER, FORMAT, OUTCOMES, RUN_JSON, default_outcome,
-                                       episode_line, step_file_name, step_header, step_line)
+from turtlebot3_dqn.runs.format import (
+    EPISODES_FILE,
+    EPISODES_HEADER,
+    FORMAT,
+    OUTCOMES,
+    RUN_JSON,
+    default_outcome,
+    episode_line,
+    step_file_name,
+    step_header,
+    step_line,
+)
 
 from .geometry import BODY_MODEL, BODY_OFFSETS, label_models, tracked_specs
 
@@ -70,7 +80,7 @@ class _Goal:
 
 def _typestore(reader):
     # local, as in _read: rosbags (a PyPI package, not ROS) loads only when a bag is read, not with the CLI
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     store = get_typestore(Stores.ROS1_NOETIC)
     for conn in reader.connections:
         if conn.msgtype not in store.types:

@@ -158,6 +158,7 @@ def screenshot(runs, path, episode=None, step=None, size=(1250, 820), subset: st
 
 def run_window(runs, subset: str = "success") -> int:
     from PyQt5 import QtWidgets  # local: Qt (see _app)
+
     from .app import MainWindow
     try:
         parse_specs(runs)

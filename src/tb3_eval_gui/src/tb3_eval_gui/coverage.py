@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -35,7 +35,7 @@ DEFAULT_ROBOT = "burger"  # when run.json names no robot (the reference stages' 
 _CHUNK = 1_000_000  # candidate (sample, cell) pairs tested at once
 
 
-@lru_cache(maxsize=None)
+@cache
 def coverage_radius(robot: str | None) -> float:
     """Half the width (y extent) of the robot model `robot` (None: DEFAULT_ROBOT), in m. ValueError naming the
     robot when tb3_sim_bullet has no such model (tb3_sim_bullet.robot reads the robot files; it needs no PyBullet)."""

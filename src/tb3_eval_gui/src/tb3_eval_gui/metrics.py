@@ -14,7 +14,7 @@ All angles in radians. Headings come from positions only, so turning on the spot
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, asdict
+from dataclasses import asdict, dataclass
 
 import numpy as np
 

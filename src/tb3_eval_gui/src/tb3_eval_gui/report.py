@@ -8,7 +8,8 @@ import math
 import sys
 from pathlib import Path
 
-from . import groups as grp, seedstats, tables, wanderstats
+from . import groups as grp
+from . import seedstats, tables, wanderstats
 from .metrics import METRICS
 from .wander import WANDER_METRICS
 
@@ -134,7 +135,8 @@ def _wander_headline(c, by_name) -> list[str]:
         info = next(i for i in WANDER_METRICS if i.name == e.name)
         sa, sb = wa.summaries[e.name], wb.summaries[e.name]
         higher = e.higher(c.a, c.b)
-        verdict = f"{higher} higher" if higher else ("not testable" if not math.isfinite(e.p) else "no significant difference")
+        verdict = (f"{higher} higher" if higher
+                   else "not testable" if not math.isfinite(e.p) else "no significant difference")
         out.append(f"- {e.title} [{e.unit}]: {c.a} {_wcell(sa, info)} vs {c.b} {_wcell(sb, info)}; difference "
                    f"{tables.wander_effect_text(e, e.mean)} {tables._wander_ci(e)}, Holm {tables.p_is(e.p_holm)}"
                    f" (n={e.pairs}): {verdict}.")

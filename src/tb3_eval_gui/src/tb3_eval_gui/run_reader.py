@@ -14,9 +14,23 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from turtlebot3_dqn.runs.format import (EPISODES_FILE, FORMAT, OUTCOMES, RUN_JSON, Episode, RunFormatError, Steps,
-                                       is_known_format, parse_episodes, parse_run_json, parse_steps, read_text,
-                                       run_objective, run_robot, step_file_name)
+from turtlebot3_dqn.runs.format import (
+    EPISODES_FILE,
+    FORMAT,
+    OUTCOMES,
+    RUN_JSON,
+    Episode,
+    RunFormatError,
+    Steps,
+    is_known_format,
+    parse_episodes,
+    parse_run_json,
+    parse_steps,
+    read_text,
+    run_objective,
+    run_robot,
+    step_file_name,
+)
 
 __all__ = ["FORMAT", "OUTCOMES", "Episode", "Run", "RunFormatError", "Steps", "is_run_folder", "read_episodes",
            "read_run", "read_run_json", "read_steps"]

@@ -11,10 +11,11 @@ Between groups a and b (`compare_groups`):
 2. Within a seed pair, episodes are paired by goal (`analysis.match_episodes`); a path metric compares the goals
    both reached, success compares every common goal.
 3. The effect of a quantity is the MEAN OVER SEEDS of the per-seed mean difference a - b (each seed weighs the
-   same), with a Student-t interval across seeds (with a single run per group: over its goal pairs). The test is on ALL POOLED PAIRS: Wilcoxon signed-rank for the
-   metrics, exact McNemar on the summed discordant goals for success. With three seeds a test across seeds has two
-   degrees of freedom and misses all but huge effects; the pooled test asks whether these trained models differ on
-   these goals, and the across-seed interval next to it shows how much the seeds disagree.
+   same), with a Student-t interval across seeds (with a single run per group: over its goal pairs). The test is on
+   ALL POOLED PAIRS: Wilcoxon signed-rank for the metrics, exact McNemar on the summed discordant goals for success.
+   With three seeds a test across seeds has two degrees of freedom and misses all but huge effects; the pooled test
+   asks whether these trained models differ on these goals, and the across-seed interval next to it shows how much
+   the seeds disagree.
 4. Holm's adjustment over the judged family (success and every metric with `judged`), then "better" only when the
    Holm p < ALPHA AND |effect| >= the metric's practical threshold (`MetricInfo.practical`, success
    `SUCCESS_PRACTICAL`), in the metric's good direction.

@@ -7,8 +7,8 @@ from __future__ import annotations
 import csv
 import math
 
-from .metrics import METRICS, SUCCESS_PRACTICAL
 from .analysis import Aggregate, Model
+from .metrics import METRICS, SUCCESS_PRACTICAL
 from .seedstats import ALPHA, SUCCESS, Effect, GroupAggregate, GroupComparison
 from .wander import WANDER_METRICS
 from .wanderstats import WanderComparison, WanderEffect, WanderGroup
@@ -181,8 +181,8 @@ def comparison_table(gcomps: list[GroupComparison], compact: bool = False):
                              _better_compact(e)])
         return header, rows
     header = ["groups (a vs b)", "quantity", "unit", "seed pairs", "per-seed difference a-b", "mean over seeds a-b",
-              "95% CI (across seeds; over goals with one run per group)", "pooled pairs", "pooled mean diff a-b", "test", "p", "Holm p",
-              "practical threshold", "better"]
+              "95% CI (across seeds; over goals with one run per group)", "pooled pairs", "pooled mean diff a-b",
+              "test", "p", "Holm p", "practical threshold", "better"]
     rows = []
     for c in gcomps:
         for e in c.effects:
@@ -222,7 +222,8 @@ def headline(c: GroupComparison, gaggs: dict) -> list[str]:
            f"paired goals, the other quantities over the goals both reached (n). Differences are {c.a} - {c.b}."]
     verdict = (f"{s.better} is better" if s.better else "no practical, significant difference")
     out.append(f"- Success rate: {c.a} {_success_cell(ga)} vs {c.b} {_success_cell(gb)}; difference "
-               f"{' '.join(filter(None, (effect_text(s, s.mean), _ci(s, True))))}, McNemar Holm {p_is(s.p_holm)}: {verdict}.")
+               f"{' '.join(filter(None, (effect_text(s, s.mean), _ci(s, True))))}, McNemar Holm {p_is(s.p_holm)}: "
+               f"{verdict}.")
     same, small, untested = [], [], []
     for e in c.effects[1:]:
         if not e.judged:

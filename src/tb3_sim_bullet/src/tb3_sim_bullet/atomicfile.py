@@ -81,7 +81,7 @@ class AtomicFile:
                 pass  # a failed flush of data that is being thrown away
         self.tmp.unlink(missing_ok=True)
 
-    def __enter__(self) -> "AtomicFile":
+    def __enter__(self) -> AtomicFile:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

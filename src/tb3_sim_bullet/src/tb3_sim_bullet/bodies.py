@@ -40,14 +40,14 @@ def create_body(client, shapes, pose, visuals=False):
     handles = []
     cidx = -1
     if coll:
-        t, r, h, l, ps, os_ = _arrays(coll)
-        cidx = p.createCollisionShapeArray(t, radii=r, halfExtents=h, lengths=l, collisionFramePositions=ps,
+        t, r, h, lens, ps, os_ = _arrays(coll)
+        cidx = p.createCollisionShapeArray(t, radii=r, halfExtents=h, lengths=lens, collisionFramePositions=ps,
                                            collisionFrameOrientations=os_, physicsClientId=client)
         handles.append(cidx)
     vidx = -1
     if vis:
-        t, r, h, l, ps, os_ = _arrays(vis)
-        vidx = p.createVisualShapeArray(t, radii=r, halfExtents=h, lengths=l, visualFramePositions=ps,
+        t, r, h, lens, ps, os_ = _arrays(vis)
+        vidx = p.createVisualShapeArray(t, radii=r, halfExtents=h, lengths=lens, visualFramePositions=ps,
                                         visualFrameOrientations=os_, physicsClientId=client)
     body = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=cidx, baseVisualShapeIndex=vidx,
                              basePosition=list(pose[0:3]), baseOrientation=list(pose[3:7]), physicsClientId=client)

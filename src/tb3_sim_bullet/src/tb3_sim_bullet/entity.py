@@ -1,9 +1,9 @@
 """Run-time state of one non-robot model: pose, twist, motion runner, its PyBullet bodies and its clearance bound."""
 import pybullet as p
 
-from .bodies import create_body, remove_body, ray_shapes, is_upright
-from .friction import braking, brake
-from .transforms import quat_from_yaw, quat_mul, normalize_quat
+from .bodies import create_body, is_upright, ray_shapes, remove_body
+from .friction import brake, braking
+from .transforms import normalize_quat, quat_from_yaw, quat_mul
 
 ZERO_TWIST = (0.0,) * 6
 

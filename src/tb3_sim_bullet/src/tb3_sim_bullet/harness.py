@@ -22,8 +22,8 @@ import xmlrpc.client
 from contextlib import closing
 from pathlib import Path
 
-# src/tb3_sim_bullet/src/tb3_sim_bullet/harness.py -> the workspace root (the harness runs from the source tree)
-from tb3_sim_bullet.paths import WORKSPACE  # noqa: E402  (re-exported)
+# the workspace root (the harness runs from the source tree); re-exported for the tests (`as` marks the re-export)
+from tb3_sim_bullet.paths import WORKSPACE as WORKSPACE
 
 
 def free_port() -> int:
@@ -50,7 +50,7 @@ class RosMaster:
                    ROS_HOME=str(self.home), ROS_LOG_DIR=str(self.home / "log"), PYTHONUNBUFFERED="1")
         return env
 
-    def start(self, timeout: float = 20.0) -> "RosMaster":
+    def start(self, timeout: float = 20.0) -> RosMaster:
         log = open(self.home / "log" / "rosmaster.out", "wb")
         self.proc = subprocess.Popen(["rosmaster", "--core", "-p", str(self.port), "-w", "3"], env=self.env,
                                      stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
@@ -152,7 +152,8 @@ def _wait(cond, what: str, timeout: float, proc: subprocess.Popen | None) -> Non
         if cond():
             return
         if proc is not None and proc.poll() is not None:
-            raise RuntimeError(f"process exited ({proc.returncode}) while waiting for {what}:\n{node_output(proc)[-3000:]}")
+            raise RuntimeError(f"process exited ({proc.returncode}) while waiting for {what}:\n"
+                               f"{node_output(proc)[-3000:]}")
         if time.monotonic() >= deadline:
             break
         time.sleep(0.05)

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 
 from .clock import TICK, seconds_to_ticks
-from .transforms import quat_from_yaw, quat_mul, normalize_quat
+from .transforms import normalize_quat, quat_from_yaw, quat_mul
 
 
 @dataclass(frozen=True)

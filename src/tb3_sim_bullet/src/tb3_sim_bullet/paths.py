@@ -14,7 +14,7 @@ def package_dir():
         import rospkg  # local: only an install space needs ROS's rospkg; every module imports paths without ROS
         return rospkg.RosPack().get_path("tb3_sim_bullet")
     except Exception as e:  # pragma: no cover - only without a source tree
-        raise FileNotFoundError(f"cannot find the tb3_sim_bullet package directory (looked in {src}): {e}")
+        raise FileNotFoundError(f"cannot find the tb3_sim_bullet package directory (looked in {src}): {e}") from e
 
 
 def worlds_dir():

@@ -3,8 +3,9 @@
 Two timing modes. Real time: a loop ticks the simulator at real_time_factor x wall speed (0 = as fast as it can) and
 publishes /clock, /odom, /tf, /gazebo/model_states every tick and /scan every 6th tick. Lockstep: every /cmd_vel
 message advances exactly one scan period (6 ticks, published as above but /clock only at the period's end) in the
-subscriber's thread and ends with the scan; a reset publishes a scan at once. Nothing is published when nobody listens, but the scan noise is drawn at every
-scan time all the same, so the noise sequence never depends on who is connected.
+subscriber's thread and ends with the scan; a reset publishes a scan at once. Nothing is published when nobody
+listens, but the scan noise is drawn at every scan time all the same, so the noise sequence never depends on who is
+connected.
 """
 import math
 import socket
@@ -21,8 +22,16 @@ import rospy
 import rospy.impl.simtime
 import rospy.impl.tcpros_pubsub
 from gazebo_msgs.msg import ModelState, ModelStates
-from gazebo_msgs.srv import (DeleteModel, DeleteModelResponse, GetModelState, GetModelStateResponse, SetModelState,
-                             SetModelStateResponse, SpawnModel, SpawnModelResponse)
+from gazebo_msgs.srv import (
+    DeleteModel,
+    DeleteModelResponse,
+    GetModelState,
+    GetModelStateResponse,
+    SetModelState,
+    SetModelStateResponse,
+    SpawnModel,
+    SpawnModelResponse,
+)
 from geometry_msgs.msg import Pose, TransformStamped, Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
@@ -273,7 +282,8 @@ class GazeboNode:
             self.pub_states = rospy.Publisher("~model_states", ModelStates, queue_size=None)
         self._extras = Announcer(self.sim)
         self._subs = [
-            rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=None, tcp_nodelay=True),  # every command: one period each
+            # every command: one period each
+            rospy.Subscriber("cmd_vel", Twist, self._on_cmd_vel, queue_size=None, tcp_nodelay=True),
             rospy.Subscriber("~set_model_state", ModelState, self._on_set_model_state_topic, queue_size=10,
                              tcp_nodelay=True),
         ]

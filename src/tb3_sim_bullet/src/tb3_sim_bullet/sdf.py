@@ -8,8 +8,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 from .errors import SimError
-from .shapes import Shape, DEFAULT_COLOR
-from .transforms import IDENTITY_QUAT, quat_from_rpy, pose_compose, normalize_quat
+from .shapes import DEFAULT_COLOR, Shape
+from .transforms import IDENTITY_QUAT, normalize_quat, pose_compose, quat_from_rpy
 
 _ORIGIN = (0.0, 0.0, 0.0) + IDENTITY_QUAT
 

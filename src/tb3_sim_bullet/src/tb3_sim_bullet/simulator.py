@@ -12,16 +12,25 @@ import numpy as np
 import pybullet as p
 
 from .bodies import create_body
-from .entity import Entity, ZERO_TWIST as _ZERO_TWIST
-from .clock import LOCKSTEP_TICKS, TICK, TICK_RATE, SCAN_PERIOD_TICKS
+from .clock import LOCKSTEP_TICKS, SCAN_PERIOD_TICKS, TICK, TICK_RATE
 from .contact import SLOP, ContactMover
+from .entity import ZERO_TWIST as _ZERO_TWIST
+from .entity import Entity
 from .errors import RobotError, SimError
 from .lidar import Lidar
 from .robot import ROBOT_MODELS
 from .sdf import parse_sdf
 from .shapes import ModelSpec
-from .transforms import (quat_from_yaw, yaw_from_quat, normalize_quat, pose_compose, pose_inverse,
-                         twist_to_frame, twist_from_frame, all_finite)
+from .transforms import (
+    all_finite,
+    normalize_quat,
+    pose_compose,
+    pose_inverse,
+    quat_from_yaw,
+    twist_from_frame,
+    twist_to_frame,
+    yaw_from_quat,
+)
 from .world import load_world
 
 __all__ = ["Simulator", "SimError", "TICK", "SCAN_PERIOD_TICKS", "LOCKSTEP_TICKS", "NOISE_SEEDINGS"]
@@ -38,7 +47,8 @@ class Simulator:
     def __init__(self, world, seed=0, lidar_beams=24, gui=False, scripted_motion=True, noise_seeding="fixed",
                  robot=None):
         """`robot`: a robot model name (robots/*.yaml: burger, waffle_pi) replacing the world's
-        (World.with_robot_model); None keeps the world's. `lidar_beams` of the LDS's samples are cast over its angles."""
+        (World.with_robot_model); None keeps the world's. `lidar_beams` of the LDS's samples are cast over its
+        angles."""
         self.world = load_world(world)
         if robot is not None:
             try:
@@ -154,7 +164,8 @@ class Simulator:
             if yaw > math.pi or yaw < -math.pi:
                 yaw = math.atan2(math.sin(yaw), math.cos(yaw))
             self._x, self._y, self._yaw = x, y, yaw
-            self._twist = (v, 0.0, w) if outcome == "free" else (0.0, 0.0, w) if outcome == "turned" else (0.0, 0.0, 0.0)
+            self._twist = ((v, 0.0, w) if outcome == "free"
+                           else (0.0, 0.0, w) if outcome == "turned" else (0.0, 0.0, 0.0))
         else:
             self._twist = (0.0, 0.0, 0.0)
         if self.gui:

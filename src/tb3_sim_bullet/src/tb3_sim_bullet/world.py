@@ -9,14 +9,14 @@ import re
 from dataclasses import dataclass, replace
 
 from . import paths
+from .clock import seconds_to_ticks
 from .datafile import Reader, read_yaml
 from .errors import RobotError, WorldError
 from .generate import expand
 from .motions import Kicks, Rotate, Waypoints
 from .robot import ROBOT_MODELS, get_robot
-from .clock import seconds_to_ticks
-from .shapes import Shape, ModelSpec, DEFAULT_COLOR
-from .transforms import quat_from_yaw, yaw_from_quat, pose_compose
+from .shapes import DEFAULT_COLOR, ModelSpec, Shape
+from .transforms import pose_compose, quat_from_yaw, yaw_from_quat
 
 __all__ = ["World", "RobotSpec", "Tracked", "WorldError", "load_world"]
 
@@ -114,7 +114,8 @@ def load_world(name_or_path, generate_seed=None):
     if re.fullmatch(r"[A-Za-z0-9_\-]+", s):
         path = paths.world_file(s)
         if not os.path.isfile(path):
-            raise WorldError(f"{s}: no such world (known: {', '.join(paths.world_names())}; or give a path to a .yaml file)")
+            raise WorldError(f"{s}: no such world (known: {', '.join(paths.world_names())}; "
+                             "or give a path to a .yaml file)")
     else:
         path = s
     fname = os.path.basename(path)
@@ -263,7 +264,8 @@ class _Parser(Reader):
                     self.fail(f"{field}.{k}", "not a box field (a box has size: [lx, ly, lz])")
         else:
             if "size" in node:
-                self.fail(f"{field}.size", f"not a {kind} field (use radius{' and length' if kind == 'cylinder' else ''})")
+                self.fail(f"{field}.size",
+                          f"not a {kind} field (use radius{' and length' if kind == 'cylinder' else ''})")
             kw["radius"] = self.number(node, "radius", field, positive=True)
             if kind == "cylinder":
                 kw["length"] = self.number(node, "length", field, positive=True)
@@ -283,7 +285,8 @@ class _Parser(Reader):
                           rate=self.number(node, "rate", field))
         if kind == "kicks":
             self.mapping(node, field, required=("type", "rate", "period"))
-            return Kicks(rate=self.number(node, "rate", field), period=self.number(node, "period", field, positive=True))
+            return Kicks(rate=self.number(node, "rate", field),
+                         period=self.number(node, "period", field, positive=True))
         if kind == "waypoints":
             self.mapping(node, field, required=("type", "period", "tolerance", "start", "steps"))
             period = self.number(node, "period", field, positive=True)
