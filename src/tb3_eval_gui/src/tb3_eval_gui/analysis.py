@@ -36,6 +36,12 @@ class Model:
     def is_wander(self) -> bool:
         return self.run.is_wander
 
+    def wander_run(self) -> WanderRun:
+        """The wander data of a wander run; ValueError naming the run folder for a goal run."""
+        if self.wander is None:
+            raise ValueError(f"{self.run.path}: not a wander run (it has goals)")
+        return self.wander
+
     def by_episode(self) -> dict[int, EpisodeMetrics]:
         return {m.episode: m for m in self.metrics}
 

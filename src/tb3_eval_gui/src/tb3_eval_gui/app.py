@@ -24,7 +24,14 @@ MAX_COLUMN = 250  # px; longer cells are elided, the full text is the tooltip
 SCALE_MIN, SCALE_MAX = 20, 1000  # slider units: half of the visible span, in cm (0.2 m .. 10 m)
 
 
-def _fill(table: QtWidgets.QTableWidget, header, rows, wrap: bool = False) -> None:
+def _headers(table: QtWidgets.QTableWidget) -> tuple[QtWidgets.QHeaderView, QtWidgets.QHeaderView]:
+    """(vertical, horizontal) header of `table`; a table view always has both (the stubs allow None)."""
+    vertical, horizontal = table.verticalHeader(), table.horizontalHeader()
+    assert vertical is not None and horizontal is not None
+    return vertical, horizontal
+
+
+def _fill(table: QtWidgets.QTableWidget, header: list[str], rows: list[list[str]], wrap: bool = False) -> None:
     """Fill a read-only table. `wrap`: columns share the table's width and long cells wrap (no horizontal
     scrolling)."""
     table.clear()
@@ -35,25 +42,44 @@ def _fill(table: QtWidgets.QTableWidget, header, rows, wrap: bool = False) -> No
         for j, cell in enumerate(row):
             item = QtWidgets.QTableWidgetItem(str(cell))
             item.setToolTip(str(cell))
-            item.setFlags(item.flags() & ~QtCore.Qt.ItemIsEditable)
+            item.setFlags(item.flags() & ~QtCore.Qt.ItemFlags(QtCore.Qt.ItemFlag.ItemIsEditable))
             table.setItem(i, j, item)
-    table.verticalHeader().setVisible(False)
+    vertical, horizontal = _headers(table)
+    vertical.setVisible(False)
     if wrap:
         table.setWordWrap(True)
-        table.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
-        table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
-        table.verticalHeader().setSectionResizeMode(QtWidgets.QHeaderView.ResizeToContents)
+        table.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        horizontal.setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
+        vertical.setSectionResizeMode(QtWidgets.QHeaderView.ResizeToContents)
         return
     table.resizeColumnsToContents()
     for j in range(table.columnCount()):
         table.setColumnWidth(j, min(table.columnWidth(j), MAX_COLUMN))
 
 
-def _table_rows(table: QtWidgets.QTableWidget):
-    header = [table.horizontalHeaderItem(j).text() for j in range(table.columnCount())]
-    rows = [[(table.item(i, j).text() if table.item(i, j) else "") for j in range(table.columnCount())]
-            for i in range(table.rowCount())]
+def _text(item: QtWidgets.QTableWidgetItem | None) -> str:
+    return item.text() if item else ""
+
+
+def _table_rows(table: QtWidgets.QTableWidget) -> tables.Table:
+    header = [_text(table.horizontalHeaderItem(j)) for j in range(table.columnCount())]
+    rows = [[_text(table.item(i, j)) for j in range(table.columnCount())] for i in range(table.rowCount())]
     return header, rows
+
+
+def _menu(bar: QtWidgets.QMenuBar | None, title: str) -> QtWidgets.QMenu:
+    """A new menu `title` on `bar` (QMainWindow.menuBar() and addMenu(title) never give None; the stubs allow it)."""
+    assert bar is not None
+    menu = bar.addMenu(title)
+    assert menu is not None
+    return menu
+
+
+def _action(menu: QtWidgets.QMenu, text: str, slot=None) -> QtWidgets.QAction:
+    """A new action `text` (calling `slot`) in `menu` (addAction never gives None; the stubs allow it)."""
+    act = menu.addAction(text, slot) if slot is not None else menu.addAction(text)
+    assert act is not None
+    return act
 
 
 class MainWindow(QtWidgets.QMainWindow):
@@ -104,11 +130,11 @@ class MainWindow(QtWidgets.QMainWindow):
         self.view = EpisodeView(self.plot.getPlotItem())
         self.plot.getViewBox().sigRangeChangedManually.connect(self._sync_sliders)
 
-        self.xscale = QtWidgets.QSlider(QtCore.Qt.Horizontal)
-        self.yscale = QtWidgets.QSlider(QtCore.Qt.Vertical)
+        self.xscale = QtWidgets.QSlider(QtCore.Qt.Orientation.Horizontal)
+        self.yscale = QtWidgets.QSlider(QtCore.Qt.Orientation.Vertical)
         self.xscale_label = QtWidgets.QLabel()
         self.yscale_label = QtWidgets.QLabel()
-        self.yscale_label.setAlignment(QtCore.Qt.AlignCenter)
+        self.yscale_label.setAlignment(QtCore.Qt.AlignmentFlag.AlignCenter)
         for s, tip in ((self.xscale, "x scale: visible width"), (self.yscale, "y scale: visible height")):
             s.setRange(SCALE_MIN, SCALE_MAX)
             s.setValue(220)
@@ -121,9 +147,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
         ybox = QtWidgets.QVBoxLayout()
         ylab = QtWidgets.QLabel("y span")
-        ylab.setAlignment(QtCore.Qt.AlignCenter)
+        ylab.setAlignment(QtCore.Qt.AlignmentFlag.AlignCenter)
         ybox.addWidget(ylab)
-        ybox.addWidget(self.yscale, 1, QtCore.Qt.AlignHCenter)
+        ybox.addWidget(self.yscale, 1, QtCore.Qt.AlignmentFlag.AlignHCenter)
         ybox.addWidget(self.yscale_label)
         xbox = QtWidgets.QHBoxLayout()
         xbox.addWidget(QtWidgets.QLabel("x span"))
@@ -138,7 +164,7 @@ class MainWindow(QtWidgets.QMainWindow):
         return plot_box
 
     def _build_episode_row(self) -> QtWidgets.QHBoxLayout:
-        self.ep_slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.ep_slider = QtWidgets.QSlider(QtCore.Qt.Orientation.Horizontal)
         self.ep_spin = QtWidgets.QSpinBox()
         self.prev_btn = QtWidgets.QPushButton("< Prev")
         self.next_btn = QtWidgets.QPushButton("Next >")
@@ -153,7 +179,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _build_step_row(self) -> QtWidgets.QHBoxLayout:
         """The step slider and the replay (Play, a 60 ms timer)."""
-        self.step_slider = QtWidgets.QSlider(QtCore.Qt.Horizontal)
+        self.step_slider = QtWidgets.QSlider(QtCore.Qt.Orientation.Horizontal)
         self.step_slider.valueChanged.connect(self._step_changed)
         self.step_label = QtWidgets.QLabel("step -")
         self.step_label.setMinimumWidth(170)
@@ -215,18 +241,18 @@ class MainWindow(QtWidgets.QMainWindow):
         return self.tabs
 
     def _menus(self) -> None:
-        m = self.menuBar().addMenu("&File")
+        m = _menu(self.menuBar(), "&File")
         for text, key, slot in (("&Open run folder...", "Ctrl+O", self.open_dialog),
                                 ("&Close all runs", None, self.close_all),
                                 ("Export view as &PNG...", "Ctrl+E", self.export_png_dialog),
                                 ("Export tables as &CSV...", None, self.export_csv_dialog),
                                 ("&Quit", "Ctrl+Q", self.close)):
-            act = m.addAction(text, slot)
+            act = _action(m, text, slot)
             if key:
                 act.setShortcut(QtGui.QKeySequence(key))
-        v = self.menuBar().addMenu("&View")
-        v.addAction("&Fit to arena", self.fit)
-        self.all_act = v.addAction("Statistics over &all episodes (not only reached goals)")
+        v = _menu(self.menuBar(), "&View")
+        _action(v, "&Fit to arena", self.fit)
+        self.all_act = _action(v, "Statistics over &all episodes (not only reached goals)")
         self.all_act.setCheckable(True)
         self.all_act.setChecked(self.subset == "all")
         self.all_act.toggled.connect(lambda on: self.set_subset("all" if on else "success"))
@@ -246,7 +272,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def status(self, text: str, error: bool = False) -> None:
         """Show `text` in the status bar; `error` (a warning or an error) also adds it, once, to Messages."""
-        self.statusBar().showMessage(text)
+        bar = self.statusBar()
+        assert bar is not None  # QMainWindow.statusBar() makes one when there is none; the stubs allow None
+        bar.showMessage(text)
         if error and text not in self.messages:
             self.messages.append(text)
             self.msg_list.appendPlainText(text)
@@ -341,6 +369,7 @@ class MainWindow(QtWidgets.QMainWindow):
         runs_t = tables.statistics_table([a for g in gaggs for a in g.per_seed], compact=False)
         cmp_t = tables.comparison_table(comps, compact=True)
         self.cmp_note.setText(tables.COMPARISON_NOTE)
+        wcomps: list[wanderstats.WanderComparison] = []
         if wander:
             wcomps = wanderstats.compare_all_wander_groups(wander)
             w_stats = tables.wander_group_table([wanderstats.aggregate_wander_group(g) for g in wander])
@@ -351,13 +380,12 @@ class MainWindow(QtWidgets.QMainWindow):
             cmp_t = (cmp_t[0], cmp_t[1] + w_cmp[1]) if comps else w_cmp
             self.cmp_note.setText(f"{tables.COMPARISON_NOTE}\n{tables.WANDER_COMPARISON_NOTE}" if comps
                                   else tables.WANDER_COMPARISON_NOTE)
-            comps = comps + wcomps
         _fill(self.stats_table, *stats_t, wrap=True)
         _fill(self.runs_table, *runs_t)
         _fill(self.cmp_table, *cmp_t, wrap=True)
-        for c in comps:
-            for w in c.warnings:
-                self.status(w, error=True)
+        warnings = [w for c in comps for w in c.warnings] + [w for c in wcomps for w in c.warnings]
+        for w in warnings:
+            self.status(w, error=True)
 
     # --- coverage map ----------------------------------------------------------------------------------------
     def _refresh_coverage_runs(self) -> None:

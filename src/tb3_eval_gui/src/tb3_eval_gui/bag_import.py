@@ -30,6 +30,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Literal
 
 import numpy as np
 
@@ -109,7 +110,8 @@ def _episode_number(header) -> int | None:
 
 def _read(bag: Path):
     from rosbags.rosbag1 import Reader  # local: rosbags loads only when a bag is read (see _typestore)
-    data = {"info": None, "goals": [], "results": [], "odom": [], "states": [], "scan": [], "markers": []}
+    data: dict[str, Any] = {"info": None, "goals": [], "results": [], "odom": [], "states": [], "scan": [],
+                            "markers": []}
     try:
         reader_cm = Reader(bag)
         reader_cm.open()
@@ -356,7 +358,10 @@ def _goal_of(bag: Path, goals: list, rt: int, res: dict) -> _Goal:
 def _result_fields(bag: Path, res: dict, goal: _Goal) -> tuple:
     """(episode number, goal x, goal y, travel time, succeeded, outcome) of a result message."""
     try:
-        number = int(res.get("episode", goal.number))
+        episode = res.get("episode", goal.number)
+        if episode is None:
+            raise TypeError("no episode number (not in the result, not at the end of its goal's frame_id)")
+        number = int(episode)
         gx = float(res.get("goal_x", goal.x))
         gy = float(res.get("goal_y", goal.y))
         travel = float(res["travel_time"])
@@ -384,6 +389,8 @@ class _StepBuilder:
         self.states_t = [s[0] for s in d["states"]]
         self.markers_t = [m[0] for m in d["markers"]]
         self.period = step_period or DEFAULT_PERIOD
+        # the steps: at the bag times of the /scan messages, one per /odom message, or (None) every `period`
+        self.scans: list[int] | Literal["odom"] | None
         if step_period is not None:
             self.scans, self.how = None, f"every {self.period} s of /odom time"
         elif d["scan"]:

@@ -68,7 +68,8 @@ class Grid:
         """x and y of every cell centre, each of shape (ny, nx)."""
         xs = self.x0 + (np.arange(self.nx) + 0.5) * self.cell
         ys = self.y0 + (np.arange(self.ny) + 0.5) * self.cell
-        return np.meshgrid(xs, ys)
+        gx, gy = np.meshgrid(xs, ys)
+        return gx, gy
 
     def cell_of(self, points) -> tuple[np.ndarray, np.ndarray]:
         """(row, column) of the cells holding `points` (N, 2); outside the grid they are out of range."""

@@ -112,7 +112,9 @@ class EpisodeView:
     def set_episode(self, models) -> None:
         """`models`: list of (label, colour, Episode or None, Steps or None); draws them at the last step."""
         self.clear_episode()
-        goals, starts, ends = [], [], {"collision": [], "timeout": []}
+        goals: list[tuple[float, float]] = []
+        starts: list[tuple[float, float, str]] = []  # (x, y, colour)
+        ends: dict[str, list[tuple[float, float, str]]] = {"collision": [], "timeout": []}
         for label, col, ep, steps in models:
             self._models.append((label, col, ep, steps))
             if ep is not None and ep.has_goal:  # a wander episode has none

@@ -58,8 +58,8 @@ def box_corners(box: dict) -> np.ndarray:
 def clean_world(world, labels=()) -> tuple[dict, list[str]]:
     """The drawable part of run.json's `world` (cylinders and boxes of tracked models dropped) and a message for each
     entry that was left out because it is malformed."""
-    out = {"boxes": [], "cylinders": [], "tracked": []}
-    problems = []
+    out: dict[str, list[dict]] = {"boxes": [], "cylinders": [], "tracked": []}
+    problems: list[str] = []
     if world is None:
         return out, problems
     if not isinstance(world, dict):
@@ -86,7 +86,7 @@ def clean_world(world, labels=()) -> tuple[dict, list[str]]:
 
 def world_bounds(world: dict | None, margin: float = 0.2) -> tuple[float, float, float, float]:
     """(xmin, xmax, ymin, ymax) of the walls and cylinders, or a 4 x 4 m square around the origin."""
-    pts = []
+    pts: list[np.ndarray | tuple[float, float]] = []  # (x, y): box corners (array rows) and cylinder bounds
     for b in (world or {}).get("boxes", []):
         pts.extend(box_corners(b))
     for c in (world or {}).get("cylinders", []):

@@ -13,6 +13,7 @@ pairs runs by that seed when every run of both groups records one, else by their
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -73,7 +74,7 @@ def training_seed(info: dict) -> int | None:
     return None
 
 
-def load_groups(specs, taken: list[str] = ()) -> tuple[list[Group], list[str]]:
+def load_groups(specs, taken: Sequence[str] = ()) -> tuple[list[Group], list[str]]:
     """Read and measure every group's runs; returns the groups with at least one run and one error message per run
     that could not be read. Group names are made unique (also against `taken`, the names already open)."""
     groups, errors = [], []

@@ -48,14 +48,14 @@ def _layout(width: int, height: int):
     app = ensure_app()
     pg.setConfigOptions(antialias=True, background="w", foreground="k")
     win = pg.GraphicsLayoutWidget()
-    win.setAttribute(QtCore.Qt.WA_DontShowOnScreen, True)  # laid out at its size, never on screen
+    win.setAttribute(QtCore.Qt.WidgetAttribute.WA_DontShowOnScreen, True)  # laid out at its size, never on screen
     win.resize(width, height)
     win.show()
     app.processEvents()
     return app, win
 
 
-_RETIRED = []  # rendered windows, hidden and kept: see dispose()
+_RETIRED: list[pg.GraphicsLayoutWidget] = []  # rendered windows, hidden and kept: see dispose()
 
 
 def dispose(app, win) -> None:

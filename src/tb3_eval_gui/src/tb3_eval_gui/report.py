@@ -18,7 +18,7 @@ def parse_episodes(text: str | None) -> list[int] | None:
     """'0,1,5-7' -> [0, 1, 5, 6, 7]; None or '' -> None."""
     if not text:
         return None
-    out = []
+    out: list[int] = []
     for part in text.split(","):
         part = part.strip()
         if not part:
@@ -277,6 +277,6 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
         tables.write_csv(files[-1], *tables.wander_comparison_table(wcomps))
     md.write_text(_markdown(gs, gaggs, gcomps, [f.name for f in files], subset, errors + messages, wgroups, wcomps,
                             wander_models), encoding="utf-8")
-    for m in messages:
-        print(f"tb3_eval_gui: warning: {m}", file=log)
+    for text in messages:
+        print(f"tb3_eval_gui: warning: {text}", file=log)
     return files

@@ -112,7 +112,7 @@ def aggregate_group(g: Group, subset: str = "success") -> GroupAggregate:
 
 def pair_runs(a: Group, b: Group) -> tuple[list[tuple[int, int]], str, list[str]]:
     """Index pairs (run of a, run of b), how they were paired, and warnings."""
-    warns = []
+    warns: list[str] = []
     if len(a.models) == len(b.models) == 1:
         return [(0, 0)], "one run per group", warns
     if all(s is not None for s in a.seeds + b.seeds) and len(set(a.seeds)) == len(a.seeds) \

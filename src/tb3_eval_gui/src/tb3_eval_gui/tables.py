@@ -13,6 +13,8 @@ from .seedstats import ALPHA, SUCCESS, Effect, GroupAggregate, GroupComparison
 from .wander import WANDER_METRICS
 from .wanderstats import WanderComparison, WanderEffect, WanderGroup
 
+Table = tuple[list[str], list[list[str]]]  # (header, rows), every cell a string
+
 NA = "—"  # the quantity does not apply (a wander run has no goal; a goal run is not measured for coverage)
 
 
@@ -40,7 +42,7 @@ def _has_goal(x) -> bool:
     return math.isfinite(x.goal_x) and math.isfinite(x.goal_y)
 
 
-def episode_table(models: list[Model], number: int):
+def episode_table(models: list[Model], number: int) -> Table:
     """Rows = quantities, one column per model, for episode `number`; with wander runs open, their coverage and
     distance too (NA for goal runs, as a wander run's goal is)."""
     header = ["quantity"] + [m.label for m in models]
@@ -64,7 +66,7 @@ def episode_table(models: list[Model], number: int):
     return header, rows
 
 
-def statistics_table(aggs: list[Aggregate], compact: bool = True):
+def statistics_table(aggs: list[Aggregate], compact: bool = True) -> Table:
     """Rows = quantities, one column per model. Compact: a metric cell is 'mean ± std [95% CI] median (n)';
     otherwise one row each for mean ± std, median, 95% CI and n (narrow columns, for the window)."""
     header = ["quantity"] + [a.label for a in aggs]
@@ -94,7 +96,7 @@ def _pct(v) -> str:
     return fmt(v, "{:.1%}")
 
 
-def group_table(gaggs: list[GroupAggregate]):
+def group_table(gaggs: list[GroupAggregate]) -> Table:
     """Rows = quantities, one column per group: pooled figures and the per-seed ones (`a / b / c`, run order)."""
     header = ["quantity"] + [g.name for g in gaggs]
     rows = [["runs (seeds)"] + [str(g.runs) for g in gaggs],
@@ -168,7 +170,7 @@ def _better_compact(e: Effect) -> str:
     return f"no (threshold {threshold_text(e)})"
 
 
-def comparison_table(gcomps: list[GroupComparison], compact: bool = False):
+def comparison_table(gcomps: list[GroupComparison], compact: bool = False) -> Table:
     """One row per quantity per group pair. Compact (window): four columns, the pair as a heading row."""
     if compact:
         header = ["quantity", "a - b [95% CI]", "p, Holm p", "better"]
@@ -194,7 +196,7 @@ def comparison_table(gcomps: list[GroupComparison], compact: bool = False):
     return header, rows
 
 
-def thresholds_table():
+def thresholds_table() -> Table:
     """The practical thresholds, as in the README."""
     rows = [["Success rate", f"{SUCCESS_PRACTICAL * 100:g} percentage points", "higher"]]
     rows += [[m.title, f"{m.practical:g} {m.unit}", m.better] for m in METRICS if m.judged]
@@ -257,7 +259,7 @@ def _wfmt(v, info) -> str:
     return fmt(v, info.fmt)
 
 
-def wander_group_table(wgroups: list[WanderGroup]):
+def wander_group_table(wgroups: list[WanderGroup]) -> Table:
     """Rows = quantities, one column per group of wander runs: mean over runs [95% t CI across runs] (n), and the
     values per run (run order)."""
     header = ["quantity"] + [w.name for w in wgroups]
@@ -277,10 +279,10 @@ def wander_group_table(wgroups: list[WanderGroup]):
     return header, rows
 
 
-def wander_run_table(models: list[Model]):
+def wander_run_table(models: list[Model]) -> Table:
     """Rows = quantities, one column per wander run."""
     header = ["quantity"] + [m.label for m in models]
-    ws = [m.wander for m in models]
+    ws = [m.wander_run() for m in models]
     rows = [["robot (coverage radius)"] + [f"{w.robot} ({w.radius:.3f} m)" for w in ws],
             ["free area [m^2]"] + [fmt(w.map.free_area, "{:.2f}") if w.map is not None else "n/a" for w in ws],
             ["episodes"] + [str(len(w.episodes)) for w in ws],
@@ -320,7 +322,7 @@ WANDER_COMPARISON_NOTE = (f"Wander runs: a - b = mean over run pairs (paired by 
                           f"practical thresholds yet, so no 'better').")
 
 
-def wander_comparison_table(comps: list[WanderComparison], compact: bool = False):
+def wander_comparison_table(comps: list[WanderComparison], compact: bool = False) -> Table:
     """One row per quantity per pair of wander groups. Compact (window): the four columns of comparison_table."""
     if compact:
         header = ["quantity", "a - b [95% CI]", "p, Holm p", "higher"]
@@ -342,7 +344,7 @@ def wander_comparison_table(comps: list[WanderComparison], compact: bool = False
     return header, rows
 
 
-def stack(*tables):
+def stack(*tables: Table) -> Table:
     """Tables whose first column is the quantity and whose other columns are named (runs, groups) as one table:
     the columns in order of first appearance, each table's rows in turn, NA where a table has no such column."""
     names = []

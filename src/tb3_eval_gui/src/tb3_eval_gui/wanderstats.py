@@ -97,7 +97,7 @@ def _clipped(s: stats.Summary, unit: str) -> stats.Summary:
 
 
 def aggregate_wander_group(g: Group) -> WanderGroup:
-    runs = [m.wander for m in g.models]
+    runs = [m.wander_run() for m in g.models]
     summaries = {info.name: _clipped(stats.describe([r.value(info.name) for r in runs]), info.unit)
                  for info in WANDER_METRICS}
     return WanderGroup(g.name, [m.label for m in g.models], runs, summaries)
@@ -107,8 +107,8 @@ def compare_wander_groups(a: Group, b: Group) -> WanderComparison:
     idx, how, warns = pair_runs(a, b)
     effects = []
     for info in WANDER_METRICS:
-        xa = [a.models[i].wander.value(info.name) for i, _ in idx]
-        xb = [b.models[j].wander.value(info.name) for _, j in idx]
+        xa = [a.models[i].wander_run().value(info.name) for i, _ in idx]
+        xb = [b.models[j].wander_run().value(info.name) for _, j in idx]
         p = stats.paired(xa, xb)
         per = [x - y for x, y in zip(xa, xb) if math.isfinite(x) and math.isfinite(y)]
         effects.append(WanderEffect(info.name, info.title, info.unit, info.fmt, p.n, per, p.mean_diff, p.ci_low,

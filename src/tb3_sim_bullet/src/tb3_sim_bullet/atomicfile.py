@@ -95,6 +95,7 @@ def atomic_write(path, data: bytes | str, *, fsync: bool = True, encoding: str =
     """Replace `path` atomically by `data` (str is written in `encoding`); returns `path`."""
     with AtomicFile(path, "w" if isinstance(data, str) else "wb", fsync=fsync,
                     encoding=encoding if isinstance(data, str) else None) as af:
+        assert af.file is not None  # not name_only
         af.file.write(data)
     return af.path
 

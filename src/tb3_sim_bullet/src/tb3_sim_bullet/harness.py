@@ -21,6 +21,7 @@ import time
 import xmlrpc.client
 from contextlib import closing
 from pathlib import Path
+from typing import Any
 
 # the workspace root (the harness runs from the source tree); re-exported for the tests (`as` marks the re-export)
 from tb3_sim_bullet.paths import WORKSPACE as WORKSPACE
@@ -71,23 +72,28 @@ class RosMaster:
     def set_param(self, name: str, value) -> None:
         xmlrpc.client.ServerProxy(self.uri).setParam("/harness", name, value)
 
+    def _call(self, method: str, *args: Any) -> tuple[int, str, Any]:
+        """One call of the ROS master API as caller /harness: its (status code, status message, value)."""
+        code, msg, value = getattr(xmlrpc.client.ServerProxy(self.uri), method)("/harness", *args)
+        return code, msg, value
+
     def delete_param(self, name: str) -> bool:
         """Delete a parameter or a whole namespace; False if it was not set."""
-        code, _msg, _ = xmlrpc.client.ServerProxy(self.uri).deleteParam("/harness", name)
+        code, _msg, _ = self._call("deleteParam", name)
         return code == 1
 
     def get_param(self, name: str):
-        code, msg, value = xmlrpc.client.ServerProxy(self.uri).getParam("/harness", name)
+        code, msg, value = self._call("getParam", name)
         if code != 1:
             raise KeyError(f"parameter {name}: {msg}")
         return value
 
     def system_state(self):
-        code, msg, state = xmlrpc.client.ServerProxy(self.uri).getSystemState("/harness")
+        code, msg, state = self._call("getSystemState")
         return state
 
     def topics(self) -> list[str]:
-        code, msg, topics = xmlrpc.client.ServerProxy(self.uri).getPublishedTopics("/harness", "")
+        code, msg, topics = self._call("getPublishedTopics", "")
         return [t for t, _ in topics]
 
     def services(self) -> list[str]:
