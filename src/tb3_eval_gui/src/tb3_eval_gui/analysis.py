@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import stats
 from .metrics import METRICS, EpisodeMetrics, episode_metrics
 from .run_reader import Run, RunFormatError, read_run
 from .wander import WanderRun, wander_metrics
-from . import stats
 
 SUBSETS = ("success", "all")
 
@@ -35,6 +35,12 @@ class Model:
     @property
     def is_wander(self) -> bool:
         return self.run.is_wander
+
+    def wander_run(self) -> WanderRun:
+        """The wander data of a wander run; ValueError naming the run folder for a goal run."""
+        if self.wander is None:
+            raise ValueError(f"{self.run.path}: not a wander run (it has goals)")
+        return self.wander
 
     def by_episode(self) -> dict[int, EpisodeMetrics]:
         return {m.episode: m for m in self.metrics}
@@ -86,8 +92,9 @@ def measure(run: Run, label: str | None = None) -> Model:
     n = len(run.episodes)
     if unreadable:
         more = f"; and {len(unreadable) - 3} more" if len(unreadable) > 3 else ""
-        warns.append(f"{run.path}: {len(unreadable)} step file(s) missing or unreadable, left out of the path statistics "
-                     f"(n = {n - len(unreadable) - len(empty)} of {n} episodes): {'; '.join(unreadable[:3])}{more}")
+        warns.append(f"{run.path}: {len(unreadable)} step file(s) missing or unreadable, left out of the path "
+                     f"statistics (n = {n - len(unreadable) - len(empty)} of {n} episodes): "
+                     f"{'; '.join(unreadable[:3])}{more}")
     if empty:
         shown = ", ".join(empty[:10]) + (", ..." if len(empty) > 10 else "")
         warns.append(f"{run.path}: {len(empty)} step file(s) with no steps (empty or header only): {shown}; "

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -35,7 +35,7 @@ DEFAULT_ROBOT = "burger"  # when run.json names no robot (the reference stages' 
 _CHUNK = 1_000_000  # candidate (sample, cell) pairs tested at once
 
 
-@lru_cache(maxsize=None)
+@cache
 def coverage_radius(robot: str | None) -> float:
     """Half the width (y extent) of the robot model `robot` (None: DEFAULT_ROBOT), in m. ValueError naming the
     robot when tb3_sim_bullet has no such model (tb3_sim_bullet.robot reads the robot files; it needs no PyBullet)."""
@@ -68,7 +68,8 @@ class Grid:
         """x and y of every cell centre, each of shape (ny, nx)."""
         xs = self.x0 + (np.arange(self.nx) + 0.5) * self.cell
         ys = self.y0 + (np.arange(self.ny) + 0.5) * self.cell
-        return np.meshgrid(xs, ys)
+        gx, gy = np.meshgrid(xs, ys)
+        return gx, gy
 
     def cell_of(self, points) -> tuple[np.ndarray, np.ndarray]:
         """(row, column) of the cells holding `points` (N, 2); outside the grid they are out of range."""

@@ -8,7 +8,8 @@ import math
 import sys
 from pathlib import Path
 
-from . import groups as grp, seedstats, tables, wanderstats
+from . import groups as grp
+from . import seedstats, tables, wanderstats
 from .metrics import METRICS
 from .wander import WANDER_METRICS
 
@@ -17,7 +18,7 @@ def parse_episodes(text: str | None) -> list[int] | None:
     """'0,1,5-7' -> [0, 1, 5, 6, 7]; None or '' -> None."""
     if not text:
         return None
-    out = []
+    out: list[int] = []
     for part in text.split(","):
         part = part.strip()
         if not part:
@@ -134,7 +135,8 @@ def _wander_headline(c, by_name) -> list[str]:
         info = next(i for i in WANDER_METRICS if i.name == e.name)
         sa, sb = wa.summaries[e.name], wb.summaries[e.name]
         higher = e.higher(c.a, c.b)
-        verdict = f"{higher} higher" if higher else ("not testable" if not math.isfinite(e.p) else "no significant difference")
+        verdict = (f"{higher} higher" if higher
+                   else "not testable" if not math.isfinite(e.p) else "no significant difference")
         out.append(f"- {e.title} [{e.unit}]: {c.a} {_wcell(sa, info)} vs {c.b} {_wcell(sb, info)}; difference "
                    f"{tables.wander_effect_text(e, e.mean)} {tables._wander_ci(e)}, Holm {tables.p_is(e.p_holm)}"
                    f" (n={e.pairs}): {verdict}.")
@@ -277,6 +279,6 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
         tables.write_csv(files[-1], *tables.wander_comparison_table(wcomps))
     md.write_text(_markdown(gs, gaggs, gcomps, [f.name for f in files], subset, errors + messages, wgroups, wcomps,
                             wander_models), encoding="utf-8")
-    for m in messages:
-        print(f"tb3_eval_gui: warning: {m}", file=log)
+    for text in messages:
+        print(f"tb3_eval_gui: warning: {text}", file=log)
     return files

@@ -81,7 +81,7 @@ class AtomicFile:
                 pass  # a failed flush of data that is being thrown away
         self.tmp.unlink(missing_ok=True)
 
-    def __enter__(self) -> "AtomicFile":
+    def __enter__(self) -> AtomicFile:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
@@ -95,6 +95,7 @@ def atomic_write(path, data: bytes | str, *, fsync: bool = True, encoding: str =
     """Replace `path` atomically by `data` (str is written in `encoding`); returns `path`."""
     with AtomicFile(path, "w" if isinstance(data, str) else "wb", fsync=fsync,
                     encoding=encoding if isinstance(data, str) else None) as af:
+        assert af.file is not None  # not name_only
         af.file.write(data)
     return af.path
 
