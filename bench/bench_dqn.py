@@ -25,6 +25,7 @@ import torch
 torch.set_num_threads(1)
 
 from turtlebot3_dqn.learning.agent import Agent, reference_targets, training_batch  # noqa: E402
+from turtlebot3_dqn.tasks.preset import load_task  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -60,8 +61,8 @@ def training_throughput(env, agent, steps: int) -> dict:
 
 def bench_inprocess(stage: int, steps: int) -> dict:
     from turtlebot3_dqn.envs.inprocess import make_env
-    env = make_env(f"stage_{stage}", seed=0)
-    agent = Agent(f"stage_{stage}", algorithm="d3qn", seed=0)
+    env = make_env(load_task(f"stage_{stage}"), seed=0)
+    agent = Agent(load_task(f"stage_{stage}"), algorithm="d3qn", seed=0)
     try:
         return training_throughput(env, agent, steps)
     finally:
@@ -80,8 +81,8 @@ def bench_ros(stage: int, steps: int) -> dict:
         import rospy
         from turtlebot3_dqn.envs.ros_backend import Env
         rospy.init_node("bench_dqn", disable_signals=True)
-        env = Env(task=f"stage_{stage}", seed=0, scan_timeout=30)
-        agent = Agent(f"stage_{stage}", algorithm="d3qn", seed=0)
+        env = Env(task=load_task(f"stage_{stage}"), seed=0, scan_timeout=30)
+        agent = Agent(load_task(f"stage_{stage}"), algorithm="d3qn", seed=0)
         result = training_throughput(env, agent, steps)
         rospy.signal_shutdown("bench done")
         return result
@@ -96,7 +97,7 @@ def bench_ros(stage: int, steps: int) -> dict:
 
 def bench_update_ratio(algorithm: str, repeats: int) -> dict:
     """Per update, seconds: batched targets / reference loop targets, and whole updates (targets + one fit)."""
-    agent = Agent("stage_2", algorithm=algorithm, seed=0)
+    agent = Agent(load_task("stage_2"), algorithm=algorithm, seed=0)
     size = agent.state_size  # 28
     rng = np.random.default_rng(0)
     for _ in range(5000):

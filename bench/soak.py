@@ -65,11 +65,12 @@ def soak_training(n_episodes: int, every: int) -> dict:
     torch.set_num_threads(1)
     from turtlebot3_dqn.envs.inprocess import make_env
     from turtlebot3_dqn.learning.train_loop import TrainConfig, make_agent, train
+    from turtlebot3_dqn.tasks.preset import load_task
     samples = []
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = TrainConfig(task="stage_1", algorithm="d3qn", episodes=n_episodes, seed=0, save_dir=tmp, save_every=0)
+        cfg = TrainConfig(task=load_task("stage_1"), algorithm="d3qn", episodes=n_episodes, seed=0, save_dir=tmp, save_every=0)
         agent, first = make_agent(cfg)
-        env = make_env("stage_1", seed=0)
+        env = make_env(load_task("stage_1"), seed=0)
 
         def on_episode(_score, _q):
             e = len(samples_seen) + 1

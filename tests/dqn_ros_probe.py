@@ -15,8 +15,9 @@ import time
 def episode(args):
     import rospy
     from turtlebot3_dqn.envs.ros_backend import Env
+    from turtlebot3_dqn.tasks.preset import load_task
     rospy.init_node("dqn_ros_probe", disable_signals=True)
-    env = Env(task=f"stage_{args.stage}", seed=args.seed, scan_timeout=args.scan_timeout)
+    env = Env(task=load_task(f"stage_{args.stage}"), seed=args.seed, scan_timeout=args.scan_timeout)
     out = {}
     try:
         record_run(env, [int(x) for x in args.actions.split(",") if x], out)

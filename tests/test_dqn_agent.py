@@ -47,19 +47,19 @@ def test_unknown_algorithm():
     with pytest.raises(ValueError, match="unknown algorithm 'ddpg'"):
         check_algorithm("ddpg")
     with pytest.raises(ValueError):
-        Agent("stage_1", algorithm="ddpg")
+        Agent(load_task("stage_1"), algorithm="ddpg")
     assert set(ALGORITHMS) == {"dqn", "d2qn", "d3qn", "dueling_dqn"}
 
 
 @pytest.mark.parametrize("stage,size", [(1, 26), (2, 28), (3, 28), (4, 28)])
 def test_agent_sizes_come_from_the_task(stage, size):
-    agent = Agent(f"stage_{stage}", algorithm="dqn")
+    agent = Agent(load_task(f"stage_{stage}"), algorithm="dqn")
     assert (agent.state_size, agent.action_size) == (size, 5) and agent.task.stage == stage
     assert agent.online.trunk[0].in_features == size and agent.memory.states.shape[1] == size
 
 
 def test_optimizer_and_hyperparameters():
-    agent = Agent("stage_1", algorithm="dqn")
+    agent = Agent(load_task("stage_1"), algorithm="dqn")
     group = agent.optimizer.param_groups[0]
     assert isinstance(agent.optimizer, torch.optim.RMSprop)
     assert (group["lr"], group["alpha"], group["eps"]) == (0.00025, 0.9, 1e-6)
@@ -137,7 +137,7 @@ def test_online_network_values_next_states_until_the_task_step(monkeypatch):
 
 
 def test_epsilon_schedule():
-    agent = Agent("stage_1")
+    agent = Agent(load_task("stage_1"))
     for _ in range(299):
         agent.decay_epsilon()
     assert agent.epsilon == pytest.approx(0.99 ** 299) and agent.epsilon < 0.05
@@ -147,7 +147,7 @@ def test_epsilon_schedule():
 
 
 def test_greedy_action_is_deterministic_and_dropout_free():
-    agent = Agent("stage_2", algorithm="d3qn", seed=1)
+    agent = Agent(load_task("stage_2"), algorithm="d3qn", seed=1)
     agent.epsilon = 1.0
     s = np.random.default_rng(0).normal(size=28)
     q = agent.q_values(s)
@@ -158,7 +158,7 @@ def test_greedy_action_is_deterministic_and_dropout_free():
 
 
 def test_epsilon_greedy_explores_and_exploits():
-    agent = Agent("stage_1", seed=0)
+    agent = Agent(load_task("stage_1"), seed=0)
     s = np.zeros(26)
     agent.epsilon = 0.0
     assert {agent.act(s) for _ in range(50)} == {int(np.argmax(agent.q_values(s)))}
@@ -265,7 +265,7 @@ def test_d3qn_targets_by_hand():
 
 
 def test_train_step_fits_targets_and_target_switch():
-    agent = Agent("stage_1", algorithm="d2qn", seed=0)
+    agent = Agent(load_task("stage_1"), algorithm="d2qn", seed=0)
     rng = np.random.default_rng(0)
     s = rng.uniform(0, 3, 26)
     for _ in range(64):
@@ -275,13 +275,13 @@ def test_train_step_fits_targets_and_target_switch():
     assert losses[-1] < losses[0]
     assert abs(agent.q_values(s)[2] - 1.0) < abs(q0 - 1.0) / 2
     # before 64 transitions there is no update
-    fresh = Agent("stage_1", seed=0)
+    fresh = Agent(load_task("stage_1"), seed=0)
     fresh.remember(s, 0, 0.0, s, False)
     assert fresh.train_step() is None
 
 
 def test_target_network_copied_at_episode_end():
-    agent = Agent("stage_1", algorithm="dqn", seed=0)
+    agent = Agent(load_task("stage_1"), algorithm="dqn", seed=0)
     for _ in range(64):
         agent.remember(np.ones(26), 1, 5.0, np.ones(26), False)
     agent.train_step()
@@ -301,7 +301,7 @@ def test_extra_terminal_rows_makes_two_steps_when_more_than_64_rows():
         agent.remember(np.full(26, i / 64), 0, -1.0, np.zeros(26), True)
     agent.train_step()
     assert len(steps) == 2   # 128 rows -> 64 + 64
-    plain = Agent("stage_1", seed=0)
+    plain = Agent(load_task("stage_1"), seed=0)
     steps.clear()
     orig = plain.optimizer.step
     plain.optimizer.step = lambda *a, **k: (steps.append(1), orig(*a, **k))

@@ -13,7 +13,7 @@ from turtlebot3_dqn.learning.train_loop import TrainConfig, make_agent
 torch.set_num_threads(1)
 
 
-def trained_agent(algorithm="d3qn", task="stage_1"):
+def trained_agent(algorithm="d3qn", task=load_task("stage_1")):
     agent = Agent(task, algorithm=algorithm, seed=4)
     size = agent.state_size
     rng = np.random.default_rng(0)
@@ -40,7 +40,7 @@ def test_round_trip(tmp_path, algorithm):
     assert meta["task"] == load_task("stage_1").to_dict()   # the resolved task, network included
     assert meta["task"]["network"]["hidden"] == [64, 64] and meta["task"]["network"]["dropout"] == 0.2
     for path in (tmp_path / "stage_1_20", pt, tmp_path / "stage_1_20.json"):
-        loaded, m = load_checkpoint(path, task="stage_1")
+        loaded, m = load_checkpoint(path, task=load_task("stage_1"))
         assert loaded.algorithm == algorithm and loaded.epsilon == 0.4321 and loaded.global_step == 2345
         assert loaded.task == agent.task and loaded.episodes_done == 20
         s = np.random.default_rng(1).uniform(0, 3, 26)
@@ -53,28 +53,28 @@ def test_round_trip(tmp_path, algorithm):
 def test_resume_restores_weights_epsilon_episode(tmp_path):
     agent = trained_agent("d2qn")
     save_checkpoint(agent, tmp_path / "stage_1_30", 30)
-    resumed, first = make_agent(TrainConfig(task="stage_1", algorithm="d2qn", resume=str(tmp_path / "stage_1_30.pt")))
+    resumed, first = make_agent(TrainConfig(task=load_task("stage_1"), algorithm="d2qn", resume=str(tmp_path / "stage_1_30.pt")))
     assert first == 31 and resumed.epsilon == 0.4321 and resumed.global_step == 2345
     for a, b in zip(resumed.online.state_dict().values(), agent.online.state_dict().values()):
         assert torch.equal(a, b)
 
 
 def test_task_size_mismatch(tmp_path):
-    save_checkpoint(trained_agent(task="stage_1"), tmp_path / "m", 1)
+    save_checkpoint(trained_agent(task=load_task("stage_1")), tmp_path / "m", 1)
     with pytest.raises(CheckpointError, match=r"made on task stage_1 \(26 state values, 5 actions\), which does not "
                                               r"fit task stage_2 \(28 state values"):
-        load_checkpoint(tmp_path / "m", task="stage_2")
+        load_checkpoint(tmp_path / "m", task=load_task("stage_2"))
     with pytest.raises(CheckpointError, match="does not fit task stage_3"):
-        make_agent(TrainConfig(task="stage_3", algorithm="d3qn", resume=str(tmp_path / "m.pt")))
-    with pytest.raises(CheckpointError, match="no task preset 'stage_9'"):
-        load_checkpoint(tmp_path / "m", task="stage_9")
+        make_agent(TrainConfig(task=load_task("stage_3"), algorithm="d3qn", resume=str(tmp_path / "m.pt")))
+    with pytest.raises(TypeError, match=r"read_checkpoint: task must be a resolved Task \(tasks\.preset\.load_task"):
+        load_checkpoint(tmp_path / "m", task="stage_2")   # a name is resolved where it comes in, not here
 
 
 def test_loaded_agent_keeps_its_own_task(tmp_path):
     """A model runs with the task it was trained on: a fitting task asked for does not replace the recorded one."""
     own = load_task("stage_2", overrides={"reward.collision": -99.0})
     save_checkpoint(trained_agent(task=own), tmp_path / "m", 1)
-    agent, meta = load_checkpoint(tmp_path / "m", task="stage_3")   # same sizes: fits
+    agent, meta = load_checkpoint(tmp_path / "m", task=load_task("stage_3"))   # same sizes: fits
     assert agent.task == own and agent.task.reward.collision == -99.0
     _meta, _sd, task = read_checkpoint(tmp_path / "m")
     assert task == own and meta["stage"] == 2 and meta["preset"] == "stage_2"
@@ -96,7 +96,7 @@ def test_recorded_task_contradicting_the_sizes_is_refused(tmp_path):
 def test_algorithm_mismatch_and_unknown(tmp_path):
     save_checkpoint(trained_agent("dqn"), tmp_path / "m", 1)
     with pytest.raises(CheckpointError, match="checkpoint is 'dqn', asked for 'd3qn'"):
-        make_agent(TrainConfig(task="stage_1", algorithm="d3qn", resume=str(tmp_path / "m")))
+        make_agent(TrainConfig(task=load_task("stage_1"), algorithm="d3qn", resume=str(tmp_path / "m")))
     meta = json.loads((tmp_path / "m.json").read_text())
     meta["algorithm"] = "rainbow"
     (tmp_path / "m.json").write_text(json.dumps(meta))

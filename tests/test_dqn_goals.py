@@ -2,6 +2,7 @@
 import pytest
 
 from turtlebot3_dqn.tasks import goals
+from turtlebot3_dqn.tasks.preset import load_task, reference_task
 
 
 def grid_points():
@@ -51,25 +52,23 @@ def test_stage4_list_sampler_never_repeats_index():
 
 
 def test_make_sampler_by_stage():
-    assert isinstance(goals.make_sampler(1), goals.GridGoals)
-    assert isinstance(goals.make_sampler(3), goals.GridGoals)
-    assert isinstance(goals.make_sampler(4), goals.ListGoals)
+    assert isinstance(goals.make_sampler(reference_task(1)), goals.GridGoals)
+    assert isinstance(goals.make_sampler(reference_task(3)), goals.GridGoals)
+    assert isinstance(goals.make_sampler(reference_task(4)), goals.ListGoals)
 
 
 def test_make_sampler_by_task():
-    from turtlebot3_dqn.tasks.preset import load_task
-    assert isinstance(goals.make_sampler("stage_2"), goals.GridGoals)
+    assert isinstance(goals.make_sampler(load_task("stage_2")), goals.GridGoals)
     assert isinstance(goals.make_sampler(load_task("stage_4")), goals.ListGoals)
     listed = goals.make_sampler(load_task("stage_1", overrides={"goals.sampler": "list"}), seed=1)
     assert isinstance(listed, goals.ListGoals)
-    # the same seed gives the same sequence whether the sampler is named by stage number or by task
-    a, b = goals.make_sampler(3, seed=5), goals.make_sampler("stage_3", seed=5)
+    # the same seed gives the same sequence whether the task is the reference stage's or its preset by name
+    a, b = goals.make_sampler(reference_task(3), seed=5), goals.make_sampler(load_task("stage_3"), seed=5)
     a.initial(), b.initial()
     assert [a.next() for _ in range(20)] == [b.next() for _ in range(20)]
 
 
 def test_first_goal_is_the_task_field():
-    from turtlebot3_dqn.tasks.preset import load_task
     s = goals.make_sampler(load_task("stage_1", overrides={"goals.first": [-1.0, 1.0]}), seed=0)
     assert s.initial() == (-1.0, 1.0)
     g = s.next()   # the >= 1 m shift is measured from the first goal
@@ -101,13 +100,13 @@ def test_load_goals_missing_and_empty(tmp_path):
 
 
 def test_generate_goals_seeded_and_parseable(tmp_path):
-    a = goals.generate_goals(99, seed=0, world="stage_1")
-    assert len(a) == 99 and a == goals.generate_goals(99, 0, "stage_1")
-    assert a != goals.generate_goals(99, 1, "stage_1")
+    a = goals.generate_goals(99, seed=0, task=load_task("stage_1"))
+    assert len(a) == 99 and a == goals.generate_goals(99, 0, reference_task(1))
+    assert a != goals.generate_goals(99, 1, load_task("stage_1"))
     f = tmp_path / "g.txt"
     f.write_text(goals.format_goals(a, "test"))
     assert goals.load_goals(f) == a
-    assert all(g in goals.STAGE4_GOALS for g in goals.generate_goals(20, 0, 4))
+    assert all(g in goals.STAGE4_GOALS for g in goals.generate_goals(20, 0, reference_task(4)))
 
 
 def test_goal_sequence():

@@ -29,7 +29,7 @@ torch.set_num_threads(1)
 
 @pytest.fixture
 def env1():
-    env = make_env("stage_1", seed=0)
+    env = make_env(load_task("stage_1"), seed=0)
     yield env
     env.backend.close()
 
@@ -110,7 +110,7 @@ def test_timeout_after_the_task_step_limit(stage, expected_steps):
 
 def test_same_seed_same_actions_same_run():
     def run(seed):
-        env = make_env("stage_3", seed=seed)
+        env = make_env(load_task("stage_3"), seed=seed)
         out = [env.reset()]
         rng = np.random.default_rng(1)
         for _ in range(60):
@@ -127,7 +127,7 @@ def test_same_seed_same_actions_same_run():
 
 @pytest.mark.parametrize("stage", [2, 3, 4])
 def test_other_stages_reset_and_step(stage):
-    env = make_env(f"stage_{stage}", seed=0)
+    env = make_env(load_task(f"stage_{stage}"), seed=0)
     try:
         s = env.reset()
         spawn = spawn_pose(stage)
@@ -159,7 +159,7 @@ def test_lidar_beams_come_from_the_task():
 
 
 def test_world_override():
-    env = make_env("stage_1", seed=0, world="stage_2")   # stage 1's task in stage 2's world: cylinders in the scan
+    env = make_env(load_task("stage_1"), seed=0, world="stage_2")   # stage 1's task in stage 2's world: cylinders in the scan
     try:
         s = env.reset()
         assert s.shape == (26,) and env.backend.sim.has_model("obstacle")
@@ -273,10 +273,10 @@ def test_training_is_reproducible_to_the_bit(tmp_path, stage, noise):
     from turtlebot3_dqn.learning.train_loop import TrainConfig, make_agent, train
     digests = []
     for run in ("a", "b"):
-        cfg = TrainConfig(task=f"stage_{stage}", algorithm="d3qn", episodes=3, seed=5, save_dir=str(tmp_path / run),
+        cfg = TrainConfig(task=load_task(f"stage_{stage}"), algorithm="d3qn", episodes=3, seed=5, save_dir=str(tmp_path / run),
                           save_every=3)
         agent, first = make_agent(cfg)
-        env = make_env(f"stage_{stage}", seed=5, noise_seeding=noise)
+        env = make_env(load_task(f"stage_{stage}"), seed=5, noise_seeding=noise)
         try:
             result = train(env, agent, cfg, first, log=lambda m: None)
         finally:

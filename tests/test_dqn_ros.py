@@ -47,8 +47,9 @@ def run_probe(master, *args, timeout=180):
 
 def inprocess_run(stage, seed, actions):
     from turtlebot3_dqn.envs.inprocess import make_env
+    from turtlebot3_dqn.tasks.preset import load_task
     from dqn_ros_probe import record_run
-    env = make_env(f"stage_{stage}", seed=seed)
+    env = make_env(load_task(f"stage_{stage}"), seed=seed)
     try:
         return record_run(env, actions)
     finally:

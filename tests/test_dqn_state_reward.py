@@ -267,7 +267,7 @@ def test_env_collision_reward_per_stage(stage):
     st = TASKS[stage]
     sx, sy, _ = spawn_pose(stage)
     backend = ScriptedBackend([_obs(sx, sy), _obs(sx + 0.03, sy, beams=0.125, t=0.2), _obs(sx + 0.03, sy, t=0.4)])
-    env = Env(f"stage_{stage}", backend, seed=0)
+    env = Env(load_task(f"stage_{stage}"), backend, seed=0)
     env.reset()
     state, reward, done = env.step(2)
     assert done and reward == st.reward.collision and env.last_event == "collision"
@@ -313,7 +313,7 @@ def test_env_goal_ends_the_episode_when_the_task_says_so():
 
 def test_env_goal_overrides_collision_and_ends_episode():
     backend = ScriptedBackend([_obs(), _obs(0.5, 0.0, beams=0.125, t=0.2), _obs(0.5, 0.0, t=0.4)])
-    env = Env("stage_1", backend)
+    env = Env(load_task("stage_1"), backend)
     env.reset()
     _, reward, done = env.step(2)
     assert done and reward == 200.0
@@ -322,7 +322,7 @@ def test_env_goal_overrides_collision_and_ends_episode():
 
 def test_env_reset_spawns_first_goal_once_and_keeps_it():
     backend = ScriptedBackend([_obs(), _obs()])
-    env = Env("stage_1", backend)
+    env = Env(load_task("stage_1"), backend)
     s = env.reset()
     assert backend.calls[:3] == [("reset",), ("delete",), ("spawn", 0.6, 0.0)]   # a stale goal removed first
     assert env.goal_distance == 0.6 and s[-1] == 0.6 and s[-2] == 0.0
@@ -341,7 +341,7 @@ def test_env_first_goal_is_a_task_field():
 
 def test_env_shaped_reward_uses_d0_from_reset():
     backend = ScriptedBackend([_obs(), _obs(0.1, 0.0, t=0.2)])
-    env = Env("stage_1", backend)
+    env = Env(load_task("stage_1"), backend)
     env.reset()                       # d0 = 0.6
     _, reward, done = env.step(2)     # heading 0, d = 0.5
     assert not done
@@ -352,7 +352,7 @@ def test_env_nan_scan_does_not_crash_and_collides():
     scan = np.full(24, 1.0, dtype=np.float32)
     scan[4] = np.nan
     backend = ScriptedBackend([_obs(), (scan, (0.05, 0.0, 0.0), 0.2), _obs(t=0.4)])
-    env = Env("stage_1", backend)
+    env = Env(load_task("stage_1"), backend)
     env.reset()
     state, reward, done = env.step(2)
     assert done and reward == -200.0 and np.all(np.isfinite(state))
@@ -360,7 +360,7 @@ def test_env_nan_scan_does_not_crash_and_collides():
 
 @pytest.mark.parametrize("stage,max_steps", [(1, 501), (2, 502), (3, 501), (4, 501)])
 def test_env_times_out_after_the_task_step_limit(stage, max_steps):
-    env = Env(f"stage_{stage}", EndlessBackend(*spawn_pose(stage)[:2]))
+    env = Env(load_task(f"stage_{stage}"), EndlessBackend(*spawn_pose(stage)[:2]))
     env.reset()
     for k in range(1, max_steps + 1):
         _, _, done = env.step(2 if k % 2 else 0)
@@ -381,7 +381,7 @@ def test_env_start_goal_is_one_episode_per_goal():
     """Inference: start_goal puts the marker and d0 from where the robot stands; a goal ends the episode."""
     backend = ScriptedBackend([_obs(), _obs(0.3, 0.0, t=0.2), _obs(0.45, 0.0, t=0.4), _obs(0.46, 0.0, t=0.6),
                                _obs(0.46, 0.0, t=0.8)])
-    env = Env("stage_1", backend, goal_ends_episode=True)
+    env = Env(load_task("stage_1"), backend, goal_ends_episode=True)
     env.restart()
     s = env.start_goal(0.6, 0.0)
     assert backend.calls[-2:] == [("delete",), ("spawn", 0.6, 0.0)] and env.goal_distance == 0.6

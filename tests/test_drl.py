@@ -220,7 +220,8 @@ def test_stage3_step_files_hold_the_four_moving_cylinders(tmp_path):
     import math
     from turtlebot3_dqn.learning.agent import Agent
     from turtlebot3_dqn.learning.checkpoint import save_checkpoint
-    model = save_checkpoint(Agent("stage_3", "d3qn", seed=3), tmp_path / "untrained", 0, "test")
+    from turtlebot3_dqn.tasks.preset import load_task
+    model = save_checkpoint(Agent(load_task("stage_3"), "d3qn", seed=3), tmp_path / "untrained", 0, "test")
     m = RosMaster().start()
     proc = None
     try:

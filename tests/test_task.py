@@ -283,12 +283,12 @@ def test_a_shipped_format_1_checkpoint_maps_to_its_stage_preset(stage):
     assert meta0["format"] == "turtlebot3_dqn/1" and "task" not in meta0
     meta, state_dict, task = read_checkpoint(model)
     assert task == load_task(f"stage_{stage}") and meta["stage"] == stage
-    agent, _ = load_checkpoint(model, task=f"stage_{stage}")
+    agent, _ = load_checkpoint(model, task=load_task(f"stage_{stage}"))
     assert agent.task == task and agent.state_size == task.state_size
 
 
 def test_a_format_1_checkpoint_of_my_own_maps_to_its_stage(tmp_path):
-    save_checkpoint(_agent("stage_2"), tmp_path / "m", 3)
+    save_checkpoint(_agent(load_task("stage_2")), tmp_path / "m", 3)
     meta = json.loads((tmp_path / "m.json").read_text())
     for key in ("task", "preset"):
         del meta[key]
@@ -303,9 +303,9 @@ def test_a_format_1_checkpoint_of_my_own_maps_to_its_stage(tmp_path):
 
 
 def test_resuming_with_a_different_preset_is_refused_naming_the_field(tmp_path):
-    save_checkpoint(_agent("stage_1"), tmp_path / "m", 4)
+    save_checkpoint(_agent(load_task("stage_1")), tmp_path / "m", 4)
     resume = str(tmp_path / "m.pt")
-    agent, first = make_agent(TrainConfig(task="stage_1", algorithm="d3qn", resume=resume))
+    agent, first = make_agent(TrainConfig(task=load_task("stage_1"), algorithm="d3qn", resume=resume))
     assert first == 5 and agent.task == load_task("stage_1")
     other = load_task("stage_1", overrides={"learning.discount": 0.9})
     with pytest.raises(CheckpointError, match=r"trained on task stage_1, which differs from task stage_1 in "
@@ -343,7 +343,7 @@ def test_a_bad_override_is_reported_as_an_override():
 
 
 def test_a_format_1_checkpoint_with_other_settings_is_refused(tmp_path):
-    agent = Agent("stage_1", "d3qn", seed=0)
+    agent = Agent(load_task("stage_1"), "d3qn", seed=0)
     path = save_checkpoint(agent, tmp_path / "old", 3)
     meta = json.loads(path.with_suffix(".json").read_text())
     for key in ("task", "preset"):
@@ -386,7 +386,7 @@ def test_a_new_episode_gets_a_new_goal_only_when_a_goal_ends_the_episode(preset,
     """Seed 004: "locations of the targets are changed in each new episode"; the reference keeps the goal where it
     is across resets (and respawns it when reached, within the episode)."""
     from turtlebot3_dqn.envs.inprocess import make_env
-    env = make_env(preset, seed=0)
+    env = make_env(load_task(preset), seed=0)
     try:
         goals = []
         for _ in range(4):

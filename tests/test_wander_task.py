@@ -266,7 +266,7 @@ def test_tb3_drl_wander_run_over_ros_equals_the_in_process_run(tmp_path):
     from tb3_sim_bullet.harness import RosMaster, start_simulator, stop_process
     from turtlebot3_dqn.learning.agent import Agent
     from turtlebot3_dqn.learning.checkpoint import save_checkpoint
-    model = save_checkpoint(Agent("seed003_case3", "dqn", seed=5), tmp_path / "untrained", 0, "test")
+    model = save_checkpoint(Agent(load_task("seed003_case3"), "dqn", seed=5), tmp_path / "untrained", 0, "test")
     m = RosMaster().start()
     proc = None
     try:

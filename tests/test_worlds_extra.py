@@ -482,7 +482,7 @@ def test_goal_files_are_made_by_the_list_sampler(world):
     sampler = goals.make_sampler(task, seed=0)
     assert sampler.initial() == (0.6, 0.0) == train[0]
     assert [sampler.next() for _ in range(99)] == goals.load_goals(WORKSPACE / task.goals.test_file)
-    assert goals.make_sampler("stage_4").goals == goals.STAGE4_GOALS  # stage 4 keeps its list
+    assert goals.make_sampler(load_task("stage_4")).goals == goals.STAGE4_GOALS  # stage 4 keeps its list
 
 
 # -- the launch file ------------------------------------------------------------------------------------------------

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from turtlebot3_dqn.tasks.goals import format_goals, generate_goals
+from turtlebot3_dqn.tasks.preset import reference_task
 from turtlebot3_dqn.runs.selection import SelectionError, choose_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,7 +45,7 @@ def main(argv=None) -> int:
     ap.add_argument("--name", default="", help="shipped name (default stage_N_<algo>)")
     a = ap.parse_args(argv)
     goals = a.train_dir / "validation_goals.txt"
-    goals.write_text(format_goals(generate_goals(a.val_goals, seed=1, world=a.stage),
+    goals.write_text(format_goals(generate_goals(a.val_goals, seed=1, task=reference_task(a.stage)),
                                   f"{a.val_goals} validation goals: stage-{a.stage} respawn sampler, seed 1"))
     try:
         best = choose_checkpoint(a.train_dir, f"stage_{a.stage}", goals, a.every,

@@ -184,7 +184,7 @@ def goals_file(trial: Trial, which: str) -> Path:
         return Path(spec)
     task = trial.config.task()
     if which == "validation":
-        goals = generate_goals(spec, seed=VALIDATION_SEED, world=task)
+        goals = generate_goals(spec, seed=VALIDATION_SEED, task=task)
         header = f"{spec} validation goals: the {task.name} respawn sampler, seed {VALIDATION_SEED}"
     else:
         src = WORKSPACE / task.goals.test_file

@@ -14,50 +14,23 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-from dataclasses import fields
-from pathlib import Path
 
-from turtlebot3_dqn.learning.agent import ALGORITHMS
 from turtlebot3_dqn.learning.checkpoint import CheckpointError
-from turtlebot3_dqn.tasks.preset import TaskError, load_task, overrides_of, preset_names
-from turtlebot3_dqn.learning.train_loop import TrainConfig, TrainingFault, check_config, checkpoint_name, make_agent, train
-
-def _defaults():
-    return {f.name: (f.default, f.metadata.get("help", "")) for f in fields(TrainConfig)}
+from turtlebot3_dqn.learning.config import TRAIN_OPTIONS, add_arguments, add_task_arguments, config_of_args, task_of_args
+from turtlebot3_dqn.learning.train_loop import TrainingFault, check_config, checkpoint_name, make_agent, train
+from turtlebot3_dqn.tasks.preset import TaskError, load_task, preset_names
 
 
 def parse_args(argv=None):
-    d = _defaults()
+    """The flags: the task (--preset / --stage, --set) and the TrainConfig fields of TRAIN_OPTIONS (learning/config.py
+    declares their names, types, defaults and help), and this CLI's own."""
     p = argparse.ArgumentParser(prog="python -m turtlebot3_dqn.train", description=__doc__.split("\n\n")[0])
-    what = p.add_mutually_exclusive_group()
-    what.add_argument("--preset", "--task", dest="preset", help=d["task"][1] + f" (default {d['task'][0]})")
-    what.add_argument("--stage", type=int, choices=(1, 2, 3, 4), help="reference stage N: the same as --preset stage_N")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a preset field, e.g. learning.optimizer.lr=0.001 (repeatable; the checkpoint "
-                        "records the result)")
-    p.add_argument("--algo", "--algorithm", dest="algorithm", default=d["algorithm"][0], choices=ALGORITHMS,
-                   help=d["algorithm"][1])
-    for name in ("seed", "episodes"):
-        p.add_argument("--" + name, type=int, default=d[name][0], help=f"{d[name][1]} (default {d[name][0]})")
-    p.add_argument("--save-dir", help=d["save_dir"][1] + " (required)")
-    p.add_argument("--save-every", type=int, default=d["save_every"][0], help=d["save_every"][1])
-    p.add_argument("--resume", help=d["resume"][1])
-    p.add_argument("--stop-at-success", type=float, metavar="RATE", help=d["stop_at_success"][1])
-    p.add_argument("--success-window", type=int, default=d["success_window"][0], help=d["success_window"][1])
-    p.add_argument("--plateau", type=int, metavar="N", help=d["plateau"][1])
-    p.add_argument("--overwrite", action="store_true", help=d["overwrite"][1])
-    p.add_argument("--noise-seeding", choices=("per_reset", "fixed"), default="per_reset",
-                   help="per_reset (default): episode k sees the lidar noise of (seed, k); fixed: every episode the "
-                        "same noise (how the stage 1, 2 and 4 models were trained)")
-    p.add_argument("--world", default="",
-                   help="world name, variant or .yaml path instead of the task's own (e.g. stage_3:kinematic)")
+    add_task_arguments(p, "override a preset field, e.g. learning.optimizer.lr=0.001 (repeatable; the checkpoint "
+                          "records the result)")
+    add_arguments(p, TRAIN_OPTIONS, required=("save_dir",))
     p.add_argument("--extra-terminal-rows", action="store_true",
                    help="reproduce the reference's extra s'->[r]*5 training rows (= --set "
                         "learning.extra_terminal_rows=true)")
-    p.add_argument("--no-tensorboard", dest="tensorboard", action="store_false",
-                   help="no TensorBoard event files (default: written beside training.csv; "
-                        "tensorboard --logdir SAVE_DIR shows them)")
-    p.add_argument("--fast", action="store_true", help=d["fast"][1])
     p.add_argument("--list-presets", action="store_true", help="print the preset names and exit")
     p.add_argument("--quiet", action="store_true", help="no progress line per episode")
     args = p.parse_args(argv)
@@ -73,17 +46,12 @@ def main(argv=None) -> int:
             print(f"{name:28s} {load_task(name).description}")
         return 0
     command = "python -m turtlebot3_dqn.train " + shlex.join(sys.argv[1:] if argv is None else list(argv))
-    preset = args.preset or (f"stage_{args.stage}" if args.stage else TrainConfig.task)
     try:
-        task = load_task(preset, overrides_of(args.overrides, args.extra_terminal_rows))
+        task = task_of_args(args, args.extra_terminal_rows)
     except TaskError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    cfg = TrainConfig(task=task, algorithm=args.algorithm, episodes=args.episodes, seed=args.seed,
-                      save_dir=args.save_dir, save_every=args.save_every, resume=args.resume,
-                      stop_at_success=args.stop_at_success, success_window=args.success_window,
-                      plateau=args.plateau, command=command, overwrite=args.overwrite, tensorboard=args.tensorboard,
-                      fast=args.fast)
+    cfg = config_of_args(args, task, TRAIN_OPTIONS, command)
     try:
         check_config(cfg)
         agent, first = make_agent(cfg)
@@ -91,8 +59,8 @@ def main(argv=None) -> int:
     except (CheckpointError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    from turtlebot3_dqn.envs.inprocess import make_env  # imports pybullet; after argument checks
-    env = make_env(task, seed=args.seed, noise_seeding=args.noise_seeding, world=args.world or None)
+    from turtlebot3_dqn.envs.inprocess import make_env  # here, not at the top: imports pybullet; after the checks
+    env = make_env(task, seed=cfg.seed, noise_seeding=cfg.noise_seeding, world=cfg.world or None)
     log = (lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
     try:
         result = train(env, agent, cfg, first, log=log)

@@ -32,7 +32,7 @@ import numpy as np
 from turtlebot3_dqn.tasks import state as sr
 from turtlebot3_dqn.tasks.goals import make_sampler
 from turtlebot3_dqn.tasks.rewards import StepInfo, step_reward
-from turtlebot3_dqn.tasks.preset import load_task
+from turtlebot3_dqn.tasks.preset import Task, require_task
 
 EXPLORATION_SEED_OFFSET = 3003  # the exploration points' generator: seed + this (independent of the goal sampler)
 
@@ -48,9 +48,9 @@ class Env:
     "timeout") say whether and how the episode ended; `step_pose` / `step_stamp` are the pose and sim time of the
     step's own observation (before the stop), `stamp` the newest; `goals_reached` counts goals since reset()."""
 
-    def __init__(self, task, backend, seed: int = 0, sampler=None, range_min: float = sr.DEFAULT_RANGE_MIN,
+    def __init__(self, task: Task, backend, seed: int = 0, sampler=None, range_min: float = sr.DEFAULT_RANGE_MIN,
                  reference_scan: bool = False, goal_ends_episode: bool | None = None):
-        self.task = load_task(task) if not hasattr(task, "termination") else task
+        self.task = require_task(task, "Env")
         self.backend = backend
         self.sampler = sampler or make_sampler(self.task, seed)
         self.range_min = range_min

@@ -13,17 +13,19 @@ from pathlib import Path
 import numpy as np
 
 from tb3_sim_bullet import simulator as simmod
+from tb3_sim_bullet.paths import goal_box_sdf as goal_box_sdf_path
 from tb3_sim_bullet.transforms import quat_from_yaw
 from tb3_sim_bullet.world import load_world
 
+from turtlebot3_dqn.envs.engine import Env
+from turtlebot3_dqn.tasks.preset import Task
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion
 
 GOAL_NAME = "goal"
 
 
 def goal_box_sdf() -> str:
-    from tb3_sim_bullet.paths import goal_box_sdf as find
-    return Path(find()).read_text()
+    return Path(goal_box_sdf_path()).read_text()
 
 
 class InProcessBackend:
@@ -76,12 +78,9 @@ class InProcessBackend:
             close()
 
 
-def make_env(task, seed: int = 0, noise_seeding: str = "fixed", world=None, **env_kw):
-    """An `env_core.Env` of a task (preset name, path or Task) over a fresh in-process simulator: the task's world
-    (or `world`: a name, variant or .yaml path) with the task's robot and lidar beams, seeded."""
-    from turtlebot3_dqn.envs.engine import Env
-    from turtlebot3_dqn.tasks.preset import load_task
-    task = load_task(task)
+def make_env(task: Task, seed: int = 0, noise_seeding: str = "fixed", world=None, **env_kw) -> Env:
+    """An `engine.Env` of a task over a fresh in-process simulator: the task's world (or `world`: a name, variant
+    or .yaml path) with the task's robot and lidar beams, seeded."""
     backend = InProcessBackend(world or task.world, seed=seed, lidar_beams=task.lidar.beams,
                                noise_seeding=noise_seeding, robot=task.robot)
     return Env(task, backend, seed=seed, range_min=backend.range_min, **env_kw)

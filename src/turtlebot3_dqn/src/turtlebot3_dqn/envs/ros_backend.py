@@ -1,6 +1,7 @@
 """The reference `Env` over ROS: `/cmd_vel`, `/scan`, `/odom` and the `/gazebo/*` services (reference section 3).
 
-    rospy.init_node(...); env = Env(stage=1); state = env.reset(); state, reward, done = env.step(action)
+    rospy.init_node(...); env = Env(load_task("stage_1")); state = env.reset(); state, reward, done = env.step(action)
+    env = Env()                     # the reference's way: the stage preset of the /stage_number parameter
 
 `RosBackend` implements the backend interface of env_core (docs/design.md) with persistent subscribers:
 - `wait_observation()` returns the first `/scan` received after the last command (or reset) that is newer than it
@@ -13,19 +14,23 @@
 """
 from __future__ import annotations
 
+import json
 import threading
 import time
+import xmlrpc.client
 from collections import deque
 
+import rosgraph
 import rospy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
+from std_msgs.msg import String
 from std_srvs.srv import Empty
 
 from turtlebot3_dqn.envs import engine as env_core
 from turtlebot3_dqn.envs.goal_marker import Respawn
-from turtlebot3_dqn.tasks.preset import load_task
+from turtlebot3_dqn.tasks.preset import Task, load_task, reference_task
 from turtlebot3_dqn.tasks.state import DEFAULT_RANGE_MIN, yaw_from_quaternion
 
 
@@ -43,8 +48,6 @@ def _stamp(msg) -> float:
 
 def _node_alive(master, name: str, timeout: float = 2.0) -> bool:
     """Whether a node the master lists answers (a node killed with SIGKILL stays registered until replaced)."""
-    import xmlrpc.client
-
     class Transport(xmlrpc.client.Transport):  # a timeout for this call only (not the process-wide default)
         def make_connection(self, host):
             conn = super().make_connection(host)
@@ -119,7 +122,6 @@ class RosBackend:
     def _check_cmd_publishers(self) -> None:
         """Another node registered as a /cmd_vel publisher before this run began is a conflict at once: its first
         message may take a while to arrive (a new connection), and in lockstep episodes go by meanwhile."""
-        import rosgraph
         topic = rospy.resolve_name("cmd_vel")
         try:
             master = rosgraph.Master(self._me)
@@ -248,8 +250,6 @@ class RosBackend:
 
     def world_layout(self):
         """The running world's geometry and spawn point, from the simulator's latched /gazebo/world."""
-        import json
-        from std_msgs.msg import String
         try:
             msg = rospy.wait_for_message("/gazebo/world", String, timeout=self.service_timeout)
         except rospy.ROSException:
@@ -261,12 +261,12 @@ class RosBackend:
 
 
 class Env(env_core.Env):
-    """env_core.Env over ROS. `task` (a preset name or Task) defaults to stage_<N> of the `/stage_number` parameter
-    (as respawnGoal did)."""
+    """env_core.Env over ROS. `task` defaults to the reference preset stage_<N> of the `/stage_number` parameter
+    (as respawnGoal did): this class is an edge, where a reference script comes in without a Task."""
 
-    def __init__(self, task=None, seed: int = 0, sampler=None, scan_timeout: float = 10.0, **kw):
+    def __init__(self, task: Task | None = None, seed: int = 0, sampler=None, scan_timeout: float = 10.0, **kw):
         if task is None:
-            task = f"stage_{int(rospy.get_param('/stage_number', 1))}"
+            task = reference_task(rospy.get_param('/stage_number', 1))
         self.respawn = Respawn(timeout=scan_timeout)
         backend = RosBackend(scan_timeout=scan_timeout, respawn=self.respawn)
         super().__init__(task, backend, seed=seed, sampler=sampler, **kw)
@@ -275,7 +275,8 @@ class Env(env_core.Env):
 
 
 def stage_env_class(preset: str) -> type:
-    """The reference's `environment_stage_N.Env(action_size)`: `Env` on one stage preset (the shims' one body)."""
+    """The reference's `environment_stage_N.Env(action_size)`: `Env` on one stage preset (the shims' one body; the
+    preset is resolved here, once, when the shim is imported)."""
     task = load_task(preset)
 
     class StageEnv(Env):

@@ -35,7 +35,7 @@ import torch
 from torch import nn
 
 from turtlebot3_dqn.learning.replay import ReplayBuffer
-from turtlebot3_dqn.tasks.preset import Network, Optimizer, load_task
+from turtlebot3_dqn.tasks.preset import Network, Optimizer, Task, require_task
 
 # algorithm: (target rule, head). "double": the online net chooses a', the evaluator values it (Eq. 8b).
 ALGORITHMS = {"dqn": ("max", "plain"), "d2qn": ("double", "plain"), "d3qn": ("double", "dueling"),
@@ -185,10 +185,10 @@ class Agent:
     (target copy every task.learning.target.copy_every_episodes episodes, epsilon decay). Inference:
     `greedy_action(state)` (eval mode: no dropout, no randomness)."""
 
-    def __init__(self, task="stage_1", algorithm: str = "d3qn", seed: int = 0, threads: int | None = 1):
+    def __init__(self, task: Task, algorithm: str = "d3qn", seed: int = 0, threads: int | None = 1):
+        self.task = require_task(task, "Agent")
         if threads:
             torch.set_num_threads(threads)
-        self.task = load_task(task)
         self.algorithm = check_algorithm(algorithm)
         self.state_size, self.action_size = self.task.state_size, self.task.action_size
         self.config = c = self.task.learning

@@ -17,7 +17,7 @@ import torch
 from tb3_sim_bullet.atomicfile import AtomicFile
 
 from turtlebot3_dqn.learning.agent import ALGORITHMS, Agent, build_network
-from turtlebot3_dqn.tasks.preset import TaskError, load_task, reference_task, task_from_dict
+from turtlebot3_dqn.tasks.preset import Task, TaskError, reference_task, require_task, task_from_dict
 
 FORMAT = "turtlebot3_dqn/2"  # /2 adds `task` (the resolved preset); /1 files map to their stage's reference preset
 REQUIRED = ("algorithm", "state_size", "action_size", "epsilon", "episode")
@@ -124,9 +124,9 @@ def checkpoint_task(meta: dict, where):
     return task
 
 
-def read_checkpoint(path, task=None, algorithm: str | None = None):
-    """(meta, state_dict, task) of a checkpoint, checked against `task` (a preset name or Task: the state and action
-    sizes must fit) and `algorithm` when given."""
+def read_checkpoint(path, task: Task | None = None, algorithm: str | None = None):
+    """(meta, state_dict, task) of a checkpoint, checked against `task` (the state and action sizes must fit) and
+    `algorithm` when given."""
     pt, js = checkpoint_paths(path)
     for f in (pt, js):
         if not f.is_file():
@@ -150,14 +150,11 @@ def read_checkpoint(path, task=None, algorithm: str | None = None):
                               f"{meta['action_size']} (its states have {own.state_size} values, {own.action_size} "
                               f"actions); the metadata does not describe the weights")
     if task is not None:
-        try:
-            want = load_task(task)
-        except TaskError as e:
-            raise CheckpointError(str(e)) from None
-        if (want.state_size, want.action_size) != (own.state_size, own.action_size):
+        require_task(task, "read_checkpoint")
+        if (task.state_size, task.action_size) != (own.state_size, own.action_size):
             raise CheckpointError(f"{js}: made on task {own.name} ({own.state_size} state values, "
-                                  f"{own.action_size} actions), which does not fit task {want.name} "
-                                  f"({want.state_size} state values, {want.action_size} actions)")
+                                  f"{own.action_size} actions), which does not fit task {task.name} "
+                                  f"({task.state_size} state values, {task.action_size} actions)")
     try:
         state_dict = torch.load(pt, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for truncated / foreign files
@@ -173,7 +170,7 @@ def read_checkpoint(path, task=None, algorithm: str | None = None):
     return meta, state_dict, own
 
 
-def load_checkpoint(path, task=None, algorithm: str | None = None, seed: int | None = None):
+def load_checkpoint(path, task: Task | None = None, algorithm: str | None = None, seed: int | None = None):
     """(agent, meta): an Agent on the checkpoint's own task carrying its weights (online and target), epsilon,
     global_step and episode count. `task`, when given, must fit the checkpoint (see read_checkpoint); the agent
     keeps the recorded task, so a model always runs with the task it was trained on.

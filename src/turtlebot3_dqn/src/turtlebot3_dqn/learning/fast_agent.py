@@ -10,10 +10,11 @@ import numpy as np
 
 from turtlebot3_dqn.learning.agent import Agent
 from turtlebot3_dqn.learning.batched_q import BatchedQNetworks
+from turtlebot3_dqn.tasks.preset import Task
 
 
 class FastAgent(Agent):
-    def __init__(self, task="stage_1", algorithm: str = "d3qn", seed: int = 0, threads: int | None = 1,
+    def __init__(self, task: Task, algorithm: str = "d3qn", seed: int = 0, threads: int | None = 1,
                  networks: BatchedQNetworks | None = None, row: int = 0):
         super().__init__(task, algorithm, seed=seed, threads=threads)
         self.networks, self.row = networks, row
@@ -35,7 +36,7 @@ class FastAgent(Agent):
         return fast
 
     @classmethod
-    def group(cls, task, algorithm: str, seeds) -> list:
+    def group(cls, task: Task, algorithm: str, seeds) -> list:
         """One FastAgent per seed (each initialised as Agent(task, algorithm, seed)), their networks the rows of one
         BatchedQNetworks (train_multi)."""
         agents = [cls._wrap(Agent(task, algorithm, seed=seed)) for seed in seeds]

@@ -17,16 +17,19 @@ import argparse
 import shlex
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from turtlebot3_dqn.learning.agent import ALGORITHMS
 from turtlebot3_dqn.learning.batched_q import BatchedQNetworks
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, save_checkpoint
+from turtlebot3_dqn.learning.config import MULTI_OPTIONS, TrainConfig, add_arguments, add_task_arguments, \
+    config_of_args, task_of_args
 from turtlebot3_dqn.learning.fast_agent import FastAgent
-from turtlebot3_dqn.tasks.preset import TaskError, load_task, overrides_of
-from turtlebot3_dqn.learning.train_loop import CSV_NAME, EventLog, TrainConfig, _open_csv, checkpoint_name, open_save_dir, record_episode
+from turtlebot3_dqn.learning.train_loop import CSV_NAME, EventLog, _open_csv, checkpoint_name, open_save_dir, \
+    record_episode
+from turtlebot3_dqn.tasks.preset import TaskError
 
 
 class Lane:
@@ -34,7 +37,7 @@ class Lane:
 
     def __init__(self, cfg: TrainConfig, agent: FastAgent, env, log):
         self.cfg, self.agent, self.env, self.log = cfg, agent, env, log
-        self.task = cfg.resolved_task()
+        self.task = cfg.task
         self.save_dir, self.lock = open_save_dir(cfg)
         self.csv = _open_csv(self.save_dir / CSV_NAME, 1)
         self.events = EventLog(self.save_dir, 1, log) if cfg.tensorboard else None
@@ -120,22 +123,13 @@ def train_lanes(lanes: list, networks: BatchedQNetworks) -> None:
 
 
 def parse_args(argv=None):
+    """The task flags and the TrainConfig fields of MULTI_OPTIONS (as train.py's), --seeds and --quiet."""
     p = argparse.ArgumentParser(prog="python -m turtlebot3_dqn.train_multi", description=__doc__.split("\n\n")[0])
-    what = p.add_mutually_exclusive_group()
-    what.add_argument("--preset", "--task", dest="preset", help="task preset name or .yaml path (default stage_1)")
-    what.add_argument("--stage", type=int, choices=(1, 2, 3, 4), help="the same as --preset stage_N")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a preset field (repeatable)")
-    p.add_argument("--algo", "--algorithm", dest="algorithm", default="d3qn", choices=ALGORITHMS)
+    add_task_arguments(p, "override a preset field, e.g. learning.optimizer.lr=0.001 (repeatable; the checkpoints "
+                          "record the result)")
     p.add_argument("--seeds", type=int, nargs="+", required=True, help="one agent per seed, e.g. --seeds 0 1 2 3")
-    p.add_argument("--episodes", type=int, default=3000, help="episodes per seed (default 3000)")
-    p.add_argument("--save-dir", required=True, help="seed s writes SAVE_DIR/seed_<s>/")
-    p.add_argument("--save-every", type=int, default=10, help="checkpoint every N episodes (and after the last)")
-    p.add_argument("--noise-seeding", choices=("per_reset", "fixed"), default="per_reset",
-                   help="as train.py: per_reset (default) or fixed")
-    p.add_argument("--world", default="", help="world instead of the task's own, as train.py")
-    p.add_argument("--overwrite", action="store_true", help="replace trainings already in the seed dirs")
-    p.add_argument("--no-tensorboard", dest="tensorboard", action="store_false", help="no TensorBoard event files")
+    add_arguments(p, MULTI_OPTIONS, required=("save_dir",), argparse_requires=True,
+                  notes={"save_dir": "; seed s writes SAVE_DIR/seed_<s>/"})
     p.add_argument("--quiet", action="store_true", help="no progress line per episode")
     args = p.parse_args(argv)
     if len(set(args.seeds)) != len(args.seeds):
@@ -149,23 +143,21 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     command = "python -m turtlebot3_dqn.train_multi " + shlex.join(sys.argv[1:] if argv is None else list(argv))
     try:
-        task = load_task(args.preset or (f"stage_{args.stage}" if args.stage else "stage_1"),
-                         overrides_of(args.overrides))
+        task = task_of_args(args)
         agents = FastAgent.group(task, args.algorithm, args.seeds)
         networks = agents[0].networks
     except (TaskError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    from turtlebot3_dqn.envs.inprocess import make_env  # imports pybullet; after argument checks
+    from turtlebot3_dqn.envs.inprocess import make_env  # here, not at the top: imports pybullet; after the checks
     log = (lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
     lanes = []
     t0 = time.monotonic()
+    shared = config_of_args(args, task, MULTI_OPTIONS, command, fast=True)
     try:
         for agent in agents:
-            cfg = TrainConfig(task=task, algorithm=args.algorithm, episodes=args.episodes, seed=agent.seed,
-                              save_dir=str(Path(args.save_dir) / f"seed_{agent.seed}"), save_every=args.save_every,
-                              command=command, overwrite=args.overwrite, tensorboard=args.tensorboard, fast=True)
-            env = make_env(task, seed=agent.seed, noise_seeding=args.noise_seeding, world=args.world or None)
+            cfg = replace(shared, seed=agent.seed, save_dir=str(Path(args.save_dir) / f"seed_{agent.seed}"))
+            env = make_env(task, seed=agent.seed, noise_seeding=cfg.noise_seeding, world=cfg.world or None)
             try:
                 lanes.append(Lane(cfg, agent, env, log))
             except BaseException:

@@ -1,7 +1,8 @@
 """The training episode loop of the reference nodes (reference 6.3), shared by the ROS nodes and `train.py`.
 
+    cfg = TrainConfig(task=load_task("stage_1"), ...)   # learning/config.py: the task resolved, the options
     agent, start = make_agent(cfg)                 # fresh, or resumed from cfg.resume (weights, epsilon, episode)
-    result = train(env, agent, cfg, start)         # env: env_core.Env over any backend
+    result = train(env, agent, cfg, start)         # env: envs.engine.Env over any backend, on cfg.task
 
 Per episode: reset; per step: epsilon-greedy action, env.step, remember, one minibatch update, until the episode
 ends (a collision, a goal when the task ends episodes there, or the task's step limit: 501 steps in the reference
@@ -28,7 +29,7 @@ import socket
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -40,43 +41,11 @@ from turtlebot3_dqn.learning.checkpoint import CheckpointError, check_writable, 
 from turtlebot3_dqn.envs.engine import Shutdown
 from turtlebot3_dqn.learning.fast_agent import FastAgent
 from turtlebot3_dqn.guard import FolderLock, GuardError, Interrupts, describe, raised_by_interrupt, remove_owned
-from turtlebot3_dqn.tasks.preset import Task, TaskError, load_task
+from turtlebot3_dqn.learning.config import TrainConfig
+from turtlebot3_dqn.tasks.preset import Task
 
 CSV_NAME = "training.csv"
 CSV_COLUMNS = ("episode", "score", "max_q", "epsilon", "steps", "goals", "outcome", "sim_seconds", "wall_seconds")
-
-
-def _opt(default, help_: str):
-    return field(default=default, metadata={"help": help_})
-
-
-@dataclass
-class TrainConfig:
-    """A training's settings; the defaults and help texts here are the ones train.py and the ROS nodes show."""
-    task: object = _opt("stage_1", "task preset name or .yaml path (stage_1..stage_4 are the reference stages)")
-    algorithm: str = _opt("d3qn", "dqn, d2qn, d3qn or dueling_dqn")
-    episodes: int = _opt(3000, "number of the last episode")
-    seed: int = _opt(0, "seeds the agent, the goal sampler and the lidar noise")
-    save_dir: str = _opt("save_model", "checkpoints and training.csv go here")
-    save_every: int = _opt(10, "checkpoint every N episodes (and after the last; 0: only after the last)")
-    resume: str | None = _opt(None, "checkpoint (.pt/.json/stem) to continue from: weights, epsilon, episode")
-    stop_at_success: float | None = _opt(None, "stop once goals / goal attempts over the last success_window "
-                                               "episodes >= RATE")
-    success_window: int = _opt(100, "episodes in the goal-rate window")
-    plateau: int | None = _opt(None, "stop when, after epsilon decayed, that goal rate has not improved by 0.01 "
-                                     "for N episodes")
-    command: str = ""  # recorded in every checkpoint
-    overwrite: bool = _opt(False, "replace a training already in the save dir (deletes only its own files)")
-    tensorboard: bool = _opt(True, "also write TensorBoard event files beside training.csv")
-    fast: bool = _opt(False, "fast update (batched_q: hand-written gradients, 2.3x env steps/s on stage 1, "
-                             "bench/bench_train_throughput.py); the same update "
-                             "rule, but not bit-identical to the default; recorded in the checkpoint's JSON")
-
-    def resolved_task(self) -> Task:
-        try:
-            return load_task(self.task)
-        except TaskError as e:
-            raise CheckpointError(str(e)) from None
 
 
 class TrainingFault(RuntimeError):
@@ -103,7 +72,7 @@ class EventLog:
 
     def __init__(self, save_dir: Path, first_episode: int, log):
         self.log, self._file, self._writer = log, None, None
-        try:
+        try:  # here, not at the top: tensorboard is optional (and slow to import); without it, no event files
             from tensorboard.compat.proto.event_pb2 import Event, SessionLog
             from tensorboard.compat.proto.summary_pb2 import Summary
             from tensorboard.summary.writer.record_writer import RecordWriter
@@ -168,7 +137,7 @@ def check_config(cfg: TrainConfig, first_episode: int = 1) -> None:
 def open_save_dir(cfg: TrainConfig) -> tuple[Path, FolderLock]:
     """Lock the save dir and check it may be written: a training already there needs resume or overwrite."""
     save_dir = check_writable(cfg.save_dir)
-    prefix = re.escape(cfg.resolved_task().checkpoint_prefix)
+    prefix = re.escape(cfg.task.checkpoint_prefix)
     owns = lambda name: owns_training_file(name, prefix)  # noqa: E731
     try:
         lock = FolderLock(save_dir, "save dir", cfg.command or None)
@@ -178,7 +147,7 @@ def open_save_dir(cfg: TrainConfig) -> tuple[Path, FolderLock]:
     if ours and not cfg.resume and not cfg.overwrite:
         lock.release()
         rows = _count_rows(save_dir / CSV_NAME)
-        latest = checkpoint_name(save_dir, cfg.resolved_task(), "latest").with_suffix(".pt")
+        latest = checkpoint_name(save_dir, cfg.task, "latest").with_suffix(".pt")
         hint = f"continue it with --resume {latest}, " if latest.exists() else ""
         raise CheckpointError(f"save dir {save_dir} holds a training ({describe(ours)}"
                               + (f"; training.csv has {rows} rows" if rows else "") + f"); nothing was changed: "
@@ -238,7 +207,7 @@ def make_agent(cfg: TrainConfig):
     """(agent, first_episode): a fresh agent, or the one in cfg.resume with its weights, epsilon and global_step.
     A resumed training goes on with the task its checkpoint records, which must be cfg's task."""
     check_algorithm(cfg.algorithm)
-    task = cfg.resolved_task()
+    task = cfg.task
     if cfg.resume:
         agent, meta = load_checkpoint(cfg.resume, task=task, algorithm=cfg.algorithm, seed=cfg.seed)
         diff = task_difference(agent.task, task)
@@ -342,7 +311,7 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     """Run episodes first_episode..cfg.episodes; see the module docstring. Ctrl-C saves the last finished episode.
 
     on_step(action, score, reward) and on_episode(score, max_q) are the ROS node's `get_action` / `result`."""
-    task = cfg.resolved_task()
+    task = cfg.task
     if (agent.state_size, agent.action_size) != (task.state_size, task.action_size):
         raise CheckpointError(f"agent state / action size {agent.state_size} / {agent.action_size} does not match "
                               f"task {task.name} ({task.state_size} / {task.action_size})")
@@ -357,110 +326,160 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     signals = Interrupts() if threading.current_thread() is threading.main_thread() else None
     try:
         if signals is None:
-            return _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_episode, should_stop,
-                          None)
+            return _train(env, agent, cfg, save_dir, first_episode, log, on_step, on_episode, should_stop, None)
         with signals:
-            return _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_episode, should_stop,
+            return _train(env, agent, cfg, save_dir, first_episode, log, on_step, on_episode, should_stop,
                           signals)
     finally:
         lock.release()
 
 
-def _train(env, agent, cfg, task, save_dir, first_episode, log, on_step, on_episode, should_stop, signals):
-    deferred = signals.deferred if signals is not None else contextlib.nullcontext
-    csv_path = save_dir / CSV_NAME
-    try:
-        csv_log = _open_csv(csv_path, first_episode)
-        events = EventLog(save_dir, first_episode, log) if cfg.tensorboard else None
-    except OSError as exc:
-        raise CheckpointError(f"cannot write {csv_path}: {exc.strerror or exc}") from None
-    window = deque(maxlen=cfg.success_window)
-    checkpoints, stopped, episode_done = [], "done", first_episode - 1
-    t_start, env_steps = time.monotonic(), 0
-    best_rate, best_at = -1.0, first_episode
-    fault = None
-    step_hook = on_step
-    if signals is not None:
-        def step_hook(action, score, reward):
-            signals.check()  # a signal whose exception was lost still stops the run within one step
-            if on_step:
-                on_step(action, score, reward)
-
-    def save(episode):
-        for name in (episode, "latest"):
-            path = save_checkpoint(agent, checkpoint_name(save_dir, task, name), episode, cfg.command,
-                                   extra={"fast": True} if cfg.fast else None)
-        checkpoints.append(checkpoint_name(save_dir, task, episode))
-        return path
-
+def _train(env, agent, cfg, save_dir, first_episode, log, on_step, on_episode, should_stop, signals):
+    run = _Run(agent, cfg, save_dir, first_episode, log, signals)
+    t_start = time.monotonic()
+    step_hook = _step_hook(on_step, signals)
     try:
         for e in range(first_episode, cfg.episodes + 1):
             if should_stop and should_stop():
-                stopped = "interrupted"
+                run.stopped = "interrupted"
                 break
             if signals is not None:
                 signals.check()
-            t0 = time.monotonic()
-            epsilon = agent.epsilon
-            row = run_episode(env, agent, step_hook)
-            with deferred():  # the episode's row, counters and checkpoint are written whole or not at all
-                agent.end_episode()
-                wall = time.monotonic() - t0
-                env_steps += row["steps"]
-                record_episode(row, e, epsilon, wall, csv_log, events, agent.last_loss)
-                episode_done = e
-                window.append((row["goals"], 1))
-                rate = success_rate(window)
-                if on_episode:
-                    on_episode(row["score"], row["max_q"])
-                log(f"ep {e}/{cfg.episodes} score {row['score']:.2f} max_q {row['max_q']:.2f} goals {row['goals']} "
-                    f"{row['outcome']} steps {row['steps']} eps {epsilon:.3f} sim {row['sim_seconds']:.1f}s "
-                    f"wall {wall:.1f}s ({row['steps'] / max(wall, 1e-9):.0f} steps/s) goal_rate {rate:.2f} "
-                    f"memory {len(agent.memory)} global_step {agent.global_step}")
-                if cfg.save_every and e % cfg.save_every == 0:
-                    save(e)
-            if (cfg.stop_at_success is not None and len(window) == window.maxlen
-                    and rate >= cfg.stop_at_success):
-                log(f"goal rate {rate:.3f} over the last {len(window)} episodes >= {cfg.stop_at_success}; stopping")
-                stopped = "success"
-                break
-            if (len(window) == window.maxlen and rate >= best_rate + 0.01) or agent.epsilon > agent.config.epsilon.min:
-                best_rate, best_at = max(best_rate, rate), e  # the plateau clock starts once exploration has decayed
-            if cfg.plateau and len(window) == window.maxlen and e - best_at >= cfg.plateau:
-                log(f"goal rate plateaued: best {best_rate:.3f} at episode {best_at}, no gain of 0.01 in "
-                    f"{cfg.plateau} episodes; stopping")
-                stopped = "plateau"
+            rate = run.episode(e, env, step_hook, on_episode)
+            stop = run.stop_reason(e, rate)
+            if stop:
+                run.stopped = stop
                 break
     except (KeyboardInterrupt, Shutdown):
-        stopped = "interrupted"
-        log(f"interrupted during episode {episode_done + 1}; saving episode {episode_done}")
+        run.interrupted()
     except Exception as exc:  # a write error, a lost simulator or master: keep what is finished, then report
         if raised_by_interrupt(exc):
-            stopped = "interrupted"
-            log(f"interrupted during episode {episode_done + 1}; saving episode {episode_done}")
+            run.interrupted()
         else:
-            stopped, fault = "failed", exc
+            run.stopped, run.fault = "failed", exc
     finally:
-        csv_log.close()
-        if events is not None:
-            events.close()
-    if episode_done >= first_episode and (not checkpoints or checkpoints[-1] != checkpoint_name(
-            save_dir, task, episode_done)):
+        run.close_logs()
+    run.save_last_episode()
+    run.raise_fault()
+    if run.checkpoints:
+        log(f"checkpoint {run.checkpoints[-1]}.pt")
+    return TrainResult(first_episode, run.episode_done, run.checkpoints, run.csv_path, run.stopped,
+                       agent.global_step, time.monotonic() - t_start, run.env_steps,
+                       signals.signum if signals is not None else None)
+
+
+def _step_hook(on_step, signals):
+    """on_step, and with signals a check of them every step: a signal whose exception was lost still stops the run
+    within one step."""
+    if signals is None:
+        return on_step
+
+    def step_hook(action, score, reward):
+        signals.check()
+        if on_step:
+            on_step(action, score, reward)
+    return step_hook
+
+
+class _Run:
+    """What one train() call keeps while its episodes run: the CSV and event logs, the goal-rate window, the
+    checkpoints written, why it stopped."""
+
+    def __init__(self, agent, cfg: TrainConfig, save_dir: Path, first_episode: int, log, signals):
+        self.agent, self.cfg, self.task, self.save_dir, self.log = agent, cfg, cfg.task, save_dir, log
+        self.first_episode = first_episode
+        self.deferred = signals.deferred if signals is not None else contextlib.nullcontext
+        self.csv_path = save_dir / CSV_NAME
         try:
-            with deferred():
-                save(episode_done)
-        except CheckpointError as exc:
-            if fault is None:
-                fault = exc
-    if fault is not None:
+            self.csv_log = _open_csv(self.csv_path, first_episode)
+            self.events = EventLog(save_dir, first_episode, log) if cfg.tensorboard else None
+        except OSError as exc:
+            raise CheckpointError(f"cannot write {self.csv_path}: {exc.strerror or exc}") from None
+        self.window = deque(maxlen=cfg.success_window)
+        self.checkpoints, self.stopped, self.episode_done = [], "done", first_episode - 1
+        self.env_steps = 0
+        self.best_rate, self.best_at = -1.0, first_episode
+        self.fault = None
+
+    def save(self, episode):
+        for name in (episode, "latest"):
+            path = save_checkpoint(self.agent, checkpoint_name(self.save_dir, self.task, name), episode,
+                                   self.cfg.command, extra={"fast": True} if self.cfg.fast else None)
+        self.checkpoints.append(checkpoint_name(self.save_dir, self.task, episode))
+        return path
+
+    def episode(self, e: int, env, step_hook, on_episode) -> float:
+        """Run episode e, then write its row, counters and checkpoint whole or not at all; the goal rate after it."""
+        agent, cfg = self.agent, self.cfg
+        t0 = time.monotonic()
+        epsilon = agent.epsilon
+        row = run_episode(env, agent, step_hook)
+        with self.deferred():
+            agent.end_episode()
+            wall = time.monotonic() - t0
+            self.env_steps += row["steps"]
+            record_episode(row, e, epsilon, wall, self.csv_log, self.events, agent.last_loss)
+            self.episode_done = e
+            self.window.append((row["goals"], 1))
+            rate = success_rate(self.window)
+            if on_episode:
+                on_episode(row["score"], row["max_q"])
+            self.log(f"ep {e}/{cfg.episodes} score {row['score']:.2f} max_q {row['max_q']:.2f} goals "
+                     f"{row['goals']} {row['outcome']} steps {row['steps']} eps {epsilon:.3f} sim "
+                     f"{row['sim_seconds']:.1f}s wall {wall:.1f}s ({row['steps'] / max(wall, 1e-9):.0f} steps/s) "
+                     f"goal_rate {rate:.2f} memory {len(agent.memory)} global_step {agent.global_step}")
+            if cfg.save_every and e % cfg.save_every == 0:
+                self.save(e)
+        return rate
+
+    def stop_reason(self, e: int, rate: float) -> str | None:
+        """"success" or "plateau" when the run stops after episode e (cfg.stop_at_success, cfg.plateau), else None."""
+        cfg, window = self.cfg, self.window
+        full = len(window) == window.maxlen
+        if cfg.stop_at_success is not None and full and rate >= cfg.stop_at_success:
+            self.log(f"goal rate {rate:.3f} over the last {len(window)} episodes >= {cfg.stop_at_success}; stopping")
+            return "success"
+        if (full and rate >= self.best_rate + 0.01) or self.agent.epsilon > self.agent.config.epsilon.min:
+            # the plateau clock starts once exploration has decayed
+            self.best_rate, self.best_at = max(self.best_rate, rate), e
+        if cfg.plateau and full and e - self.best_at >= cfg.plateau:
+            self.log(f"goal rate plateaued: best {self.best_rate:.3f} at episode {self.best_at}, no gain of 0.01 in "
+                     f"{cfg.plateau} episodes; stopping")
+            return "plateau"
+        return None
+
+    def interrupted(self) -> None:
+        self.stopped = "interrupted"
+        self.log(f"interrupted during episode {self.episode_done + 1}; saving episode {self.episode_done}")
+
+    def close_logs(self) -> None:
+        self.csv_log.close()
+        if self.events is not None:
+            self.events.close()
+
+    def save_last_episode(self) -> None:
+        """A checkpoint of the last finished episode, unless it has one; a failure is the run's fault if it has
+        none yet."""
+        done = self.episode_done
+        if done >= self.first_episode and (not self.checkpoints or self.checkpoints[-1] != checkpoint_name(
+                self.save_dir, self.task, done)):
+            try:
+                with self.deferred():
+                    self.save(done)
+            except CheckpointError as exc:
+                if self.fault is None:
+                    self.fault = exc
+
+    def raise_fault(self) -> None:
+        """TrainingFault naming the fault and the last complete state on disk, when the run failed."""
+        if self.fault is None:
+            return
+        checkpoints, csv_path = self.checkpoints, self.csv_path
         kept = (f"the last complete state is episode {_episode_of(checkpoints[-1])} ({checkpoints[-1]}.pt; "
                 f"resuming from it drops the later rows of {csv_path})" if checkpoints else
                 f"no checkpoint could be written; {csv_path} holds the finished episodes")
-        raise TrainingFault(f"{' '.join(str(fault).split())}; stopped after episode {episode_done}; {kept}") from None
-    if checkpoints:
-        log(f"checkpoint {checkpoints[-1]}.pt")
-    return TrainResult(first_episode, episode_done, checkpoints, csv_path, stopped, agent.global_step,
-                       time.monotonic() - t_start, env_steps, signals.signum if signals is not None else None)
+        raise TrainingFault(f"{' '.join(str(self.fault).split())}; stopped after episode {self.episode_done}; "
+                            f"{kept}") from None
 
 
 def _episode_of(stem) -> str:

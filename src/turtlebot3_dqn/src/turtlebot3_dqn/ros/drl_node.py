@@ -2,22 +2,30 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
+from io import BytesIO
 from pathlib import Path
 
+import rosgraph
 import rospy
 from gazebo_msgs.msg import ModelStates
 from gazebo_msgs.srv import GetModelState
 from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
-from turtlebot3_dqn.runs.prepare import RunSetupError, arena_warnings, goal_env, prepare_run, run_guarded
+from tb3_sim_bullet.world import WorldError, load_world
+
+from turtlebot3_dqn.envs.goal_marker import Respawn, RespawnError
 from turtlebot3_dqn.envs.ros_backend import RosBackend, SimulatorTimeout
+from turtlebot3_dqn.learning.checkpoint import CheckpointError, read_checkpoint
+from turtlebot3_dqn.runs.folder import BAG_NAME
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, summarize, tracked_positions
 from turtlebot3_dqn.runs.options import RunOptions
-from turtlebot3_dqn.envs.goal_marker import Respawn, RespawnError
-from turtlebot3_dqn.runs.folder import BAG_NAME
+from turtlebot3_dqn.runs.prepare import (RunSetupError, arena_warnings, asked_task, check_world, goal_env,
+                                         prepare_run, run_guarded, run_task)
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion
 
 GOAL_TOPIC, RESULT_TOPIC, INFO_TOPIC = "/tb3_drl/goal", "/tb3_drl/result", "/tb3_drl/run_info"
@@ -32,8 +40,7 @@ class BagRecorder:
     leaves the old bag as it was."""
 
     def __init__(self, path: Path, append: bool = False):
-        from rosbags.rosbag1 import Writer
-        from nav_msgs.msg import Odometry
+        from rosbags.rosbag1 import Writer  # here, not at the top: rosbags is needed only for a run with a bag
         self.path = Path(path)
         self.tmp = self.path.with_name(self.path.name + ".tmp")
         self.tmp.unlink(missing_ok=True)  # left by an interrupted resume: the bag itself is intact
@@ -50,7 +57,7 @@ class BagRecorder:
         self.copied = self._copy(self.path) if append and self.path.exists() else 0
 
     def _copy(self, old: Path) -> int:
-        from rosbags.rosbag1 import Reader
+        from rosbags.rosbag1 import Reader  # as in __init__: only a run with a bag needs rosbags
         n = 0
         with Reader(old) as reader:
             for conn, t, raw in reader.messages():
@@ -65,7 +72,6 @@ class BagRecorder:
     def write(self, topic: str, msg) -> None:
         """Record time is wall time (strictly increasing, as `rosbag record` does): sim time goes back to 0 at
         every reset, so it cannot order a bag; the messages keep their sim-time header stamps."""
-        from io import BytesIO
         buf = BytesIO()
         msg.serialize(buf)
         self._t = max(time.time_ns(), self._t + 1)
@@ -151,7 +157,6 @@ def wait_for_recorders(pubs: dict, timeout: float, log=print, poll: float = 0.05
     """Give every running `rosbag record` time to subscribe to (and connect to) our topics before the first goal:
     `rosbag record -a` finds new topics by polling the master about once a second, and in lockstep the first
     episodes would be over by then. Waits at most `timeout` s, then says which recorder was not connected."""
-    import rosgraph
     master = rosgraph.Master(rospy.get_name())
 
     def missing():
@@ -185,12 +190,10 @@ def announced_world(timeout: float):
 
 def _check_task_world(opts: RunOptions, announced, log):
     """Refuse a run whose task's world is not the one running (unless allow_world_mismatch)."""
-    from tb3_sim_bullet.world import WorldError, load_world
-    from turtlebot3_dqn.learning.checkpoint import CheckpointError, read_checkpoint
-    from turtlebot3_dqn.runs.prepare import check_world, run_task
     try:
-        _meta, _sd, model_task = read_checkpoint(Path(opts.model).expanduser(), task=opts.task_name or None)
-        task = run_task(opts, model_task)
+        asked = asked_task(opts)
+        _meta, _sd, model_task = read_checkpoint(Path(opts.model).expanduser(), task=asked)
+        task = run_task(opts, model_task, asked)
         world = load_world(task.world)
     except (CheckpointError, RunSetupError, WorldError, ValueError, KeyError, TypeError):
         return  # prepare_run reports these with the file named
@@ -217,6 +220,32 @@ def run_on_ros(opts: RunOptions, log=print, command: str = "") -> int:
 
 
 def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
+    _check_simulator_fits(prep, settings)
+    _warn_about_run(prep, settings, log)
+    plan = bag_plan(opts.bag, prep.folder, len(prep.goals), log)
+    if plan is None and len(prep.folder.done) == len(prep.goals):
+        log(f"the run in {prep.folder.path} is complete ({len(prep.goals)} episodes); nothing to do")
+        log("summary: " + summarize(prep.folder.done).line())
+        return 0
+    prep.folder.write_meta()
+    topics = RunTopics(prep.folder.meta)
+    wait_for_recorders({GOAL_TOPIC: topics.goal, RESULT_TOPIC: topics.result}, min(timeout, 10.0), log)
+    topics.bag = _open_bag(plan, topics.info, len(prep.folder.done), log)
+    try:
+        _drive(prep, opts, timeout, intr, log, topics)
+    finally:
+        if topics.bag is not None:
+            topics.bag.close()
+        log(f"run folder: {prep.folder.path}" + (f" (bag {topics.bag.path})" if topics.bag is not None else ""))
+    if len(prep.folder.done) < len(prep.goals):
+        log(f"tb3_drl.py: ROS shut this node down ({'; '.join(map(str, reason)) or 'no reason given'}) after "
+            f"{len(prep.folder.done)} of {len(prep.goals)} episodes; run again to resume")
+        return 1
+    return 0
+
+
+def _check_simulator_fits(prep, settings) -> None:
+    """Refuse a simulator whose robot or lidar is not the task's (RunSetupError)."""
     if settings.get("robot") and settings["robot"] != prep.task.robot:
         raise RunSetupError(f"the simulator runs a {settings['robot']} but task {prep.task.name} is for a "
                             f"{prep.task.robot}; start the simulator with model:={prep.task.robot} (or unset "
@@ -225,6 +254,10 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
         raise RunSetupError(f"the simulator's lidar has {settings['lidar_beams']} beams but task {prep.task.name} "
                             f"states hold {prep.task.lidar.beams}; start the simulator with "
                             f"lidar_beams:={prep.task.lidar.beams}")
+
+
+def _warn_about_run(prep, settings, log) -> None:
+    """Goals outside the arena, wander episodes that would all repeat, a real-time resume."""
     for w in arena_warnings(prep.goals, prep.world):
         log("warning: " + w)
     if not prep.task.has_goal and len(prep.goals) > 1 and settings.get("noise_seeding") == "fixed":
@@ -234,79 +267,75 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
     if prep.folder.done and not settings["lockstep"]:
         log("warning: resuming in real-time mode: the finished episodes are replayed, which only reproduces "
             "them in lockstep")
-    plan = bag_plan(opts.bag, prep.folder, len(prep.goals), log)
-    if plan is None and len(prep.folder.done) == len(prep.goals):
-        log(f"the run in {prep.folder.path} is complete ({len(prep.goals)} episodes); nothing to do")
-        log("summary: " + summarize(prep.folder.done).line())
-        return 0
-    prep.folder.write_meta()
-    pub_goal = rospy.Publisher(GOAL_TOPIC, PointStamped, queue_size=10)
-    pub_result = rospy.Publisher(RESULT_TOPIC, String, queue_size=10)
-    pub_info = rospy.Publisher(INFO_TOPIC, String, queue_size=1, latch=True)
-    info = String(data=json.dumps(prep.folder.meta, sort_keys=True))
-    pub_info.publish(info)
-    wait_for_recorders({GOAL_TOPIC: pub_goal, RESULT_TOPIC: pub_result}, min(timeout, 10.0), log)
-    bag = None
-    if plan is not None:
-        bag = BagRecorder(*plan)
-        if not bag.copied:
-            bag.write(INFO_TOPIC, info)
-        elif bag.last_episode != len(prep.folder.done) - 1:  # e.g. a kill -9 lost the bag of a later session
-            log(f"warning: bag {bag.path} holds episodes up to {bag.last_episode}; episodes "
-                f"{bag.last_episode + 1}..{len(prep.folder.done) - 1} of the run folder are not in it")
+
+
+class RunTopics:
+    """The run's /tb3_drl/* publishers (run_info latched, published at once); with `bag` set, every goal and result
+    message is written to it too."""
+
+    def __init__(self, meta: dict):
+        self.goal = rospy.Publisher(GOAL_TOPIC, PointStamped, queue_size=10)
+        self.result = rospy.Publisher(RESULT_TOPIC, String, queue_size=10)
+        self._info = rospy.Publisher(INFO_TOPIC, String, queue_size=1, latch=True)
+        self.info = String(data=json.dumps(meta, sort_keys=True))
+        self._info.publish(self.info)
+        self.bag = None
+
+    def on_goal(self, ep, x, y, t) -> None:
+        msg = PointStamped()
+        msg.header.stamp = rospy.Time.from_sec(t)
+        msg.header.frame_id = f"episode {ep}"
+        msg.point.x, msg.point.y = x, y
+        self.goal.publish(msg)
+        if self.bag is not None:
+            self.bag.write(GOAL_TOPIC, msg)
+
+    def on_result(self, r) -> None:
+        msg = String(data=json.dumps({"episode": r.episode, "goal_x": r.goal_x, "goal_y": r.goal_y,
+                                      "travel_time": round(r.travel_time, 3), "succeeded": r.succeeded,
+                                      "outcome": r.outcome}))
+        self.result.publish(msg)
+        if self.bag is not None:
+            self.bag.write(RESULT_TOPIC, msg)
+
+
+def _open_bag(plan, info, done: int, log):
+    """The BagRecorder of `bag_plan`'s plan (None: no bag); a new bag starts with run_info."""
+    if plan is None:
+        return None
+    bag = BagRecorder(*plan)
+    if not bag.copied:
+        bag.write(INFO_TOPIC, info)
+    elif bag.last_episode != done - 1:  # e.g. a kill -9 lost the bag of a later session
+        log(f"warning: bag {bag.path} holds episodes up to {bag.last_episode}; episodes "
+            f"{bag.last_episode + 1}..{done - 1} of the run folder are not in it")
+    return bag
+
+
+def _drive(prep, opts, timeout, intr, log, topics: RunTopics) -> None:
+    """Connect to the simulator and run the episodes not done yet; a lost simulator is a RunSetupError."""
     try:
-        try:
-            respawn = Respawn(timeout=timeout, quiet_period=0.02)
-            backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
-            poses = RosModelPoses(timeout)
-        except (RespawnError, SimulatorTimeout, rospy.ROSException) as e:
-            raise RunSetupError(f"simulator not answering: {e}") from None
-
-        obstacles = lambda _pose, _t: tracked_positions(prep.tracked, poses.pose)  # noqa: E731
-        if bag is not None:
-            obstacles = _recording(obstacles, poses, bag)
-
-        def on_goal(ep, x, y, t):
-            msg = PointStamped()
-            msg.header.stamp = rospy.Time.from_sec(t)
-            msg.header.frame_id = f"episode {ep}"
-            msg.point.x, msg.point.y = x, y
-            pub_goal.publish(msg)
-            if bag is not None:
-                bag.write(GOAL_TOPIC, msg)
-
-        def on_result(r):
-            msg = String(data=json.dumps({"episode": r.episode, "goal_x": r.goal_x, "goal_y": r.goal_y,
-                                          "travel_time": round(r.travel_time, 3), "succeeded": r.succeeded,
-                                          "outcome": r.outcome}))
-            pub_result.publish(msg)
-            if bag is not None:
-                bag.write(RESULT_TOPIC, msg)
-
-        env = goal_env(prep, backend, backend.range_min)
-        runner = GoalRunner(env, prep.agent.greedy_action, obstacles, prep.folder,
-                            reset_each_episode=opts.reset_each_episode, log=log, on_goal=on_goal,
-                            on_result=on_result, stop_requested=rospy.is_shutdown, deferred=intr.deferred)
-        try:
-            runner.run(prep.goals)
-        except (SimulatorTimeout, RespawnError) as e:
-            raise RunSetupError(f"{e}; stopped after {len(prep.folder.done)} finished episodes (kept in "
-                                f"{prep.folder.path}/episodes.txt; run again to resume)") from None
-    finally:
-        if bag is not None:
-            bag.close()
-        log(f"run folder: {prep.folder.path}" + (f" (bag {bag.path})" if bag is not None else ""))
-    if len(prep.folder.done) < len(prep.goals):
-        log(f"tb3_drl.py: ROS shut this node down ({'; '.join(map(str, reason)) or 'no reason given'}) after "
-            f"{len(prep.folder.done)} of {len(prep.goals)} episodes; run again to resume")
-        return 1
-    return 0
+        respawn = Respawn(timeout=timeout, quiet_period=0.02)
+        backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
+        poses = RosModelPoses(timeout)
+    except (RespawnError, SimulatorTimeout, rospy.ROSException) as e:
+        raise RunSetupError(f"simulator not answering: {e}") from None
+    obstacles = lambda _pose, _t: tracked_positions(prep.tracked, poses.pose)  # noqa: E731
+    if topics.bag is not None:
+        obstacles = _recording(obstacles, poses, topics.bag)
+    env = goal_env(prep, backend, backend.range_min)
+    runner = GoalRunner(env, prep.agent.greedy_action, obstacles, prep.folder,
+                        reset_each_episode=opts.reset_each_episode, log=log, on_goal=topics.on_goal,
+                        on_result=topics.on_result, stop_requested=rospy.is_shutdown, deferred=intr.deferred)
+    try:
+        runner.run(prep.goals)
+    except (SimulatorTimeout, RespawnError) as e:
+        raise RunSetupError(f"{e}; stopped after {len(prep.folder.done)} finished episodes (kept in "
+                            f"{prep.folder.path}/episodes.txt; run again to resume)") from None
 
 
 def _recording(obstacles, poses, bag):
     """Wrap the obstacle probe so that each step also writes the step's odom pose and model states to the bag."""
-    import math
-    from nav_msgs.msg import Odometry
 
     def probe(robot_pose, t):
         pts = obstacles(robot_pose, t)

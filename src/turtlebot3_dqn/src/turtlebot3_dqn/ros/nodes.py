@@ -1,6 +1,7 @@
 """The ROS nodes' bodies (the scripts in nodes/ call these): training nodes and obstacle movers.
 
-Training node `turtlebot3_dqn_stage_N`, private params (defaults; the rest from train_loop.TrainConfig):
+Training node `turtlebot3_dqn_stage_N`, private params (learning.config.TrainConfig declares them, with these
+defaults; the fields without a param keep TrainConfig's defaults):
     ~preset (stage_N)  ~algorithm (dqn)  ~episodes (3000)  ~seed (0)
     ~save_dir ($ROS_HOME/turtlebot3_dqn/<preset>_<algorithm>)  ~save_every (10)  ~resume ("")
     ~stop_at_success (-1 = off)  ~overwrite (false)  ~scan_timeout (10 s)
@@ -24,7 +25,13 @@ import rospy
 from gazebo_msgs.msg import ModelState, ModelStates
 from std_msgs.msg import Float32MultiArray
 
+from turtlebot3_dqn.envs.goal_marker import RespawnError
 from turtlebot3_dqn.envs.movers import kicks, mover_for
+from turtlebot3_dqn.envs.ros_backend import Env, SimulatorTimeout
+from turtlebot3_dqn.ros.master import require_master
+from turtlebot3_dqn.runs.options import convert
+from turtlebot3_dqn.tasks.preset import load_task
+from turtlebot3_dqn.tasks.state import StateError
 
 
 def _training_command(stage: int, params: dict) -> str:
@@ -32,51 +39,38 @@ def _training_command(stage: int, params: dict) -> str:
     return f"rosrun turtlebot3_dqn turtlebot3_dqn_stage_{stage} {args}".strip()
 
 
-TRAIN_PARAMS = ("task", "algorithm", "episodes", "seed", "save_dir", "save_every", "resume", "stop_at_success",
-                "overwrite")  # private params (~preset for `task`), defaults from train_loop.TrainConfig
+def _train_params(stage: int, specs) -> dict:
+    """{field: value} of the training node's private params (learning.config.ros_params), each converted to its
+    field's type; a wrong value is a ValueError naming the param (`_episodes:= 'abc' is not an integer`)."""
+    params = {name: convert(typ, rospy.get_param("~" + param, default), f"_{param}:=")
+              for name, param, typ, default in specs}
+    params["save_dir"] = params["save_dir"] or os.path.join(
+        os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
+        f"{params['task']}_{params['algorithm']}")
+    if not params["scan_timeout"] > 0:
+        raise ValueError(f"_scan_timeout:={params['scan_timeout']} must be > 0")
+    return params
 
 
 def train_node(stage: int) -> int:
+    # here, not at the top: torch, which these modules import, would slow the start of the obstacle movers
     import torch
-    torch.set_num_threads(1)
-    from dataclasses import fields
     from turtlebot3_dqn.learning.checkpoint import CheckpointError
-    from turtlebot3_dqn.envs.ros_backend import Env, SimulatorTimeout
-    from turtlebot3_dqn.envs.goal_marker import RespawnError
-    from turtlebot3_dqn.tasks.state import StateError
-    from turtlebot3_dqn.learning.train_loop import TrainConfig, TrainingFault, checkpoint_name, make_agent, train
+    from turtlebot3_dqn.learning.config import TrainConfig, ros_params
+    from turtlebot3_dqn.learning.train_loop import TrainingFault, checkpoint_name, make_agent, train
+    torch.set_num_threads(1)
 
     # signals are the training loop's (guard.Interrupts): Ctrl-C saves the last finished episode at once, even
     # while a service call to a simulator that is shutting down blocks
     rospy.init_node(f"turtlebot3_dqn_stage_{stage}", disable_signals=True)
-    defaults = {f.name: f.default for f in fields(TrainConfig)}
-    defaults.update(task=f"stage_{stage}", algorithm="dqn", save_dir="", resume="", stop_at_success=-1.0)
+    specs = ros_params(f"stage_{stage}")
     try:
-        params = {}
-        for name in TRAIN_PARAMS:
-            pname = "preset" if name == "task" else name
-            default = defaults[name]
-            value = rospy.get_param("~" + pname, default)
-            try:
-                params[name] = _typed(value, type(default))
-            except ValueError:
-                raise ValueError(f"_{pname}:={value!r} is not "
-                                 f"{'an integer' if type(default) is int else 'a ' + type(default).__name__}")
-        default_dir = os.path.join(os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
-                                   f"{params['task']}_{params['algorithm']}")
-        params["save_dir"] = params["save_dir"] or default_dir
-        scan_timeout = _typed(rospy.get_param("~scan_timeout", 10.0), float)
-        if not scan_timeout > 0:
-            raise ValueError(f"_scan_timeout:={scan_timeout} must be > 0")
+        params = _train_params(stage, specs)
     except ValueError as exc:
         rospy.logfatal("%s", exc)
         return 2
-    recorded = {("preset" if k == "task" else k): v for k, v in params.items()}
-    cfg = TrainConfig(task=params["task"], algorithm=params["algorithm"], episodes=params["episodes"],
-                      seed=params["seed"], save_dir=params["save_dir"], save_every=params["save_every"],
-                      resume=params["resume"] or None,
-                      stop_at_success=params["stop_at_success"] if params["stop_at_success"] >= 0 else None,
-                      overwrite=params["overwrite"], command=_training_command(stage, recorded))
+    # the command as the checkpoints record it: every param but scan_timeout (how long to wait, not what is trained)
+    recorded = {param: params[name] for name, param, _typ, _default in specs if name != "scan_timeout"}
     pub_result = rospy.Publisher("result", Float32MultiArray, queue_size=5)
     pub_get_action = rospy.Publisher("get_action", Float32MultiArray, queue_size=5)
 
@@ -87,19 +81,22 @@ def train_node(stage: int) -> int:
         pub_result.publish(Float32MultiArray(data=[float(score), float(max_q)]))
 
     try:
-        task = cfg.resolved_task()
+        task = load_task(params["task"])
+        off = {"resume": params["resume"] or None,  # the params' "off" values: "" and a negative rate
+               "stop_at_success": params["stop_at_success"] if params["stop_at_success"] >= 0 else None}
+        cfg = TrainConfig(**{**params, **off, "task": task}, command=_training_command(stage, recorded))
         agent, first = make_agent(cfg)
         sim_robot = str(rospy.get_param("/gazebo/robot_model", "burger"))
         if sim_robot != task.robot:
             raise ValueError(f"the simulator runs a {sim_robot} but task {task.name} is for a {task.robot}; start it "
                              f"with model:={task.robot} (or unset TURTLEBOT3_MODEL)")
-        env = Env(task=task, seed=cfg.seed, scan_timeout=scan_timeout)
+        env = Env(task=task, seed=cfg.seed, scan_timeout=cfg.scan_timeout)
         rospy.loginfo("training %s on task %s, episodes %d..%d, save dir %s", cfg.algorithm, task.name, first,
                       cfg.episodes, cfg.save_dir)
         result = train(env, agent, cfg, first, log=rospy.loginfo, on_step=on_step, on_episode=on_episode,
                        should_stop=rospy.is_shutdown)
     except (CheckpointError, ValueError, SimulatorTimeout, RespawnError, TrainingFault, StateError) as exc:
-        rospy.logfatal("%s", exc)
+        rospy.logfatal("%s", exc)  # a TaskError (a wrong ~preset) is a ValueError
         return 1
     except KeyboardInterrupt:  # before the loop took over the signals (connecting to the simulator)
         rospy.logfatal("interrupted before the first episode; nothing was written")
@@ -111,16 +108,6 @@ def train_node(stage: int) -> int:
                       "SIGINT" if result.signum == 2 else "SIGTERM", result.last_episode,
                       f"{checkpoint_name(cfg.save_dir, task, 'latest')}.pt")
     return result.exit_code
-
-
-def _typed(value, typ):
-    if typ is bool:
-        if isinstance(value, bool):
-            return value
-        if str(value).lower() in ("true", "1", "yes", "false", "0", "no", ""):
-            return str(value).lower() in ("true", "1", "yes")
-        raise ValueError(value)
-    return typ(value)
 
 
 class _LatestStates:
@@ -144,9 +131,6 @@ class _LatestStates:
 
     def pose_of(self, name):
         return self._entry(name, "pose")
-
-    def twist_of(self, name):
-        return self._entry(name, "twist")
 
 
 def _run_ticks(node_name: str, tick, period: float) -> int:
@@ -210,6 +194,5 @@ def combination_obstacle(model_name: str) -> int:
 
 def run(fn, *args) -> None:
     """Entry point for the scripts in nodes/: one clear line and exit 1 when no master runs."""
-    from turtlebot3_dqn.ros.master import require_master
     require_master(os.path.basename(sys.argv[0]))
     sys.exit(fn(*args))

@@ -2,12 +2,18 @@
 in-process evaluator. Every problem becomes one `RunSetupError` naming the file and what is wrong."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import platform
 import sys
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
+from tb3_sim_bullet.paths import WORKSPACE
+from tb3_sim_bullet.world import WorldError, load_world
+
+from turtlebot3_dqn.envs.engine import Env
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, load_checkpoint
 from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.guard import Interrupted, Interrupts, raised_by_interrupt
@@ -15,7 +21,6 @@ from turtlebot3_dqn.runs.options import DEFAULT_WANDER_EPISODES, OptionError, Ru
 from turtlebot3_dqn.runs.folder import RunFolder, RunFolderError, now_iso, sha256_of
 from turtlebot3_dqn.tasks.preset import Task, TaskError, load_task
 
-from tb3_sim_bullet.paths import WORKSPACE
 WORKSPACE_GOALS = WORKSPACE / "goals.txt"
 PROJECT_VERSION = "0.1.0"
 
@@ -41,14 +46,18 @@ def default_goals(task: Task) -> Path:
     return WORKSPACE / task.goals.test_file
 
 
-def run_task(opts: RunOptions, model_task: Task) -> Task:
-    """The task of a run: the preset asked for (it must fit the model; checked by load_checkpoint) or the model's
-    own, with the run's max_steps when one is given."""
-    import dataclasses
+def asked_task(opts: RunOptions) -> Task | None:
+    """The task the options ask for (preset or stage), resolved; None when they leave it to the model."""
     try:
-        task = load_task(opts.task_name) if opts.task_name else model_task
+        return load_task(opts.task_name) if opts.task_name else None
     except TaskError as e:
         raise RunSetupError(str(e)) from None
+
+
+def run_task(opts: RunOptions, model_task: Task, asked: Task | None) -> Task:
+    """The task of a run: the one asked for (`asked_task`; it must fit the model, which load_checkpoint checks) or
+    the model's own, with the run's max_steps and world when they are given."""
+    task = asked or model_task
     if opts.max_steps:
         task = dataclasses.replace(task, termination=dataclasses.replace(task.termination, max_steps=opts.max_steps))
     if opts.world:
@@ -86,7 +95,6 @@ def recorded_command(command: str) -> str:
 
 def software_versions() -> dict:
     out = {"python": platform.python_version(), "project": PROJECT_VERSION}
-    from importlib import metadata
     for dist in ("torch", "numpy", "pybullet", "rospy"):
         try:
             out[dist] = metadata.version(dist)
@@ -137,7 +145,6 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
     obstacles tracked are that world's."""
-    from tb3_sim_bullet.world import WorldError, load_world
     try:
         opts.check()
     except OptionError as e:
@@ -147,11 +154,12 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
     if not opts.out:
         raise RunSetupError("no run folder given: set _out:=FOLDER (or --out FOLDER)")
     model = Path(opts.model).expanduser()
+    asked = asked_task(opts)
     try:
-        agent, meta = load_checkpoint(model, task=opts.task_name or None)
+        agent, meta = load_checkpoint(model, task=asked)
     except CheckpointError as e:
         raise RunSetupError(str(e)) from None
-    task = run_task(opts, agent.task)
+    task = run_task(opts, agent.task, asked)
     if not task.has_goal and opts.goals:
         raise RunSetupError(f"task {task.name} is a wander task (no goals): give episodes and max_steps, not a goals "
                             f"file ({opts.goals})")
@@ -204,7 +212,6 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_w
 
 def goal_env(prep: PreparedRun, backend, range_min: float):
     """The episode engine of a run: the run's task, one goal per episode."""
-    from turtlebot3_dqn.envs.engine import Env
     return Env(prep.task, backend, range_min=range_min, goal_ends_episode=True)
 
 

@@ -17,6 +17,8 @@ import numpy as np
 
 from tb3_sim_bullet.paths import WORKSPACE, workspace_path
 
+from turtlebot3_dqn.tasks.preset import Task, reference_task
+
 
 FIRST_GOAL = (0.6, 0.0)  # the reference's first goal (tasks may set goals.first)
 # Stages 1-3: centres of the axis-aligned exclusion squares (|dx| <= 0.4 and |dy| <= 0.4), the four cylinders'
@@ -108,16 +110,14 @@ class GoalSequence:
         return self.goals[self.index]
 
 
-def make_sampler(task, seed=0):
-    """The training goal sampler of a task (a `task.Task`, a preset name, or a reference stage number), seeded."""
-    from turtlebot3_dqn.tasks.preset import load_task, reference_task
-    task = reference_task(task) if isinstance(task, int) else load_task(task)
+def make_sampler(task: Task, seed=0):
+    """The training goal sampler of a task, seeded (a reference stage's: `make_sampler(reference_task(n))`)."""
     if task.goals.sampler == "list":
         return ListGoals(seed, goals=train_goals(task), first=task.goals.first)
     return GridGoals(seed, first=task.goals.first)
 
 
-def train_goals(task) -> tuple:
+def train_goals(task: Task) -> tuple:
     """The goals the list sampler draws from: goals.train_file (a goals file, relative to the workspace) or, when it
     is null, the reference stage-4 list."""
     if task.goals.train_file is None:
@@ -160,11 +160,9 @@ def load_goals(path) -> list[tuple[float, float]]:
     return goals
 
 
-def generate_goals(n: int, seed: int = 0, world="stage_1") -> list[tuple[float, float]]:
-    """n goals from the stage's reference sampler seeded with `seed`, each a `next()` after the first goal (0.6, 0).
-
-    `world` is a task (preset name or Task) or a reference stage number."""
-    sampler = make_sampler(int(world) if str(world).isdigit() else world, seed)
+def generate_goals(n: int, seed: int, task: Task) -> list[tuple[float, float]]:
+    """n goals from the task's training sampler seeded with `seed`, each a `next()` after the first goal."""
+    sampler = make_sampler(task, seed)
     sampler.initial()
     return [sampler.next() for _ in range(int(n))]
 
@@ -189,7 +187,7 @@ def main(argv=None) -> int:
         goals = [sampler.next() for _ in range(args.count)]
         what = f"list sampler over {args.train_file}"
     else:
-        goals = generate_goals(args.count, args.seed, args.stage)
+        goals = generate_goals(args.count, args.seed, reference_task(args.stage))
         what = f"reference stage-{args.stage} sampler"
     command = "python -m turtlebot3_dqn.goals " + " ".join(sys.argv[1:] if argv is None else argv)
     sys.stdout.write(format_goals(goals, f"{args.count} goals, {what}, seed {args.seed}\nmade by: {command.strip()}"))

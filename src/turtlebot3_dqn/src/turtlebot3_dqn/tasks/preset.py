@@ -194,6 +194,14 @@ class Task:
         return self.name
 
 
+def require_task(task, who: str) -> Task:
+    """`task` when it is a resolved Task; else a TypeError saying that `who` takes one (names are resolved at the
+    edges: a CLI, a ROS node, a trial, with load_task)."""
+    if not isinstance(task, Task):
+        raise TypeError(f"{who}: task must be a resolved Task (tasks.preset.load_task(name)), got {task!r}")
+    return task
+
+
 def _to_plain(obj):
     if is_dataclass(obj):
         return {f.name: _to_plain(getattr(obj, f.name)) for f in fields(obj)}
@@ -281,9 +289,12 @@ def set_field(data: dict, dotted: str, value) -> None:
 
 
 def load_task(name_or_path, overrides: dict | None = None) -> Task:
-    """The resolved, checked task of a preset name or .yaml path, with `overrides` {"a.b": value} applied."""
+    """The resolved, checked task of a preset name or .yaml path, with `overrides` {"a.b": value} applied.
+
+    Called where a name comes in (a CLI, a ROS param, a trial's plan, a checkpoint of a reference stage); the code
+    below those edges takes the Task itself, so a Task given here is a mistake (TypeError)."""
     if isinstance(name_or_path, Task):
-        return name_or_path
+        raise TypeError(f"load_task: {name_or_path.name!r} is already a resolved Task; pass it on as it is")
     path = preset_path(name_or_path)
     data = _resolve(path)
     data.setdefault("name", path.stem)
