@@ -15,8 +15,10 @@ one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched
 import argparse
 import sys
 
+import rospy
+
 from turtlebot3_dqn.runs.prepare import RunSetupError
-from turtlebot3_dqn.ros.master import require_master, running_node
+from turtlebot3_dqn.ros.master import end_parent_launch, require_master, running_node
 from turtlebot3_dqn.runs.options import RunOptions
 
 def parse_args(argv):
@@ -43,7 +45,6 @@ def read_options(args, get_param, has_param, delete_param) -> RunOptions:
 
 
 def main():
-    import rospy
     args = parse_args(rospy.myargv(sys.argv)[1:])
     require_master("tb3_drl.py")
     name = rospy.names.resolve_name(rospy.names.get_mappings().get("__name", "tb3_drl"))
@@ -62,7 +63,7 @@ def main():
     except ValueError as e:
         print(f"tb3_drl.py: {e}", file=sys.stderr, flush=True)
         return 2
-    from turtlebot3_dqn.ros.drl_node import run_on_ros
+    from turtlebot3_dqn.ros.drl_node import run_on_ros  # here, not at the top: torch; after the option checks
     try:
         return run_on_ros(opts, log=lambda m: print(m, flush=True), command=" ".join(sys.argv))
     except RunSetupError as e:
@@ -77,7 +78,6 @@ def _main_then_end_launch():
     try:
         return main()
     finally:
-        from turtlebot3_dqn.ros.master import end_parent_launch
         end_parent_launch()  # the infer launch files ask for it: the run is over, so is the launch
 
 

@@ -29,7 +29,11 @@ from pathlib import Path
 
 from turtlebot3_dqn.runs.prepare import WORKSPACE
 from turtlebot3_dqn.tasks.preset import load_task, read_yaml_mapping
+from tb3_studies.progress import Progress
+from tb3_studies.sweep import checked_spec, failures, plan_trials, run_sweep
+from tb3_studies.sweep_report import FLATTEN_SHARE, FLATTEN_WINDOW, body, collect
 from tb3_studies.trial import Config
+from tb3_studies.trial_runners import LocalRunner
 
 EXPERIMENT_DIR = Path(__file__).resolve().parents[2] / "experiments"
 SAVE_EVERY = 50  # checkpoint interval of an experiment's trainings
@@ -98,14 +102,12 @@ def load_spec(name_or_path) -> Spec:
 
 def experiment_trials(spec: Spec, work: Path) -> list:
     """The trials of an experiment: every configuration x seed, its last checkpoint evaluated on the test goals."""
-    from tb3_studies.sweep import plan_trials
     return plan_trials(spec.configs, spec.seeds, work, episodes=spec.episodes, save_every=SAVE_EVERY, select="last",
                        test_goals=spec.test_goals or None, test_world=spec.test_world,
                        test_episodes=spec.test_episodes)
 
 
 def write_report(spec: Spec, trials: list, report: Path, failed: dict) -> Path:
-    from tb3_studies.sweep_report import body, collect
     ev = collect(trials, report, failed)
     verdict = wander_verdict(spec, ev) if ev.wander else claim_verdict(spec, ev.aggs, ev.comps)
     test = (f"{spec.test_episodes} test episodes of each trial's last checkpoint in world "
@@ -126,7 +128,6 @@ def write_report(spec: Spec, trials: list, report: Path, failed: dict) -> Path:
 
 def plateau_line(spec: Spec, ev) -> str:
     """The paper's 'the curve flattens after episode N' next to where this experiment's curves flatten."""
-    from tb3_studies.sweep_report import FLATTEN_SHARE, FLATTEN_WINDOW
     parts = []
     for label, eps in ev.flatten.items():
         found = [e for e in eps if e is not None]
@@ -190,9 +191,6 @@ def claim_verdict(spec: Spec, aggs: dict, comps: list) -> str:
 
 
 def main(argv=None) -> int:
-    from tb3_studies.progress import Progress
-    from tb3_studies.sweep import failures, run_sweep
-    from tb3_studies.trial_runners import LocalRunner
     ap = argparse.ArgumentParser(prog="python -m tb3_studies.experiment", description=__doc__.split("\n\n")[0])
     ap.add_argument("name", help="an experiment in experiments/ (e.g. seed001_optimisers) or a .yaml path")
     ap.add_argument("--jobs", type=int, default=2, help="trials run side by side (default 2: one per core)")
@@ -200,13 +198,8 @@ def main(argv=None) -> int:
     ap.add_argument("--report", help="report folder (default <work>/report)")
     ap.add_argument("--report-only", action="store_true", help="write the report from the trials there are")
     a = ap.parse_args(argv)
-    try:
-        spec = load_spec(a.name)
-    except ExperimentError as e:
-        print(f"experiment: {e}", file=sys.stderr)
-        return 2
-    if a.jobs < 1:
-        print("experiment: --jobs must be >= 1", file=sys.stderr)
+    spec = checked_spec("experiment", lambda: load_spec(a.name), ExperimentError, a.jobs)
+    if spec is None:
         return 2
     work = Path(a.work).resolve() if a.work else WORKSPACE / "training" / "experiments" / spec.name
     report = Path(a.report) if a.report else work / "report"

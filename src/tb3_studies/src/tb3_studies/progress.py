@@ -27,7 +27,7 @@ class Progress:
         self._drawn = False
         if self.tty:
             try:
-                from tqdm import tqdm
+                from tqdm import tqdm  # here, not at the top: tqdm is optional (without it, a counter)
                 self._bar = tqdm(total=total, unit="trial", file=self.stream, dynamic_ncols=True, leave=True)
             except ImportError:
                 pass

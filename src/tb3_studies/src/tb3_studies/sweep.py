@@ -23,7 +23,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from tb3_studies.progress import Progress, minutes
-from tb3_studies.trial import Trial
+from tb3_studies.sweep_report import body, collect
+from tb3_studies.sweep_spec import SpecError, load_sweep_spec
+from tb3_studies.trial import Trial, finished_result
+from tb3_studies.trial_runners import LocalRunner, RayRunner, RunnerError
 
 POLL = 5.0  # seconds per wait for a trial to finish (then the progress line is redrawn and timeouts checked)
 
@@ -53,7 +56,6 @@ def describe(trial: Trial, outcome: dict) -> str:
 
 def skip_finished(trials: list, progress: Progress) -> tuple[dict, list]:
     """({name: outcome} of the trials finished earlier (a valid result.json of the same plan), the others)."""
-    from tb3_studies.trial import finished_result
     outcomes, todo = {}, []
     for t in trials:
         result = finished_result(t)
@@ -97,7 +99,6 @@ def failures(outcomes: dict) -> dict:
 
 
 def make_runner(kind: str, jobs: int, address: str | None, out: Path, log):
-    from tb3_studies.trial_runners import LocalRunner, RayRunner
     if kind == "local":
         return LocalRunner(jobs)
     return RayRunner(jobs, address, out, log=log)
@@ -125,7 +126,6 @@ def run_sweep(trials: list, runner_of, progress: Progress, trial_timeout: float)
 
 # ---- report -------------------------------------------------------------------------------------------------------
 def write_report(spec, trials: list, report: Path, failed: dict, command: str) -> Path:
-    from tb3_studies.sweep_report import body, collect
     ev = collect(trials, report, failed)
     grid = spec.grid
     sets = "; ".join(f"`{k}` in {v}" for k, v in grid["set"].items()) or "none"
@@ -157,8 +157,21 @@ def write_report(spec, trials: list, report: Path, failed: dict, command: str) -
     return out
 
 
+def checked_spec(prog: str, load, error: type, jobs: int):
+    """The spec `load()` reads, or None after one line on stderr (`prog: ...`): the spec's `error`, or --jobs < 1
+    (the first checks of `sweep` and `experiment`)."""
+    try:
+        spec = load()
+    except error as e:
+        print(f"{prog}: {e}", file=sys.stderr)
+        return None
+    if jobs < 1:
+        print(f"{prog}: --jobs must be >= 1", file=sys.stderr)
+        return None
+    return spec
+
+
 def main(argv=None) -> int:
-    from tb3_studies.sweep_spec import SpecError, load_sweep_spec
     ap = argparse.ArgumentParser(prog="python -m tb3_studies.sweep", description=__doc__.split("\n\n")[0])
     ap.add_argument("spec", help="the sweep's SPEC.yaml")
     ap.add_argument("--jobs", type=int, default=2, help="trials side by side on a local Ray (default 2: one per core)")
@@ -168,13 +181,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", help="output folder (default: the spec's out)")
     ap.add_argument("--report-only", action="store_true", help="write the report from the trials there are")
     a = ap.parse_args(argv)
-    try:
-        spec = load_sweep_spec(a.spec)
-    except SpecError as e:
-        print(f"sweep: {e}", file=sys.stderr)
-        return 2
-    if a.jobs < 1:
-        print("sweep: --jobs must be >= 1", file=sys.stderr)
+    spec = checked_spec("sweep", lambda: load_sweep_spec(a.spec), SpecError, a.jobs)
+    if spec is None:
         return 2
     if a.address and a.runner == "local":
         print("sweep: --address joins a Ray cluster; it does not go with --runner local", file=sys.stderr)
@@ -189,7 +197,6 @@ def main(argv=None) -> int:
           f"{spec.episodes} episodes each, in {out}", flush=True)
     outcomes, interrupted = {}, False
     if not a.report_only:
-        from tb3_studies.trial_runners import RunnerError
         progress = Progress(len(trials))
         runner_of = lambda: make_runner(a.runner, a.jobs, a.address, out, progress.note)  # noqa: E731
         try:

@@ -15,6 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from tb3_eval_gui.groups import GroupSpec, load_groups
+from tb3_eval_gui.report import write_report as write_eval_report
+from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
+from tb3_eval_gui.stats import describe
+from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
+from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
 from tb3_studies.trial import finished_result
 
 WINDOW = 20  # episodes in the curves' moving average
@@ -40,7 +46,6 @@ def flatten_episode(scores, window: int = FLATTEN_WINDOW, share: float = FLATTEN
 
 def t_interval(values) -> tuple[float, float, float]:
     """Mean and 95 % Student-t interval (nan for fewer than 2 values)."""
-    from tb3_eval_gui.stats import describe
     s = describe(np.asarray(values, dtype=float))
     return s.mean, s.ci_low, s.ci_high
 
@@ -62,11 +67,6 @@ class Evidence:
 
 def collect(trials: list, report: Path, failed: dict) -> Evidence:
     """`trials`: every Trial of the report (in configuration order); `failed`: {trial name: error} of this run."""
-    from tb3_eval_gui.groups import GroupSpec, load_groups
-    from tb3_eval_gui.report import write_report as write_eval_report
-    from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
-    from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
-    from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
     report.mkdir(parents=True, exist_ok=True)
     ev = Evidence(trials=list(trials))
     by_config = {}

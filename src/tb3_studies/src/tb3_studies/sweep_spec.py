@@ -28,6 +28,10 @@ from pathlib import Path
 
 
 from tb3_sim_bullet.paths import WORKSPACE, workspace_path
+
+from turtlebot3_dqn.learning.agent import ALGORITHMS
+from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
+from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
 from tb3_studies.trial import DEFAULT_VALIDATION_GOALS, SELECT_MODES, Config
 
 DEFAULTS = {"save_every": 50, "select": "validation", "validation_goals": DEFAULT_VALIDATION_GOALS,
@@ -81,7 +85,6 @@ def _goals(data: dict, key: str, where: str, allow_none: bool):
     if _is_int(v) and v >= 1:
         return v
     if isinstance(v, str) and v:
-        from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
         path = workspace_path(v)
         try:
             load_goals(path)
@@ -121,8 +124,6 @@ def short_names(keys: list[str]) -> dict:
 
 
 def load_sweep_spec(path) -> SweepSpec:
-    from turtlebot3_dqn.learning.agent import ALGORITHMS
-    from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
     path = Path(path)
     where = str(path)
     data = read_yaml_mapping(path, "sweep spec", SpecError)

@@ -24,13 +24,19 @@ import socket
 import sys
 import time
 import traceback
-from dataclasses import asdict, dataclass
+from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 
 from tb3_sim_bullet.atomicfile import atomic_write
+from tb3_eval_gui.wanderstats import wander_rows
 
-from turtlebot3_dqn.runs.prepare import WORKSPACE
+from turtlebot3_dqn import train as train_cli
 from turtlebot3_dqn.guard import FolderLock, GuardError
+from turtlebot3_dqn.runs.folder import read_episodes, sha256_of
+from turtlebot3_dqn.runs.prepare import WORKSPACE, RunSetupError
+from turtlebot3_dqn.runs.selection import SelectionError, choose_checkpoint
+from turtlebot3_dqn.tasks.goals import format_goals, generate_goals, load_goals
+from turtlebot3_dqn.tasks.preset import Task, TaskError, load_task
 
 RESULT_FORMAT = "tb3-trial-result/1"
 SELECT_MODES = ("validation", "last")
@@ -50,8 +56,8 @@ class Config:
         """The overrides as train.py arguments (a value in JSON, which --set reads as YAML)."""
         return [a for key, value in self.overrides for a in ("--set", f"{key}={json.dumps(value)}")]
 
-    def task(self):
-        from turtlebot3_dqn.tasks.preset import load_task
+    def task(self) -> Task:
+        """The trial's Task: resolved here, where the plan's preset name comes in."""
         return load_task(self.preset, dict(self.overrides) or None)
 
 
@@ -94,7 +100,6 @@ class Trial:
 
     @property
     def checkpoint_prefix(self) -> str:
-        from turtlebot3_dqn.tasks.preset import load_task
         return load_task(self.config.preset).checkpoint_prefix
 
     def checkpoint(self, episode) -> Path:
@@ -130,7 +135,6 @@ class Trial:
 def _identity(trial_dict: dict) -> dict:
     """What must match for a result to count as this trial's: the plan, wherever its folder now is (a field added
     since the result was written counts with its default)."""
-    from dataclasses import MISSING, fields
     defaults = {f.name: f.default for f in fields(Trial) if f.default is not MISSING}
     return {k: v for k, v in {**defaults, **trial_dict}.items() if k != "root"}
 
@@ -178,7 +182,6 @@ def _log_size(trial: Trial) -> int:
 
 def goals_file(trial: Trial, which: str) -> Path:
     """The validation or test goals file of a trial; made in its folder from its task when given as a count."""
-    from turtlebot3_dqn.tasks.goals import format_goals, generate_goals, load_goals
     spec = trial.validation_goals if which == "validation" else trial.test_goals
     if isinstance(spec, str):
         return Path(spec)
@@ -199,7 +202,6 @@ def goals_file(trial: Trial, which: str) -> Path:
 
 
 def train_step(trial: Trial, log) -> None:
-    from turtlebot3_dqn import train as train_cli
     done = trial.trained_to()
     if done >= trial.episodes:
         log(f"train: the training is at episode {done} already")
@@ -223,9 +225,6 @@ def choose_step(trial: Trial, log) -> tuple[int, dict | None]:
         if not trial.checkpoint(trial.episodes).is_file():
             raise TrialFailure("choose", f": no checkpoint {trial.checkpoint(trial.episodes)}")
         return trial.episodes, None
-    from turtlebot3_dqn.runs.prepare import RunSetupError
-    from turtlebot3_dqn.runs.selection import SelectionError, choose_checkpoint
-    from turtlebot3_dqn.tasks.preset import TaskError
     offset = _log_size(trial)
     try:
         goals = goals_file(trial, "validation")
@@ -240,7 +239,6 @@ def choose_step(trial: Trial, log) -> tuple[int, dict | None]:
 def _stale(eval_dir: Path, model: Path, goals: Path | None = None, wander: dict | None = None) -> bool:
     """Whether the run folder holds another model's, other goals' or (wander) another world's or episode count's run
     (an earlier plan's): it is replaced."""
-    from turtlebot3_dqn.runs.folder import sha256_of
     try:
         info = json.loads((eval_dir / "run.json").read_text())
         if info["model"]["sha256"] != sha256_of(model):
@@ -254,8 +252,7 @@ def _stale(eval_dir: Path, model: Path, goals: Path | None = None, wander: dict 
 
 def _evaluate(trial: Trial, opts: dict, log) -> None:
     """The in-process evaluation of a trial's checkpoint into eval/; TrialFailure with its error otherwise."""
-    from turtlebot3_dqn.runs import inprocess_run as evaluate
-    from turtlebot3_dqn.runs.prepare import RunSetupError
+    from turtlebot3_dqn.runs import inprocess_run as evaluate  # here, not at the top: it imports pybullet
     offset = _log_size(trial)
     try:
         rc = evaluate.run(dict(opts, out=str(trial.eval_dir), label=trial.config.label), seed=0, log=log,
@@ -268,7 +265,6 @@ def _evaluate(trial: Trial, opts: dict, log) -> None:
 
 def wander_evaluate_step(trial: Trial, episode: int, log) -> dict:
     """A wander task's test: `test_episodes` episodes in `test_world` (run folder eval/), with its wander metrics."""
-    from tb3_eval_gui.wanderstats import wander_rows
     model = trial.checkpoint(episode)
     world = trial.test_world or trial.config.task().world
     _evaluate(trial, {"model": str(model), "world": world, "episodes": trial.test_episodes,
@@ -287,7 +283,6 @@ def wander_evaluate_step(trial: Trial, episode: int, log) -> dict:
 def evaluate_step(trial: Trial, episode: int, log) -> dict:
     if not trial.config.task().has_goal:
         return wander_evaluate_step(trial, episode, log)
-    from turtlebot3_dqn.runs.folder import read_episodes, sha256_of
     model = trial.checkpoint(episode)
     try:
         goals = goals_file(trial, "test")

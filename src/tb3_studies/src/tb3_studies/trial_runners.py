@@ -26,7 +26,12 @@ import tempfile
 import time
 from pathlib import Path
 
+import tb3_eval_gui
+import tb3_sim_bullet
+import tb3_studies
+import turtlebot3_dqn
 from turtlebot3_dqn.runs.prepare import WORKSPACE
+from tb3_studies.trial import Trial, execute
 
 RAY_TEMP_MAX = 40  # Ray's socket paths (<temp>/session_<date>_<pid>/sockets/plasma_store) must fit in 107 bytes
 
@@ -117,10 +122,6 @@ def ray_error_line(e: Exception) -> str:
 def worker_env() -> dict:
     """The Ray workers' runtime_env: this checkout's packages first on their path (a cluster started from another
     checkout's venv, or a venv shared by several, would import that checkout's sources)."""
-    import tb3_eval_gui
-    import tb3_sim_bullet
-    import tb3_studies
-    import turtlebot3_dqn
     dirs = [str(Path(m.__file__).resolve().parents[1])
             for m in (turtlebot3_dqn, tb3_sim_bullet, tb3_eval_gui, tb3_studies)]
     old = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and p not in dirs]
@@ -129,14 +130,13 @@ def worker_env() -> dict:
 
 def _execute_plan(plan: dict) -> dict:
     """The body of a Ray task (module level, so workers import it by name)."""
-    from tb3_studies.trial import Trial, execute
     return execute(Trial.from_dict(plan))
 
 
 class RayRunner:
     def __init__(self, jobs: int, address: str | None, out: Path, log=print):
         try:
-            import ray
+            import ray  # here, not at the top: Ray is optional (the local runner needs none) and slow to import
         except ImportError:
             raise RunnerError("Ray is not installed in this Python: pip install the ray of requirements.txt, "
                               "or run with --runner local") from None

@@ -141,7 +141,7 @@ class Env:
         if not n:
             return
         if self._free_space is None:
-            from tb3_sim_bullet.free_space import FreeSpace
+            from tb3_sim_bullet.free_space import FreeSpace  # here, not at the top: scipy, for wander tasks only
             geometry, spawn = self.backend.world_layout()
             self._free_space = FreeSpace(geometry, spawn, clearance=self.collision_range)
         self.exploration_points = self._free_space.sample(self._exploration_rng, n)

@@ -27,7 +27,7 @@ GOAL_NAME = "goal"
 
 
 def goal_sdf_path() -> Path:
-    try:
+    try:  # tb3_sim_bullet's own lookup, or (a ROS install without its Python package on the path) rospkg's
         from tb3_sim_bullet.paths import goal_box_sdf
         return Path(goal_box_sdf())
     except ImportError:

@@ -57,7 +57,7 @@ def goal_rate(cols: dict, window: int) -> np.ndarray:
 def _qt_app():
     if not os.environ.get("DISPLAY") and not os.environ.get("QT_QPA_PLATFORM"):
         os.environ["QT_QPA_PLATFORM"] = "offscreen"
-    from pyqtgraph.Qt import QtWidgets
+    from pyqtgraph.Qt import QtWidgets  # here, not at the top: Qt only for drawing, after the platform is chosen
     return QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
 
 
@@ -83,7 +83,7 @@ def draw_curves(csv_paths, out_png, labels=None, window: int = 50, size=(1000, 9
     data = [read_training_csv(p) for p in csv_paths]
     labels = labels or [Path(p).parent.name or Path(p).stem for p in csv_paths]
     app = _qt_app()
-    import pyqtgraph as pg
+    import pyqtgraph as pg  # as in _qt_app: Qt only for drawing
     pg.setConfigOptions(antialias=True, background="w", foreground="k")
     win = pg.GraphicsLayoutWidget()
     win.resize(*size)
@@ -115,7 +115,7 @@ def draw_bands(groups: dict, out_png, window: int = 20, size=(1000, 800)) -> Pat
     """Seed bands: for each {label: [training.csv columns of one seed, ...]} the mean over seeds of the moving
     average (a line) and the range over seeds (a band), per panel (total reward, average max Q, goals / attempts)."""
     app = _qt_app()
-    import pyqtgraph as pg
+    import pyqtgraph as pg  # as in _qt_app: Qt only for drawing
     pg.setConfigOptions(antialias=True, background="w", foreground="k")
     win = pg.GraphicsLayoutWidget()
     win.resize(*size)

@@ -105,7 +105,7 @@ class ActionGraph(QtWidgets.QMainWindow):
 
 def run_graph_node(kind: str) -> int:
     """Node body of `result_graph` / `action_graph`."""
-    import rospy
+    import rospy  # here, not at the top: the windows are drawn and tested without ROS; only the node needs it
     from std_msgs.msg import Float32MultiArray
 
     if not os.environ.get("DISPLAY") and not os.environ.get("QT_QPA_PLATFORM"):

@@ -2,12 +2,15 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import xmlrpc.client
+
+import rosgraph
 
 
 def require_master(node: str) -> None:
     """Exit with one line naming what is missing and how to start it, if no ROS master answers."""
-    import rosgraph
     uri = os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
     if not rosgraph.is_master_online():
         print(f"{node}: no ROS master at {uri} (ROS_MASTER_URI); start one with `roscore` "
@@ -19,8 +22,7 @@ def end_parent_launch() -> bool:
     """Shut down the roslaunch that started this node (SIGINT, as Ctrl-C would), when the launch file asked for it
     with the private param `~end_launch`. A finished run then ends the whole launch cleanly; `required="true"`
     would do the same but prints a red "REQUIRED process has died" line even after a clean finish."""
-    import signal
-    import rospy
+    import rospy  # here, not at the top: rospy is slow to import, and the master checks run before it is needed
     try:
         wanted = bool(rospy.get_param("~end_launch", False))
         if rospy.has_param("~end_launch"):
@@ -41,8 +43,6 @@ def end_parent_launch() -> bool:
 
 def running_node(name: str) -> str | None:
     """'pid N' of a live node registered under `name` on the master, or None (a dead registration is ignored)."""
-    import xmlrpc.client
-    import rosgraph
     try:
         uri = rosgraph.Master("/tb3_rosutil").lookupNode(name)
     except Exception:  # not registered (rosgraph raises MasterError) or master gone

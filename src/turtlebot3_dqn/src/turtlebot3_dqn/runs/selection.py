@@ -45,7 +45,7 @@ def candidates(train_dir: Path, prefix: str, every: int) -> list[tuple[int, Path
 
 def validate(pt: Path, goals: Path, work: Path) -> dict:
     """Success, collisions and timeouts of one checkpoint on the validation goals (a run folder under `work`)."""
-    from turtlebot3_dqn.runs import inprocess_run as evaluate
+    from turtlebot3_dqn.runs import inprocess_run as evaluate  # here, not at the top: it imports pybullet
     out = Path(work) / pt.stem
     rc = evaluate.run({"model": str(pt), "out": str(out), "goals": str(goals), "overwrite": True},
                       seed=1, log=lambda m: None)

@@ -21,6 +21,8 @@ from typing import get_type_hints
 
 import yaml
 
+from tb3_sim_bullet.robot import ROBOT_MODELS, collision_range as robot_collision_range
+
 PRESET_DIR = Path(__file__).resolve().parents[3] / "presets"  # src/turtlebot3_dqn/presets
 STATE_KINDS = ("beams", "sectors")
 OBJECTIVES = ("goal", "wander")
@@ -170,8 +172,7 @@ class Task:
         its body plus a 0.02 m margin (tb3_sim_bullet.robot.collision_range; Burger 0.130, Waffle Pi 0.208)."""
         if self.termination.collision_range is not None:
             return self.termination.collision_range
-        from tb3_sim_bullet.robot import collision_range
-        return collision_range(self.robot)
+        return robot_collision_range(self.robot)
 
     @cached_property
     def max_angular(self) -> float:
@@ -384,7 +385,6 @@ def _is_num(x) -> bool:
 
 def _check(t: Task, where: str) -> None:
     """Value checks that the types alone do not give."""
-    from tb3_sim_bullet.robot import ROBOT_MODELS
     _need(t.robot in ROBOT_MODELS, where, "robot", f"must be one of {', '.join(sorted(ROBOT_MODELS))} (the robots "
           f"the simulator has)", t.robot)
     _need(bool(t.world), where, "world", "must name a world", t.world)
