@@ -42,7 +42,8 @@ class Shutdown(Exception):
 
 
 class Env:
-    """Reference method names kept: reset, step, getState, setReward, getOdometry, getGoalDistace.
+    """The episodes of a resolved `task` (tasks.preset.Task; a name is resolved by the caller, with load_task) over
+    a backend. Reference method names kept: reset, step, getState, setReward, getOdometry, getGoalDistace.
 
     After each step: `last_event` is "goal", "collision" or None; `ended` / `outcome` ("goal", "collision",
     "timeout") say whether and how the episode ended; `step_pose` / `step_stamp` are the pose and sim time of the
