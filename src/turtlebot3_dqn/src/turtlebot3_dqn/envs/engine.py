@@ -32,7 +32,7 @@ import numpy as np
 from turtlebot3_dqn.tasks import state as sr
 from turtlebot3_dqn.tasks.goals import make_sampler
 from turtlebot3_dqn.tasks.rewards import StepInfo, step_reward
-from turtlebot3_dqn.tasks.preset import load_task
+from turtlebot3_dqn.tasks.preset import Task, require_task
 
 EXPLORATION_SEED_OFFSET = 3003  # the exploration points' generator: seed + this (independent of the goal sampler)
 
@@ -42,15 +42,16 @@ class Shutdown(Exception):
 
 
 class Env:
-    """Reference method names kept: reset, step, getState, setReward, getOdometry, getGoalDistace.
+    """The episodes of a resolved `task` (tasks.preset.Task; a name is resolved by the caller, with load_task) over
+    a backend. Reference method names kept: reset, step, getState, setReward, getOdometry, getGoalDistace.
 
     After each step: `last_event` is "goal", "collision" or None; `ended` / `outcome` ("goal", "collision",
     "timeout") say whether and how the episode ended; `step_pose` / `step_stamp` are the pose and sim time of the
     step's own observation (before the stop), `stamp` the newest; `goals_reached` counts goals since reset()."""
 
-    def __init__(self, task, backend, seed: int = 0, sampler=None, range_min: float = sr.DEFAULT_RANGE_MIN,
+    def __init__(self, task: Task, backend, seed: int = 0, sampler=None, range_min: float = sr.DEFAULT_RANGE_MIN,
                  reference_scan: bool = False, goal_ends_episode: bool | None = None):
-        self.task = load_task(task) if not hasattr(task, "termination") else task
+        self.task = require_task(task, "Env")
         self.backend = backend
         self.sampler = sampler or make_sampler(self.task, seed)
         self.range_min = range_min
@@ -141,7 +142,7 @@ class Env:
         if not n:
             return
         if self._free_space is None:
-            from tb3_sim_bullet.free_space import FreeSpace
+            from tb3_sim_bullet.free_space import FreeSpace  # here, not at the top: scipy, for wander tasks only
             geometry, spawn = self.backend.world_layout()
             self._free_space = FreeSpace(geometry, spawn, clearance=self.collision_range)
         self.exploration_points = self._free_space.sample(self._exploration_rng, n)

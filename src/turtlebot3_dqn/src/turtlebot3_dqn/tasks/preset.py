@@ -21,6 +21,8 @@ from typing import get_type_hints
 
 import yaml
 
+from tb3_sim_bullet.robot import ROBOT_MODELS, collision_range as robot_collision_range
+
 PRESET_DIR = Path(__file__).resolve().parents[3] / "presets"  # src/turtlebot3_dqn/presets
 STATE_KINDS = ("beams", "sectors")
 OBJECTIVES = ("goal", "wander")
@@ -170,8 +172,7 @@ class Task:
         its body plus a 0.02 m margin (tb3_sim_bullet.robot.collision_range; Burger 0.130, Waffle Pi 0.208)."""
         if self.termination.collision_range is not None:
             return self.termination.collision_range
-        from tb3_sim_bullet.robot import collision_range
-        return collision_range(self.robot)
+        return robot_collision_range(self.robot)
 
     @cached_property
     def max_angular(self) -> float:
@@ -192,6 +193,14 @@ class Task:
     def checkpoint_prefix(self) -> str:
         """How a training names its checkpoints: `<prefix>_<episode>.pt` (stage_N for the reference stages)."""
         return self.name
+
+
+def require_task(task, who: str) -> Task:
+    """`task` when it is a resolved Task; else a TypeError saying that `who` takes one (names are resolved at the
+    edges: a CLI, a ROS node, a trial, with load_task)."""
+    if not isinstance(task, Task):
+        raise TypeError(f"{who}: task must be a resolved Task (tasks.preset.load_task(name)), got {task!r}")
+    return task
 
 
 def _to_plain(obj):
@@ -281,9 +290,12 @@ def set_field(data: dict, dotted: str, value) -> None:
 
 
 def load_task(name_or_path, overrides: dict | None = None) -> Task:
-    """The resolved, checked task of a preset name or .yaml path, with `overrides` {"a.b": value} applied."""
+    """The resolved, checked task of a preset name or .yaml path, with `overrides` {"a.b": value} applied.
+
+    Called where a name comes in (a CLI, a ROS param, a trial's plan, a checkpoint of a reference stage); the code
+    below those edges takes the Task itself, so a Task given here is a mistake (TypeError)."""
     if isinstance(name_or_path, Task):
-        return name_or_path
+        raise TypeError(f"load_task: {name_or_path.name!r} is already a resolved Task; pass it on as it is")
     path = preset_path(name_or_path)
     data = _resolve(path)
     data.setdefault("name", path.stem)
@@ -373,7 +385,6 @@ def _is_num(x) -> bool:
 
 def _check(t: Task, where: str) -> None:
     """Value checks that the types alone do not give."""
-    from tb3_sim_bullet.robot import ROBOT_MODELS
     _need(t.robot in ROBOT_MODELS, where, "robot", f"must be one of {', '.join(sorted(ROBOT_MODELS))} (the robots "
           f"the simulator has)", t.robot)
     _need(bool(t.world), where, "world", "must name a world", t.world)
