@@ -32,6 +32,7 @@ seaborn, matplotlib, ...) for what is here a few lines of resampling, and scipy.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -193,7 +194,8 @@ def welch_p(x, y) -> float:
         return NAN
     if np.ptp(np.concatenate([a, b])) == 0:
         return 1.0
-    with np.errstate(all="ignore"):
+    with warnings.catch_warnings(), np.errstate(all="ignore"):  # no spread on either side: NaN, not a warning
+        warnings.simplefilter("ignore")
         p = float(st.ttest_ind(a, b, equal_var=False).pvalue)
     return p if math.isfinite(p) else NAN
 
