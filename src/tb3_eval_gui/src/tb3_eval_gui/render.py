@@ -1,4 +1,5 @@
-"""Offscreen PNG rendering with pyqtgraph: the paths of chosen episodes and the per-metric distributions.
+"""Offscreen PNG rendering with pyqtgraph: the paths of chosen episodes, the per-metric distributions and the
+seed-level performance profiles.
 
 A Qt module (like drawing and app): report imports it only when it draws, so its tables load without Qt."""
 from __future__ import annotations
@@ -178,3 +179,29 @@ def coverage_png(models, path, cols: int = 3, cell: int = 460, colours=None) -> 
     export_png(win.scene(), path)
     dispose(app, win)
     return messages
+
+
+def profile_png(curves, path, width: int = 640, height: int = 460) -> None:
+    """Performance profiles: for each (name, `seed_level.Profile`, colour), the fraction of runs whose score exceeds
+    tau, as a step curve, with its bootstrap band where there is one."""
+    app, win = _layout(width, height)
+    plot = win.addPlot(row=0, col=0)
+    plot.setTitle("Performance profile of the per-seed success rate (95% bootstrap band)", size="9pt")
+    plot.setLabel("bottom", "success rate threshold tau")
+    plot.setLabel("left", "fraction of runs with success rate > tau")
+    plot.showGrid(x=True, y=True, alpha=0.2)
+    plot.setXRange(0, 1, padding=0.02)
+    plot.setYRange(0, 1, padding=0.02)
+    plot.addLegend(offset=(-10, 10))
+    for name, prof, col in curves:
+        if np.isfinite(prof.low).all():
+            c = pg.mkColor(col)
+            c.setAlpha(50)
+            lo, hi = (pg.PlotCurveItem(prof.taus, v, pen=pg.mkPen(c)) for v in (prof.low, prof.high))
+            plot.addItem(lo)
+            plot.addItem(hi)
+            plot.addItem(pg.FillBetweenItem(lo, hi, brush=pg.mkBrush(c)))
+        plot.addItem(pg.PlotDataItem(prof.taus, prof.fraction, pen=pg.mkPen(col, width=2), name=name))
+    app.processEvents()
+    export_png(win.scene(), path)
+    dispose(app, win)

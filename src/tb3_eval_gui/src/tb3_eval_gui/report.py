@@ -1,6 +1,7 @@
-"""Headless report: summary.csv, summary.md, episodes.csv, paths.png and distributions.png in one folder; for wander
-runs (no goal) wander.csv, wander_runs.csv, wander_episodes.csv, coverage.png (and wander_paired.csv) instead of the
-goal files, both when the report holds both kinds."""
+"""Headless report: summary.csv, summary.md, episodes.csv, paths.png and distributions.png in one folder (with
+seed_level.csv and seed_profile.png when two groups' runs record their training seeds); for wander runs (no goal)
+wander.csv, wander_runs.csv, wander_episodes.csv, coverage.png (and wander_paired.csv) instead of the goal files,
+both when the report holds both kinds."""
 from __future__ import annotations
 
 import csv
@@ -8,7 +9,7 @@ import math
 import sys
 from pathlib import Path
 
-from . import groups as grp, seedstats, tables, wanderstats
+from . import groups as grp, seed_level_report, seedstats, tables, wanderstats
 from .metrics import METRICS
 from .wander import WANDER_METRICS
 
@@ -103,14 +104,19 @@ def _runs_lines(groups) -> list[str]:
     return lines + [""]
 
 
-def _goal_sections(gaggs, gcomps, subset) -> list[str]:
+def _goal_sections(gaggs, gcomps, subset, seeds=None) -> list[str]:
     lines = ["## Method", ""] + _method(subset)
     lines += ["## Statistics per group (pooled, and per seed in run order)", "",
               tables.markdown(*tables.group_table(gaggs)), "",
               "## Statistics per run", "", "Cells: mean ± std [95% CI of the mean] median (n).", "",
               tables.markdown(*tables.statistics_table([a for g in gaggs for a in g.per_seed])), ""]
     if gcomps:
-        lines += ["## Paired comparison between groups", "", tables.markdown(*tables.comparison_table(gcomps)), ""]
+        lines += ["## Paired comparison between groups (pooled per-goal tests)", "",
+                  "A statement about these particular trained models on these goals, not about the algorithms over "
+                  "training seeds" + (" (for that, see the seed-level statistics below)." if seeds else "."), "",
+                  tables.markdown(*tables.comparison_table(gcomps)), ""]
+    if seeds:
+        lines += seed_level_report.markdown_lines(seeds)
     lines += ["## Practical thresholds", "", tables.markdown(*tables.thresholds_table()), ""]
     lines += ["## Metric definitions", "",
               "- Path length: sum of the distances between consecutive robot positions (Eq. 12).",
@@ -171,7 +177,7 @@ def _wander_sections(wgroups, wcomps, models) -> list[str]:
     return lines
 
 
-def _markdown(groups, gaggs, gcomps, files, subset, messages, wgroups=(), wcomps=(), wmodels=()) -> str:
+def _markdown(groups, gaggs, gcomps, files, subset, messages, wgroups=(), wcomps=(), wmodels=(), seeds=None) -> str:
     title = " vs ".join(g.name for g in groups)
     lines = [f"# Model evaluation: {title}", ""]
     by_name = {g.name: g for g in gaggs}
@@ -191,7 +197,7 @@ def _markdown(groups, gaggs, gcomps, files, subset, messages, wgroups=(), wcomps
         lines += [f"**{w.name}** alone ({len(w.runs)} wander run(s)): {cells}; no comparison.", ""]
     lines += _runs_lines(groups)
     if gaggs:
-        lines += _goal_sections(gaggs, gcomps, subset)
+        lines += _goal_sections(gaggs, gcomps, subset, seeds)
     if wgroups:
         lines += _wander_sections(wgroups, wcomps, wmodels)
     lines += ["## Files", ""]
@@ -235,6 +241,7 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
         messages += m.warnings
     gaggs = [seedstats.aggregate_group(g, subset) for g in goal]
     gcomps = seedstats.compare_all_groups(goal)
+    seeds = seed_level_report.seed_level(goal, gaggs)
     wgroups = [wanderstats.aggregate_wander_group(g) for g in wander]
     wcomps = wanderstats.compare_all_wander_groups(wander)
     for c in gcomps + wcomps:
@@ -252,7 +259,8 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
     files = []
     if goal:
         files += [out / "summary.csv", md, out / "episodes.csv"]
-        tables.write_csv(files[0], *summary_rows(gaggs))
+        header, rows = summary_rows(gaggs)
+        tables.write_csv(files[0], header, rows + (seed_level_report.csv_rows(seeds, subset) if seeds else []))
         write_episodes_csv(files[2], goal)
     if wander:
         wfiles = [out / "wander.csv", out / "wander_runs.csv", out / "wander_episodes.csv"]
@@ -272,11 +280,16 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
     if gcomps:
         files.append(out / "paired.csv")
         tables.write_csv(files[-1], *tables.comparison_table(gcomps))
+    if seeds:
+        files += [out / "seed_level.csv", out / "seed_profile.png"]
+        tables.write_csv(files[-2], *seed_level_report.comparison_table(seeds))
+        gcol = {g.name: colour_of[id(g.models[0])] for g in goal}
+        render.profile_png([(n, p, gcol[n]) for n, p in seeds.profiles.items()], files[-1])
     if wcomps:
         files.append(out / "wander_paired.csv")
         tables.write_csv(files[-1], *tables.wander_comparison_table(wcomps))
     md.write_text(_markdown(gs, gaggs, gcomps, [f.name for f in files], subset, errors + messages, wgroups, wcomps,
-                            wander_models), encoding="utf-8")
+                            wander_models, seeds), encoding="utf-8")
     for m in messages:
         print(f"tb3_eval_gui: warning: {m}", file=log)
     return files
