@@ -71,3 +71,41 @@ def test_report_command_with_bad_input(tmp_path):
     r = subprocess.run([str(NODE), "--report", str(tmp_path / "rep2"), str(tmp_path / "notarun")],
                        capture_output=True, text=True, timeout=120, env=env)
     assert r.returncode == 2 and "no run could be opened" in r.stderr
+
+
+def test_report_seed_level_section(tmp_path):
+    """Groups whose runs record training seeds get the seed-level section, rows, table and profile; with 3 seeds a
+    group has no bootstrap interval and no verdict; plain runs without seeds get none of it."""
+    root = tmp_path / "runs"
+    for k in range(5):
+        fx.write_run(root / "d3qn" / f"s{k}", "d3qn", 4, seed=10 + k, gain=2.0, weave=0.1, training_seed=k)
+        fx.write_run(root / "d2qn" / f"s{k}", "d2qn", 4, seed=20 + k, gain=1.2, weave=0.8, training_seed=k)
+    out = tmp_path / "report"
+    names = [f.name for f in report.write_report(out, [root / "d3qn", root / "d2qn"], episodes=[0])]
+    assert names[-2:] == ["seed_level.csv", "seed_profile.png"]
+    md = (out / "summary.md").read_text()
+    assert "(pooled per-goal tests)" in md and "these particular trained models" in md
+    section = md[md.index("## Seed-level statistics"):md.index("## Practical thresholds")]
+    assert "- **d3qn vs d2qn**: " in section and "path curvature: d3qn better" in section  # the straight driver
+    assert "stratified bootstrap percentile (10000 resamples, seed 0)" in section
+    rows = list(csv.DictReader(open(out / "summary.csv")))
+    keys = [(r["group"], r["run"], r["quantity"]) for r in rows]
+    assert len(keys) == len(set(keys))
+    iqm = {r["group"]: r for r in rows if r["run"] == "seed-level IQM" and r["quantity"] == "success_rate"}
+    assert set(iqm) == {"d3qn", "d2qn"} and all(r["n"] == "5" for r in iqm.values())
+    assert all(float(r["ci_low"]) <= float(r["value"]) <= float(r["ci_high"]) for r in iqm.values())
+    table = {r["quantity"]: r for r in csv.DictReader(open(out / "seed_level.csv"))}
+    assert table["Path curvature [rad]"]["verdict"] == "d3qn better"
+    assert int(table["Success rate"]["seeds per group to detect the threshold"]) >= 1
+    w, h = png_size(out / "seed_profile.png")
+    assert w >= 600 and h >= 400
+
+    few = [report.grp.GroupSpec(g, tuple(root / g / f"s{k}" for k in range(3))) for g in ("d3qn", "d2qn")]
+    report.write_report(tmp_path / "few", few, episodes=[0])
+    table = {r["quantity"]: r for r in csv.DictReader(open(tmp_path / "few" / "seed_level.csv"))}
+    assert table["Path curvature [rad]"]["verdict"].startswith("no difference established (3 run(s): too few")
+    assert "(no CI" in table["Path curvature [rad]"]["IQM a - b [95% CI]"]
+
+    a, b = fx.two_runs(tmp_path / "plain", 4)
+    names = [f.name for f in report.write_report(tmp_path / "plain_rep", [a, b], episodes=[0])]
+    assert "seed_level.csv" not in names and "Seed-level" not in (tmp_path / "plain_rep" / "summary.md").read_text()
