@@ -207,3 +207,28 @@ def test_window_opens_groups(qtbot, tmp_path):
     # the table fits: no horizontal scrolling needed to read p-values and "better"
     assert t.horizontalScrollBar().maximum() == 0
     assert sum(t.columnWidth(j) for j in range(t.columnCount())) <= t.viewport().width() + 1
+
+
+def test_window_shows_the_seed_level_rows(qtbot, tmp_path):
+    """Groups whose runs record training seeds: the comparison tab adds the seed-level rows; with 3 seeds a group there
+    is no bootstrap interval and no verdict, and the table still fits."""
+    import gc
+    from tb3_eval_gui.app import MainWindow
+    gc.collect()  # the previous test's window, freed now rather than by a collection inside this one's paint events
+    a, b = make_groups(tmp_path, seeds_a=[7, 8, 9], seeds_b=[7, 8, 9])
+    w = MainWindow(words(a, b))
+    qtbot.addWidget(w)
+    w.show()
+    qtbot.waitExposed(w)
+    w.tabs.setCurrentIndex(3)
+    qtbot.waitUntil(lambda: w.cmp_table.isVisible(), timeout=30000)
+    t = w.cmp_table
+    rows = {t.item(i, 0).text(): i for i in range(t.rowCount())}
+    assert t.item(rows["A vs B, seed level"], 1).text() == "3 and 3 seeds"
+    tt = rows["Travel time, seed level"]
+    assert t.item(tt, 1).text().startswith("IQM -1.") and "no CI: 3 run(s): too few" in t.item(tt, 1).text()
+    assert t.item(tt, 2).text().startswith("P(a better) 1.00 (no CI)") and t.item(tt, 3).text() == \
+        "no difference established"
+    assert t.item(rows["Travel time"], 3).text() == "A (>= 0.5 s)"  # the pooled rows stay
+    assert "Seed level" in w.cmp_note.text()
+    assert t.horizontalScrollBar().maximum() == 0

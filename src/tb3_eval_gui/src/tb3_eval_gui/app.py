@@ -14,7 +14,7 @@ import numpy as np
 import pyqtgraph as pg
 from PyQt5 import QtCore, QtGui, QtWidgets
 
-from . import groups as grp, render, seedstats, tables, wanderstats
+from . import groups as grp, render, seed_level_report, seedstats, tables, wanderstats
 from .drawing import EpisodeView, group_colours
 from .run_reader import RunFormatError
 
@@ -339,7 +339,12 @@ class MainWindow(QtWidgets.QMainWindow):
         stats_t = tables.group_table(gaggs)
         runs_t = tables.statistics_table([a for g in gaggs for a in g.per_seed], compact=False)
         cmp_t = tables.comparison_table(comps, compact=True)
-        self.cmp_note.setText(tables.COMPARISON_NOTE)
+        note = tables.COMPARISON_NOTE
+        seeds = seed_level_report.seed_level(goal, gaggs)
+        if seeds:
+            cmp_t[1].extend(seed_level_report.compact_rows(seeds))
+            note = f"{note}\n{seed_level_report.COMPACT_NOTE}"
+        self.cmp_note.setText(note)
         if wander:
             wcomps = wanderstats.compare_all_wander_groups(wander)
             w_stats = tables.wander_group_table([wanderstats.aggregate_wander_group(g) for g in wander])
@@ -348,7 +353,7 @@ class MainWindow(QtWidgets.QMainWindow):
             stats_t = tables.stack(stats_t, w_stats) if goal else w_stats
             runs_t = tables.stack(runs_t, w_runs) if goal else w_runs
             cmp_t = (cmp_t[0], cmp_t[1] + w_cmp[1]) if comps else w_cmp
-            self.cmp_note.setText(f"{tables.COMPARISON_NOTE}\n{tables.WANDER_COMPARISON_NOTE}" if comps
+            self.cmp_note.setText(f"{note}\n{tables.WANDER_COMPARISON_NOTE}" if comps
                                   else tables.WANDER_COMPARISON_NOTE)
             comps = comps + wcomps
         _fill(self.stats_table, *stats_t, wrap=True)

@@ -140,6 +140,27 @@ def comparison_table(s: SeedLevel):
     return header, rows
 
 
+COMPACT_NOTE = ("Seed level (rows '..., seed level'): the runs of a group as independent samples; IQM a - b [95% "
+                "bootstrap CI]; P(a better than b) [95% CI] and Welch p on the run scores; better only when the "
+                "interval excludes 0 and the difference reaches the threshold; no interval with fewer than "
+                f"{sl.MIN_RUNS} runs a group.")
+
+
+def compact_rows(s: SeedLevel) -> list[list[str]]:
+    """The window's comparison table (quantity, a - b [95% CI], p, better): a heading row per group pair, then one
+    row per judged quantity."""
+    rows = []
+    for a, b, per in s.comparisons:
+        rows.append([f"{a} vs {b}, seed level", f"{per[SUCCESS].runs[0]} and {per[SUCCESS].runs[1]} seeds", "", ""])
+        for q in QUANTITIES:
+            if math.isfinite(q.threshold):
+                c = per[q.name]
+                rows.append([f"{q.title}, seed level", f"IQM {_ci(q, c.iqm_diff, True)}",
+                             f"P(a better) {_p_ci(c.p_improvement)}; Welch p = {fmt(c.welch_p, '{:.2g}')}",
+                             c.verdict])
+    return rows
+
+
 CI_METHOD = f"stratified bootstrap percentile ({sl.N_RESAMPLES} resamples, seed {sl.SEED})"
 
 
