@@ -255,6 +255,9 @@ def profile(scores, taus=None, resamples: int = N_RESAMPLES, seed: int = SEED) -
     def frac(a):
         return (_pooled(a)[..., None] > taus).mean(axis=-2)
 
+    if len(s) == 0:
+        nan = np.full_like(taus, NAN)
+        return Profile(taus, nan, nan.copy(), nan.copy())
     value = frac(s)
     if len(s) < MIN_RUNS:
         nan = np.full_like(taus, NAN)
