@@ -17,9 +17,10 @@ import sys
 
 import rospy
 
-from turtlebot3_dqn.runs.prepare import RunSetupError
 from turtlebot3_dqn.ros.master import end_parent_launch, require_master, running_node
 from turtlebot3_dqn.runs.options import RunOptions
+from turtlebot3_dqn.runs.prepare import RunSetupError
+
 
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog="tb3_drl.py", description=__doc__.split("\n")[0])

@@ -27,13 +27,13 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from turtlebot3_dqn.runs.prepare import WORKSPACE
-from turtlebot3_dqn.tasks.preset import load_task, read_yaml_mapping
 from tb3_studies.progress import Progress
 from tb3_studies.sweep import checked_spec, failures, plan_trials, run_sweep
 from tb3_studies.sweep_report import FLATTEN_SHARE, FLATTEN_WINDOW, body, collect
 from tb3_studies.trial import Config
 from tb3_studies.trial_runners import LocalRunner
+from turtlebot3_dqn.runs.prepare import WORKSPACE
+from turtlebot3_dqn.tasks.preset import load_task, read_yaml_mapping
 
 EXPERIMENT_DIR = Path(__file__).resolve().parents[2] / "experiments"
 SAVE_EVERY = 50  # checkpoint interval of an experiment's trainings

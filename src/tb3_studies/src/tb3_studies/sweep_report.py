@@ -20,8 +20,8 @@ from tb3_eval_gui.report import write_report as write_eval_report
 from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
 from tb3_eval_gui.stats import describe
 from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
-from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
 from tb3_studies.trial import finished_result
+from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
 
 WINDOW = 20  # episodes in the curves' moving average
 FINAL = 50  # episodes in the "final reward" window

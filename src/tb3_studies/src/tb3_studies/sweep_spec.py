@@ -26,13 +26,11 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-
-from tb3_sim_bullet.paths import WORKSPACE, workspace_path
-
+from tb3_sim_bullet.paths import workspace_path
+from tb3_studies.trial import DEFAULT_VALIDATION_GOALS, SELECT_MODES, Config
 from turtlebot3_dqn.learning.agent import ALGORITHMS
 from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
-from tb3_studies.trial import DEFAULT_VALIDATION_GOALS, SELECT_MODES, Config
 
 DEFAULTS = {"save_every": 50, "select": "validation", "validation_goals": DEFAULT_VALIDATION_GOALS,
             "test_goals": None, "trial_timeout_minutes": 720}

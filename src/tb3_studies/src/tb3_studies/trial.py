@@ -27,9 +27,8 @@ import traceback
 from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 
-from tb3_sim_bullet.atomicfile import atomic_write
 from tb3_eval_gui.wanderstats import wander_rows
-
+from tb3_sim_bullet.atomicfile import atomic_write
 from turtlebot3_dqn import train as train_cli
 from turtlebot3_dqn.guard import FolderLock, GuardError
 from turtlebot3_dqn.runs.folder import read_episodes, sha256_of
@@ -119,7 +118,7 @@ class Trial:
         return json.loads(json.dumps(d))
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Trial":
+    def from_dict(cls, d: dict) -> Trial:
         c = dict(d["config"])
         c["overrides"] = tuple((k, v) for k, v in c.get("overrides", ()))
         return cls(**dict(d, config=Config(**c), root=Path(d["root"])))

@@ -30,8 +30,8 @@ import tb3_eval_gui
 import tb3_sim_bullet
 import tb3_studies
 import turtlebot3_dqn
-from turtlebot3_dqn.runs.prepare import WORKSPACE
 from tb3_studies.trial import Trial, execute
+from turtlebot3_dqn.runs.prepare import WORKSPACE
 
 RAY_TEMP_MAX = 40  # Ray's socket paths (<temp>/session_<date>_<pid>/sockets/plasma_store) must fit in 107 bytes
 

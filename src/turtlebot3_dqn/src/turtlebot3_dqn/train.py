@@ -16,7 +16,13 @@ import shlex
 import sys
 
 from turtlebot3_dqn.learning.checkpoint import CheckpointError
-from turtlebot3_dqn.learning.config import TRAIN_OPTIONS, add_arguments, add_task_arguments, config_of_args, task_of_args
+from turtlebot3_dqn.learning.config import (
+    TRAIN_OPTIONS,
+    add_arguments,
+    add_task_arguments,
+    config_of_args,
+    task_of_args,
+)
 from turtlebot3_dqn.learning.train_loop import TrainingFault, check_config, checkpoint_name, make_agent, train
 from turtlebot3_dqn.tasks.preset import TaskError, load_task, preset_names
 

@@ -31,8 +31,8 @@ import numpy as np
 
 from turtlebot3_dqn.tasks import state as sr
 from turtlebot3_dqn.tasks.goals import make_sampler
-from turtlebot3_dqn.tasks.rewards import StepInfo, step_reward
 from turtlebot3_dqn.tasks.preset import Task, require_task
+from turtlebot3_dqn.tasks.rewards import StepInfo, step_reward
 
 EXPLORATION_SEED_OFFSET = 3003  # the exploration points' generator: seed + this (independent of the goal sampler)
 

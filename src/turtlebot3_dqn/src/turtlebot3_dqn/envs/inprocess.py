@@ -16,7 +16,6 @@ from tb3_sim_bullet import simulator as simmod
 from tb3_sim_bullet.paths import goal_box_sdf as goal_box_sdf_path
 from tb3_sim_bullet.transforms import quat_from_yaw
 from tb3_sim_bullet.world import load_world
-
 from turtlebot3_dqn.envs.engine import Env
 from turtlebot3_dqn.tasks.preset import Task
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion

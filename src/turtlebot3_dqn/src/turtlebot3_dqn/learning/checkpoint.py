@@ -14,8 +14,8 @@ import tempfile
 from pathlib import Path
 
 import torch
-from tb3_sim_bullet.atomicfile import AtomicFile
 
+from tb3_sim_bullet.atomicfile import AtomicFile
 from turtlebot3_dqn.learning.agent import ALGORITHMS, Agent, build_network
 from turtlebot3_dqn.tasks.preset import Task, TaskError, reference_task, require_task, task_from_dict
 
@@ -64,7 +64,7 @@ def save_checkpoint(agent: Agent, path, episode: int, training_command: str = ""
         "global_step": int(agent.global_step),
         "seed": agent.seed,
         "training_command": training_command,
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "task": task.to_dict(),
     }
     if extra:

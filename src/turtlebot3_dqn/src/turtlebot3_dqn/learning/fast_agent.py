@@ -22,14 +22,14 @@ class FastAgent(Agent):
             self.networks = BatchedQNetworks([self])
 
     @classmethod
-    def _wrap(cls, agent: Agent) -> "FastAgent":
+    def _wrap(cls, agent: Agent) -> FastAgent:
         fast = cls.__new__(cls)
         fast.__dict__.update(agent.__dict__)
         fast.networks, fast.row = None, 0
         return fast
 
     @classmethod
-    def from_agent(cls, agent: Agent) -> "FastAgent":
+    def from_agent(cls, agent: Agent) -> FastAgent:
         """A FastAgent carrying `agent`'s weights, epsilon, counters and generator (a resumed checkpoint)."""
         fast = cls._wrap(agent)
         fast.networks = BatchedQNetworks([fast])

@@ -24,11 +24,23 @@ import numpy as np
 
 from turtlebot3_dqn.learning.batched_q import BatchedQNetworks
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, save_checkpoint
-from turtlebot3_dqn.learning.config import MULTI_OPTIONS, TrainConfig, add_arguments, add_task_arguments, \
-    config_of_args, task_of_args
+from turtlebot3_dqn.learning.config import (
+    MULTI_OPTIONS,
+    TrainConfig,
+    add_arguments,
+    add_task_arguments,
+    config_of_args,
+    task_of_args,
+)
 from turtlebot3_dqn.learning.fast_agent import FastAgent
-from turtlebot3_dqn.learning.train_loop import CSV_NAME, EventLog, _open_csv, checkpoint_name, open_save_dir, \
-    record_episode
+from turtlebot3_dqn.learning.train_loop import (
+    CSV_NAME,
+    EventLog,
+    _open_csv,
+    checkpoint_name,
+    open_save_dir,
+    record_episode,
+)
 from turtlebot3_dqn.tasks.preset import TaskError
 
 

@@ -35,13 +35,18 @@ from pathlib import Path
 import numpy as np
 
 from tb3_sim_bullet.atomicfile import atomic_write
-
-from turtlebot3_dqn.learning.agent import Agent, check_algorithm
-from turtlebot3_dqn.learning.checkpoint import CheckpointError, check_writable, checkpoint_paths, load_checkpoint, save_checkpoint
 from turtlebot3_dqn.envs.engine import Shutdown
-from turtlebot3_dqn.learning.fast_agent import FastAgent
 from turtlebot3_dqn.guard import FolderLock, GuardError, Interrupts, describe, raised_by_interrupt, remove_owned
+from turtlebot3_dqn.learning.agent import Agent, check_algorithm
+from turtlebot3_dqn.learning.checkpoint import (
+    CheckpointError,
+    check_writable,
+    checkpoint_paths,
+    load_checkpoint,
+    save_checkpoint,
+)
 from turtlebot3_dqn.learning.config import TrainConfig
+from turtlebot3_dqn.learning.fast_agent import FastAgent
 from turtlebot3_dqn.tasks.preset import Task
 
 CSV_NAME = "training.csv"

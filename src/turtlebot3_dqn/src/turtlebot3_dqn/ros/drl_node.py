@@ -17,15 +17,22 @@ from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
 from tb3_sim_bullet.world import WorldError, load_world
-
 from turtlebot3_dqn.envs.goal_marker import Respawn, RespawnError
 from turtlebot3_dqn.envs.ros_backend import RosBackend, SimulatorTimeout
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, read_checkpoint
 from turtlebot3_dqn.runs.folder import BAG_NAME
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, summarize, tracked_positions
 from turtlebot3_dqn.runs.options import RunOptions
-from turtlebot3_dqn.runs.prepare import (RunSetupError, arena_warnings, asked_task, check_world, goal_env,
-                                         prepare_run, run_guarded, run_task)
+from turtlebot3_dqn.runs.prepare import (
+    RunSetupError,
+    arena_warnings,
+    asked_task,
+    check_world,
+    goal_env,
+    prepare_run,
+    run_guarded,
+    run_task,
+)
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion
 
 GOAL_TOPIC, RESULT_TOPIC, INFO_TOPIC = "/tb3_drl/goal", "/tb3_drl/result", "/tb3_drl/run_info"

@@ -55,6 +55,7 @@ def _train_params(stage: int, specs) -> dict:
 def train_node(stage: int) -> int:
     # here, not at the top: torch, which these modules import, would slow the start of the obstacle movers
     import torch
+
     from turtlebot3_dqn.learning.checkpoint import CheckpointError
     from turtlebot3_dqn.learning.config import TrainConfig, ros_params
     from turtlebot3_dqn.learning.train_loop import TrainingFault, checkpoint_name, make_agent, train

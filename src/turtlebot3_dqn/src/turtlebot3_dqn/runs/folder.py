@@ -17,12 +17,28 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tb3_sim_bullet.atomicfile import atomic_write
-
 from turtlebot3_dqn.guard import FolderLock, GuardError, describe, foreign_files, remove_owned
-from turtlebot3_dqn.runs.format import (BAG_NAME, EPISODES_FILE, EPISODES_HEADER, FORMAT, IDENTITY_KEYS, OUTCOMES, RUN_JSON,
-                         STEP_SUFFIX, RunFormatError, episode_line, identity_diffs, numbered_episodes,
-                         parse_episode_line, read_text, step_file_episode, step_file_name, step_header, step_line,
-                         succeeded_for)
+from turtlebot3_dqn.runs.format import (
+    BAG_NAME,
+    EPISODES_FILE,
+    EPISODES_HEADER,
+    FORMAT,
+    IDENTITY_KEYS,
+    OUTCOMES,
+    RUN_JSON,
+    STEP_SUFFIX,
+    RunFormatError,
+    episode_line,
+    identity_diffs,
+    numbered_episodes,
+    parse_episode_line,
+    read_text,
+    step_file_episode,
+    step_file_name,
+    step_header,
+    step_line,
+    succeeded_for,
+)
 
 __all__ = ["BAG_NAME", "EPISODES_HEADER", "FORMAT", "IDENTITY_KEYS", "OUTCOMES", "EpisodeResult", "RunFolder",
            "RunFolderError", "StepWriter", "now_iso", "owns_run_file", "read_episodes", "sha256_of"]
@@ -48,7 +64,7 @@ def sha256_of(path: str | Path) -> str:
 
 
 def now_iso() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 @dataclass(frozen=True)
@@ -68,7 +84,7 @@ class EpisodeResult:
         return episode_line(self.episode, self.goal_x, self.goal_y, self.travel_time, self.succeeded, self.outcome)
 
     @classmethod
-    def parse(cls, text: str, where: str) -> "EpisodeResult":
+    def parse(cls, text: str, where: str) -> EpisodeResult:
         """One line of episodes.txt (run_format's parser); RunFolderError naming `where`."""
         try:
             e = parse_episode_line(text, where)

@@ -14,8 +14,8 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 from turtlebot3_dqn.runs.folder import EpisodeResult, RunFolder, RunFolderError
 

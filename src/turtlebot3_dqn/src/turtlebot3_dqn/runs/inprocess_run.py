@@ -11,10 +11,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from turtlebot3_dqn.runs.prepare import RunSetupError, arena_warnings, goal_env, prepare_run, run_guarded
-from turtlebot3_dqn.runs.goal_runner import GoalRunner, tracked_positions
 from turtlebot3_dqn.envs.inprocess import InProcessBackend
+from turtlebot3_dqn.runs.goal_runner import GoalRunner, tracked_positions
 from turtlebot3_dqn.runs.options import OptionError, RunOptions
+from turtlebot3_dqn.runs.prepare import RunSetupError, arena_warnings, goal_env, prepare_run, run_guarded
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion
 
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, replace
 
-
 DEFAULT_WANDER_EPISODES = 10
 
 
@@ -38,7 +37,7 @@ class RunOptions:
     timeout: float = _o(30.0, "seconds to wait for the simulator's topics and services", ros_only=True)
     allow_world_mismatch: bool = _o(False, "run even when the simulator's world is not the task's", ros_only=True)
 
-    def check(self) -> "RunOptions":
+    def check(self) -> RunOptions:
         if self.stage and not 1 <= self.stage <= 4:
             raise OptionError(f"stage {self.stage} does not exist: stage must be 1, 2, 3 or 4 (or 0 / unset: the "
                               f"model's)")
@@ -68,7 +67,7 @@ class RunOptions:
         return out
 
     @classmethod
-    def from_mapping(cls, values: dict, where=lambda name: name) -> "RunOptions":
+    def from_mapping(cls, values: dict, where=lambda name: name) -> RunOptions:
         """RunOptions from {name: raw value} (strings or typed values); `where(name)` says how the user spelled it
         (`_max_steps:=`, `--max-steps`) for the error message."""
         known = {f.name: type(f.default) for f in fields(cls)}

@@ -12,13 +12,12 @@ from pathlib import Path
 
 from tb3_sim_bullet.paths import WORKSPACE
 from tb3_sim_bullet.world import WorldError, load_world
-
 from turtlebot3_dqn.envs.engine import Env
-from turtlebot3_dqn.learning.checkpoint import CheckpointError, load_checkpoint
-from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.guard import Interrupted, Interrupts, raised_by_interrupt
-from turtlebot3_dqn.runs.options import DEFAULT_WANDER_EPISODES, OptionError, RunOptions
+from turtlebot3_dqn.learning.checkpoint import CheckpointError, load_checkpoint
 from turtlebot3_dqn.runs.folder import RunFolder, RunFolderError, now_iso, sha256_of
+from turtlebot3_dqn.runs.options import DEFAULT_WANDER_EPISODES, OptionError, RunOptions
+from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.tasks.preset import Task, TaskError, load_task
 
 WORKSPACE_GOALS = WORKSPACE / "goals.txt"

@@ -15,10 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tb3_sim_bullet.paths import WORKSPACE, workspace_path
-
+from tb3_sim_bullet.paths import workspace_path
 from turtlebot3_dqn.tasks.preset import Task, reference_task
-
 
 FIRST_GOAL = (0.6, 0.0)  # the reference's first goal (tasks may set goals.first)
 # Stages 1-3: centres of the axis-aligned exclusion squares (|dx| <= 0.4 and |dy| <= 0.4), the four cylinders'

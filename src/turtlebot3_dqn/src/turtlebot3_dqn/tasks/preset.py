@@ -21,7 +21,8 @@ from typing import get_type_hints
 
 import yaml
 
-from tb3_sim_bullet.robot import ROBOT_MODELS, collision_range as robot_collision_range
+from tb3_sim_bullet.robot import ROBOT_MODELS
+from tb3_sim_bullet.robot import collision_range as robot_collision_range
 
 PRESET_DIR = Path(__file__).resolve().parents[3] / "presets"  # src/turtlebot3_dqn/presets
 STATE_KINDS = ("beams", "sectors")

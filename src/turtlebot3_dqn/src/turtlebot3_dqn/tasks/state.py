@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from tb3_sim_bullet.transforms import yaw_from_quat
 
 DEFAULT_RANGE_MIN = 0.12
