@@ -158,8 +158,8 @@ def wander_verdict(spec: Spec, ev) -> str:
         return f"refuted: {', '.join(losses)} cover more than {best} ({cov})"
     if len(wins) == len(ev.wander) - 1:
         return f"holds: {best} covers more than every other configuration ({cov})"
-    return (f"not shown: {best} does not cover more than {', '.join(k for k in ev.wander if k != best and k not in wins)}"
-            f" beyond seed noise ({cov})")
+    others = ', '.join(k for k in ev.wander if k != best and k not in wins)
+    return f"not shown: {best} does not cover more than {others} beyond seed noise ({cov})"
 
 
 def claim_verdict(spec: Spec, aggs: dict, comps: list) -> str:

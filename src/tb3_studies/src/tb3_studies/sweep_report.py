@@ -202,10 +202,12 @@ def wander_lines(ev: Evidence) -> list[str]:
     if ev.wander_comps:
         lines += ["", "Differences a - b (mean of the per-seed differences, t interval across seeds, paired t test, "
                       "Holm-adjusted over each comparison's quantities):", "",
-                  "| a | b | coverage | 95 % CI | Holm p | distance (m) | 95 % CI | Holm p |", "|---|---|---|---|---|---|---|---|"]
+                  "| a | b | coverage | 95 % CI | Holm p | distance (m) | 95 % CI | Holm p |",
+                  "|---|---|---|---|---|---|---|---|"]
         for cmp in ev.wander_comps:
             e = {x.name: x for x in cmp.effects}
             c, d = e["coverage"], e["distance"]
-            lines.append(f"| {cmp.a} | {cmp.b} | {100 * c.mean:+.1f} pp | [{100 * c.ci_low:+.1f}, {100 * c.ci_high:+.1f}] "
-                         f"| {c.p_holm:.3g} | {d.mean:+.1f} | [{d.ci_low:+.1f}, {d.ci_high:+.1f}] | {d.p_holm:.3g} |")
+            lines.append(f"| {cmp.a} | {cmp.b} | {100 * c.mean:+.1f} pp "
+                         f"| [{100 * c.ci_low:+.1f}, {100 * c.ci_high:+.1f}] | {c.p_holm:.3g} "
+                         f"| {d.mean:+.1f} | [{d.ci_low:+.1f}, {d.ci_high:+.1f}] | {d.p_holm:.3g} |")
     return lines

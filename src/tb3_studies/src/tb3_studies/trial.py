@@ -164,10 +164,11 @@ def _error_line(log_path: Path, offset: int) -> str:
     try:
         with open(log_path, "rb") as f:
             f.seek(offset)
-            lines = [l.strip() for l in f.read().decode("utf-8", "replace").splitlines() if l.strip()]
+            lines = [line.strip() for line in f.read().decode("utf-8", "replace").splitlines() if line.strip()]
     except OSError:
         return ""
-    errors = [l for l in lines if l.lower().startswith(("error", "evaluate:", "traceback")) or "Error:" in l]
+    errors = [line for line in lines
+              if line.lower().startswith(("error", "evaluate:", "traceback")) or "Error:" in line]
     return (errors or lines or [""])[0]
 
 

@@ -113,9 +113,9 @@ def ray_temp_dir(out: Path) -> str:
 def ray_error_line(e: Exception) -> str:
     """One line for a Ray error: the innermost exception's own line (`ModuleNotFoundError: ...`), without colours."""
     cause = getattr(e, "cause", None) or e
-    lines = [re.sub(r"\x1b\[[0-9;]*m", "", l).strip() for l in str(cause).splitlines()]
-    lines = [l for l in lines if l]
-    last = next((l for l in reversed(lines) if re.match(r"^[A-Za-z_.]*(Error|Exception)\b", l)), None)
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", line).strip() for line in str(cause).splitlines()]
+    lines = [line for line in lines if line]
+    last = next((line for line in reversed(lines) if re.match(r"^[A-Za-z_.]*(Error|Exception)\b", line)), None)
     return (last or f"{type(cause).__name__}: {lines[0] if lines else ''}")[:300]
 
 

@@ -1,4 +1,6 @@
-"""Entry point `python -m turtlebot3_dqn.goals`: a goals file written with a reference sampler (the code is in `turtlebot3_dqn.tasks.goals`)."""
+"""Entry point `python -m turtlebot3_dqn.goals`: a goals file written with a reference sampler.
+
+The code is in `turtlebot3_dqn.tasks.goals`."""
 import sys
 
 from turtlebot3_dqn.tasks.goals import main

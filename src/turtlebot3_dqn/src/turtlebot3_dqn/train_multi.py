@@ -1,4 +1,6 @@
-"""Entry point `python -m turtlebot3_dqn.train_multi`: K seeds trained in one process (the code is in `turtlebot3_dqn.learning.multi_seed`)."""
+"""Entry point `python -m turtlebot3_dqn.train_multi`: K seeds trained in one process.
+
+The code is in `turtlebot3_dqn.learning.multi_seed`."""
 import sys
 
 from turtlebot3_dqn.learning.multi_seed import main

@@ -10,8 +10,8 @@ stages, 502 in stage 2), global_step += 1 except on the last step; at the end: t
 CSV row, one progress line, a checkpoint every `save_every` episodes and after the last one.
 
 Files in `save_dir`: `training.csv` (columns CSV_COLUMNS), `<preset>_<episode>.{pt,json}` and
-`<preset>_latest.{pt,json}` (see checkpoint.py; `stage_N_...` for the reference stages). Episodes are numbered from 1; a resumed run continues at the
-checkpoint's episode + 1 and keeps the CSV rows before it.
+`<preset>_latest.{pt,json}` (see checkpoint.py; `stage_N_...` for the reference stages). Episodes are numbered
+from 1; a resumed run continues at the checkpoint's episode + 1 and keeps the CSV rows before it.
 
 A save dir that already holds a training is refused unless the run resumes (`resume`) or replaces it
 (`overwrite`, which deletes only those files); the dir is locked while a training writes it (guard.FolderLock).
@@ -72,8 +72,9 @@ class EventLog:
     and the checkpoints are the training's record. A resumed training marks its first episode, so TensorBoard drops
     the later steps of the earlier files."""
 
-    TAGS = {"score": "reward/total", "goals": "episode/goals", "max_q": "q/average_max", "epsilon": "exploration/epsilon",
-            "steps": "episode/steps", "steps_per_s": "speed/env_steps_per_s", "loss": "learning/last_loss"}
+    TAGS = {"score": "reward/total", "goals": "episode/goals", "max_q": "q/average_max",
+            "epsilon": "exploration/epsilon", "steps": "episode/steps", "steps_per_s": "speed/env_steps_per_s",
+            "loss": "learning/last_loss"}
 
     def __init__(self, save_dir: Path, first_episode: int, log):
         self.log, self._file, self._writer = log, None, None
@@ -327,7 +328,7 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     except ValueError as e:
         raise CheckpointError(str(e)) from None
     save_dir, lock = open_save_dir(cfg)
-    agent.optimizer  # made here, before the clock starts (torch's first optimizer import takes seconds)
+    _ = agent.optimizer  # made here, before the clock starts (torch's first optimizer import takes seconds)
     signals = Interrupts() if threading.current_thread() is threading.main_thread() else None
     try:
         if signals is None:

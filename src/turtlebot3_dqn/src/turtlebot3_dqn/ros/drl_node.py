@@ -152,7 +152,8 @@ def simulator_settings() -> dict:
     lockstep = bool(rospy.get_param("/gazebo/lockstep", False))
     return {"mode": "ros-lockstep" if lockstep else "ros-realtime", "lockstep": lockstep,
             "real_time_factor": float(rospy.get_param("/gazebo/real_time_factor", 1.0)),
-            "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24)),
+            "seed": int(rospy.get_param("/gazebo/seed", 0)),
+            "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24)),
             "robot": str(rospy.get_param("/gazebo/robot_model", "burger")),
             "noise_seeding": str(rospy.get_param("/gazebo/noise_seeding", "fixed"))}  # kept for wander runs only
 

@@ -151,8 +151,8 @@ def _run_ticks(node_name: str, tick, period: float) -> int:
 
 
 def moving_obstacle() -> int:
-    """Stage 3: every kick period (0.115 s) of ROS time set the group `obstacle` spinning at 0.5 rad/s, at the pose of the
-    model_states message just received (so the pose is not older than the message), as the reference node does;
+    """Stage 3: every kick period (0.115 s) of ROS time set the group `obstacle` spinning at 0.5 rad/s, at the pose of
+    the model_states message just received (so the pose is not older than the message), as the reference node does;
     ground friction stops the group in between (in the simulator as in Gazebo)."""
     rospy.init_node("moving_obstacle")
     spec = kicks(str(rospy.get_param("~world", "stage_3")))  # the world file's kick rate and period

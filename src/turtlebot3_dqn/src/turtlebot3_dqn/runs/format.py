@@ -1,7 +1,7 @@
 """The run-folder format `tb3_run/1`, written once: names, lines, parsers (pure: numpy only; no rospy, torch or Qt).
 
-Written by turtlebot3_dqn.runs.folder (tb3_drl.py, evaluate) and tb3_eval_gui.bag_import, read by tb3_eval_gui.run_reader
-(and by run_folder on resume). See docs/design.md, "Run folders":
+Written by turtlebot3_dqn.runs.folder (tb3_drl.py, evaluate) and tb3_eval_gui.bag_import, read by
+tb3_eval_gui.run_reader (and by run_folder on resume). See docs/design.md, "Run folders":
 - `episodes.txt`: EPISODES_HEADER, then one `episode_line` per finished episode. The five-column form of seed 000
   (no outcome) is read too; its outcome is `default_outcome(succeeded)` (the paper's reading). A wander episode
   (seed 003: no goal) has `nan nan` as its goal, outcome `collision` or `timeout`, and succeeded = no collision.

@@ -69,8 +69,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quiet", action="store_true", help="print only the summary")
     a = ap.parse_args(argv)
     values = {name: getattr(a, name) for name, *_ in RunOptions.specs(ros=False)}
-    log = (lambda m: print(m, flush=True) if m.startswith(("summary", "warning", "evaluate")) else None) if a.quiet else \
-        (lambda m: print(m, flush=True))
+    log = ((lambda m: print(m, flush=True) if m.startswith(("summary", "warning", "evaluate")) else None) if a.quiet
+           else (lambda m: print(m, flush=True)))
     try:
         opts = RunOptions.from_mapping(values, where=lambda n: "--" + n.replace("_", "-"))
         return run(opts, a.seed, log,

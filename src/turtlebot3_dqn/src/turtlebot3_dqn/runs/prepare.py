@@ -140,7 +140,8 @@ def check_world(task: Task, stage_world, announced: dict | None, allow_mismatch:
     return ["world mismatch allowed: " + what]
 
 
-def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None) -> PreparedRun:
+def prepare_run(opts: RunOptions, settings: dict, command: str = "",
+                announced_world: dict | None = None) -> PreparedRun:
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
     obstacles tracked are that world's."""

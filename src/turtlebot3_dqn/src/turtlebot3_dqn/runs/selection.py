@@ -51,7 +51,8 @@ def validate(pt: Path, goals: Path, work: Path) -> dict:
                       seed=1, log=lambda m: None)
     if rc != 0:
         raise SelectionError(f"validating {pt} stopped (exit code {rc})")
-    outcomes = [l.split()[5] for l in (out / "episodes.txt").read_text().splitlines() if l and not l.startswith("#")]
+    outcomes = [line.split()[5] for line in (out / "episodes.txt").read_text().splitlines()
+                if line and not line.startswith("#")]
     return {"success": outcomes.count("goal") / len(outcomes), "collisions": outcomes.count("collision"),
             "timeouts": outcomes.count("timeout"), "episodes": len(outcomes)}
 

@@ -137,7 +137,8 @@ def load_goals(path) -> list[tuple[float, float]]:
     except OSError as exc:
         raise GoalsFileError(f"{path}: cannot read goals file: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
-        raise GoalsFileError(f"{path}: not a UTF-8 text file (byte {exc.start}); a goals file is `x y` a line") from None
+        raise GoalsFileError(f"{path}: not a UTF-8 text file (byte {exc.start}); "
+                             "a goals file is `x y` a line") from None
     goals = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         content = line.split("#", 1)[0].strip()

@@ -39,7 +39,8 @@ class StepInfo:
 
 def _reference(task, s: StepInfo) -> float:
     r = task.reward
-    reward = round(yaw_reward(s.heading, task.target_angle(s.action)) * r.yaw_scale, 2) * distance_rate(s.distance, s.d0)
+    yaw_part = round(yaw_reward(s.heading, task.target_angle(s.action)) * r.yaw_scale, 2)
+    reward = yaw_part * distance_rate(s.distance, s.d0)
     if r.proximity_penalty and s.obstacle_min_range < r.proximity_range:
         reward += r.proximity_penalty
     return reward
