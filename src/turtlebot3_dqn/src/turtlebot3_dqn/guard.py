@@ -49,7 +49,7 @@ class FolderLock:
             if same:
                 break
             os.close(fd)
-        self._fd = fd
+        self._fd: int | None = fd
         info = f"pid {os.getpid()} ({command or ' '.join(sys.argv)})"
         os.ftruncate(fd, 0)
         os.pwrite(fd, info.encode(), 0)
@@ -102,7 +102,7 @@ class Interrupted(KeyboardInterrupt):
         self.signum = signum
 
 
-def raised_by_interrupt(exc: BaseException) -> bool:
+def raised_by_interrupt(exc: BaseException | None) -> bool:
     """Whether `exc` is an Interrupted or was raised while one unwound: a signal that lands inside library code
     (rospy's publish lock, for one) can turn into that code's own error in its `finally`, with our Interrupted as
     the error's context; such an error is the interrupt, not a fault."""

@@ -27,12 +27,17 @@ step the robot comes within reward.exploration_radius of it.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from turtlebot3_dqn.tasks import state as sr
 from turtlebot3_dqn.tasks.goals import make_sampler
 from turtlebot3_dqn.tasks.preset import Task, require_task
 from turtlebot3_dqn.tasks.rewards import StepInfo, step_reward
+
+if TYPE_CHECKING:
+    from tb3_sim_bullet.free_space import FreeSpace  # imported when first needed (scipy, for wander tasks only)
 
 EXPLORATION_SEED_OFFSET = 3003  # the exploration points' generator: seed + this (independent of the goal sampler)
 
@@ -48,6 +53,11 @@ class Env:
     After each step: `last_event` is "goal", "collision" or None; `ended` / `outcome` ("goal", "collision",
     "timeout") say whether and how the episode ended; `step_pose` / `step_stamp` are the pose and sim time of the
     step's own observation (before the stop), `stamp` the newest; `goals_reached` counts goals since reset()."""
+
+    last_event: str | None
+    outcome: str | None
+    exploration_points: np.ndarray
+    _free_space: FreeSpace | None
 
     def __init__(self, task: Task, backend, seed: int = 0, sampler=None, range_min: float = sr.DEFAULT_RANGE_MIN,
                  reference_scan: bool = False, goal_ends_episode: bool | None = None):

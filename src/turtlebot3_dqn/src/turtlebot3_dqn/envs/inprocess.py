@@ -35,7 +35,7 @@ class InProcessBackend:
                                                  robot=robot)
         self.scan_period_ticks = simmod.LOCKSTEP_TICKS  # what the gazebo node advances per command
         self.goal_xml = goal_box_sdf()
-        self._observation = None
+        self._observation: tuple[np.ndarray, tuple[float, float, float], float] | None = None  # (scan, pose, time)
         # as the LaserScan message carries it (float32), so -inf/NaN beams map to the same number on both paths
         self.range_min = float(np.float32(self.sim.lidar.range_min))
 

@@ -19,6 +19,7 @@ import threading
 import time
 import xmlrpc.client
 from collections import deque
+from typing import Any
 
 import rosgraph
 import rospy
@@ -65,20 +66,22 @@ class RosBackend:
         self.scan_timeout = float(scan_timeout)
         self.service_timeout = float(service_timeout)
         self._cond = threading.Condition()
-        self._scan = None  # (arrival count, stamp, msg) of the newest scan
+        self._scan: tuple[int, float, Any] | None = None  # (arrival count, stamp, msg) of the newest scan
         self._scan_count = 0
-        self._odoms = deque(maxlen=300)  # (stamp, (x, y, yaw)) in arrival order
+        # (stamp, (x, y, yaw)) in arrival order
+        self._odoms: deque[tuple[float, tuple[float, float, float]]] = deque(maxlen=300)
         self._after_count = 0  # wait_observation wants a scan with count > this ...
-        self._after_stamp = None  # ... and stamp > this (None: after a reset, any stamp older than _reset_from)
-        self._reset_from = None
-        self._last_stamp = None
+        # ... and stamp > this (None: after a reset, any stamp older than _reset_from)
+        self._after_stamp: float | None = None
+        self._reset_from: float | None = None
+        self._last_stamp: float | None = None
         self.range_min = DEFAULT_RANGE_MIN
         self.respawn = respawn
         self.pub_cmd_vel = rospy.Publisher("cmd_vel", Twist, queue_size=5)
         self.sub_scan = rospy.Subscriber("scan", LaserScan, self._on_scan, queue_size=20)
         self.sub_odom = rospy.Subscriber("odom", Odometry, self._on_odom, queue_size=100)
-        self._conflict = None  # why the data can no longer be trusted (see SimulatorConflict)
-        self._scan_sources = set()
+        self._conflict: str | None = None  # why the data can no longer be trusted (see SimulatorConflict)
+        self._scan_sources: set[str] = set()  # callerids of the /scan publishers seen
         self._me = rospy.get_caller_id()
         self._wait_service("gazebo/reset_simulation")
         self.reset_proxy = rospy.ServiceProxy("gazebo/reset_simulation", Empty)
@@ -243,10 +246,15 @@ class RosBackend:
         return msg.ranges, pose, stamp
 
     def spawn_goal(self, x: float, y: float) -> None:
-        self.respawn.spawn_goal(x, y)
+        self._goal_marker().spawn_goal(x, y)
 
     def delete_goal(self) -> None:
-        self.respawn.delete_goal()
+        self._goal_marker().delete_goal()
+
+    def _goal_marker(self) -> Respawn:
+        if self.respawn is None:
+            raise RuntimeError("RosBackend: no goal marker (made without respawn=), so it cannot place a goal")
+        return self.respawn
 
     def world_layout(self):
         """The running world's geometry and spawn point, from the simulator's latched /gazebo/world."""

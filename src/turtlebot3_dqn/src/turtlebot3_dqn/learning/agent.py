@@ -198,7 +198,8 @@ class Agent:
         self.online = build_network(algorithm, self.state_size, self.action_size, self.task.network)
         self.target = copy.deepcopy(self.online)
         self.target.eval()
-        self._optimizer = None  # made at the first update: inference never needs one (torch's import of it is slow)
+        # made at the first update: inference never needs one (torch's import of it is slow)
+        self._optimizer: torch.optim.Optimizer | None = None
         self.memory = ReplayBuffer(self.state_size, c.memory_size)
         self.epsilon = c.epsilon.start
         self.global_step = 0

@@ -49,7 +49,10 @@ class _Views:
     in-place-updated tensor)."""
 
     def __init__(self, flat: torch.Tensor, shapes: list, k: int):
-        self.flat, self.q_layer, self.q_version = flat, None, None  # q_layer: BatchedQNetworks._q_layer's cache
+        self.flat = flat
+        # BatchedQNetworks._q_layer's cache: (W_q, W_q^T, b_q) and the version of `flat` it was made from
+        self.q_layer: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None
+        self.q_version: int | None = None
         self.layers, o = [], 0
         for out, inp in shapes:
             w = flat[o:o + k * out * inp].view(k, out, inp)
@@ -230,7 +233,7 @@ class BatchedQNetworks:
                                                            < self.keep, scale, dtype=np.float32) for lane in lanes]))
         # One trunk pass over s and s' serves the targets and the fit: dropout only follows the trunk, so the
         # dropout-free pass of s and the training pass share it; the head then sees s, s' and dropped-out s.
-        cache = []
+        cache: list[tuple[torch.Tensor, torch.Tensor]] = []
         h = self._trunk(views, s_both, cache)
         h_fit = h[:, :n] * masks if masks is not None else h[:, :n]
         q_all = self._head(views, torch.cat([h, h_fit], 1))

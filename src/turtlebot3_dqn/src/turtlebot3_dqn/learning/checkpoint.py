@@ -73,6 +73,7 @@ def save_checkpoint(agent: Agent, path, episode: int, training_command: str = ""
     new_pt = new_js = None
     try:
         new_pt, new_js = AtomicFile(pt), AtomicFile(js)
+        assert new_pt.file is not None and new_js.file is not None  # opened: AtomicFile without name_only
         torch.save(agent.state_dict_to_save(), new_pt.file)
         new_js.file.write((json.dumps(meta, indent=2) + "\n").encode())
         new_pt.commit()  # the weights first: a .json always describes weights that are there

@@ -61,7 +61,7 @@ def _qt_app():
     return QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
 
 
-_RETIRED = []
+_RETIRED: list[object] = []  # the drawn windows, kept alive (see _save)
 
 
 def _save(app, win, out_png) -> Path:

@@ -14,18 +14,19 @@ from turtlebot3_dqn.tasks.preset import Task
 
 
 class FastAgent(Agent):
+    networks: BatchedQNetworks  # set by every constructor (Agent.__init__ runs before it is: see last_loss)
+
     def __init__(self, task: Task, algorithm: str = "d3qn", seed: int = 0, threads: int | None = 1,
                  networks: BatchedQNetworks | None = None, row: int = 0):
         super().__init__(task, algorithm, seed=seed, threads=threads)
-        self.networks, self.row = networks, row
-        if networks is None:
-            self.networks = BatchedQNetworks([self])
+        self.row = row
+        self.networks = networks if networks is not None else BatchedQNetworks([self])
 
     @classmethod
     def _wrap(cls, agent: Agent) -> FastAgent:
         fast = cls.__new__(cls)
         fast.__dict__.update(agent.__dict__)
-        fast.networks, fast.row = None, 0
+        fast.row = 0  # its networks: set by the caller
         return fast
 
     @classmethod

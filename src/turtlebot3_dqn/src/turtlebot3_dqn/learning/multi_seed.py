@@ -59,7 +59,8 @@ class Lane:
 
     def begin(self) -> None:
         self.state = self.env.reset()
-        self.score, self.max_qs = 0.0, []
+        self.score = 0.0
+        self.max_qs: list[float] = []
         self.epsilon, self.t0 = self.agent.epsilon, time.monotonic()
 
     def act(self, q_row: np.ndarray) -> int:

@@ -9,6 +9,12 @@ import numpy as np
 
 
 class ReplayBuffer:
+    states: np.ndarray
+    next_states: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    dones: np.ndarray
+
     def __init__(self, state_size: int, capacity: int = 1_000_000, initial: int = 4096):
         self.state_size = int(state_size)
         self.capacity = int(capacity)

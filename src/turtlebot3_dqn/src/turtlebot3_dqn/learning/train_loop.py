@@ -98,6 +98,7 @@ class EventLog:
             self._fail(exc)
 
     def _put(self, event) -> None:
+        assert self._writer is not None  # called only while the writer is open
         self._writer.write(event.SerializeToString())
         self._writer.flush()
 
@@ -401,11 +402,12 @@ class _Run:
             self.events = EventLog(save_dir, first_episode, log) if cfg.tensorboard else None
         except OSError as exc:
             raise CheckpointError(f"cannot write {self.csv_path}: {exc.strerror or exc}") from None
-        self.window = deque(maxlen=cfg.success_window)
-        self.checkpoints, self.stopped, self.episode_done = [], "done", first_episode - 1
+        self.window: deque[tuple[int, int]] = deque(maxlen=cfg.success_window)  # success_rate's records
+        self.checkpoints: list[Path] = []
+        self.stopped, self.episode_done = "done", first_episode - 1
         self.env_steps = 0
         self.best_rate, self.best_at = -1.0, first_episode
-        self.fault = None
+        self.fault: CheckpointError | None = None
 
     def save(self, episode):
         for name in (episode, "latest"):

@@ -12,7 +12,7 @@ import rosgraph
 import rospy
 from gazebo_msgs.msg import ModelStates
 from gazebo_msgs.srv import GetModelState
-from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import PointStamped, Pose, Twist
 from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
@@ -132,7 +132,7 @@ class RosModelPoses:
     def __init__(self, timeout: float):
         rospy.wait_for_service("/gazebo/get_model_state", timeout=timeout)
         self.proxy = rospy.ServiceProxy("/gazebo/get_model_state", GetModelState, persistent=True)
-        self.last = {}
+        self.last: dict[str, tuple[Pose, Twist]] = {}  # model name -> its pose and twist when last asked
 
     def pose(self, name: str):
         try:
@@ -222,7 +222,7 @@ def run_on_ros(opts: RunOptions, log=print, command: str = "") -> int:
     announced = announced_world(min(timeout, 5.0))
     _check_task_world(opts, announced, log)
     prep = prepare_run(opts, settings, command, announced_world=announced)
-    reason = []
+    reason: list[str] = []  # why ROS shut the node down
     rospy.core.add_preshutdown_hook(reason.append)
     return run_guarded(prep, "tb3_drl.py", log, lambda intr: _run(prep, opts, settings, timeout, intr, log, reason))
 

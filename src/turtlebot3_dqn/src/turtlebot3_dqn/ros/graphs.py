@@ -62,7 +62,8 @@ class ActionGraph(QtWidgets.QMainWindow):
         self.setWindowTitle("Action State")
         self.resize(500, 450)
         self._lock = threading.Lock()
-        self.action, self.score, self.reward, self.count = None, 0.0, 0.0, 0
+        self.action: int | None = None  # None until the first get_action message
+        self.score, self.reward, self.count = 0.0, 0.0, 0
         self._drawn = 0
         central = QtWidgets.QWidget()
         self.setCentralWidget(central)

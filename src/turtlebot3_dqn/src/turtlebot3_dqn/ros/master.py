@@ -5,6 +5,7 @@ import os
 import signal
 import sys
 import xmlrpc.client
+from typing import Any
 
 import rosgraph
 
@@ -41,6 +42,12 @@ def end_parent_launch() -> bool:
     return True
 
 
+def _node_call(uri: str, method: str, *args: Any) -> tuple[int, str, Any]:
+    """One call of the ROS slave API as caller /tb3_rosutil: its (status code, status message, value)."""
+    code, msg, value = getattr(xmlrpc.client.ServerProxy(uri), method)("/tb3_rosutil", *args)
+    return code, msg, value
+
+
 def running_node(name: str) -> str | None:
     """'pid N' of a live node registered under `name` on the master, or None (a dead registration is ignored)."""
     try:
@@ -48,7 +55,7 @@ def running_node(name: str) -> str | None:
     except Exception:  # not registered (rosgraph raises MasterError) or master gone
         return None
     try:
-        code, _msg, pid = xmlrpc.client.ServerProxy(uri).getPid("/tb3_rosutil")
+        code, _msg, pid = _node_call(uri, "getPid")
     except (OSError, xmlrpc.client.Error):
         return None
     return f"pid {pid}" if code == 1 else None

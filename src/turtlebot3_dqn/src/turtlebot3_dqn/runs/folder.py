@@ -15,6 +15,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TextIO
 
 from tb3_sim_bullet.atomicfile import atomic_write
 from turtlebot3_dqn.guard import FolderLock, GuardError, describe, foreign_files, remove_owned
@@ -129,9 +130,9 @@ class RunFolder:
         settings, files but no run.json. `overwrite` deletes only the run format's files (owns_run_file), never
         the paths in `keep` (the goals file and model in use) nor anything else."""
         self.path = Path(path)
-        self.meta = dict(meta, format=FORMAT)
+        self.meta: dict[str, Any] = dict(meta, format=FORMAT)
         self.removed: list[str] = []
-        self._episodes = None
+        self._episodes: TextIO | None = None
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             probe = self.path / ".write_test"
@@ -210,6 +211,7 @@ class RunFolder:
 
     def finish_episode(self, result: EpisodeResult, steps: StepWriter) -> None:
         steps.close()
+        assert self._episodes is not None  # opened by _open, which a RunFolder that exists has passed
         self._episodes.write(result.line() + "\n")
         self._episodes.flush()
         os.fsync(self._episodes.fileno())
@@ -242,7 +244,7 @@ def read_episodes(path: Path) -> list[EpisodeResult]:
         episodes = numbered_episodes(read_text(path, EPISODES_FILE), path)
     except RunFormatError as exc:
         raise RunFolderError(str(exc)) from None
-    out = []
+    out: list[EpisodeResult] = []
     for n, e in episodes:
         if e.number != len(out):
             raise RunFolderError(f"{path}:{n}: episode {e.number} out of order (expected {len(out)})")

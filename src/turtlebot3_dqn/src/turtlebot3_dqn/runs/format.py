@@ -131,7 +131,7 @@ def read_text(path, what: str) -> str:
 def _data_lines(text: str):
     """(line number, stripped text) of the non-blank lines, and the first `#` line before any data (the header)."""
     header = None
-    rows = []
+    rows: list[tuple[int, str]] = []
     for lineno, raw in enumerate(text.splitlines(), 1):
         s = raw.strip()
         if not s:
@@ -235,11 +235,13 @@ def numbered_episodes(text: str, path, warnings: list[str] | None = None) -> lis
     final newline: a killed writer) is left out and described in `warnings`; with `warnings` None it is an error like
     any other."""
     _, rows = _data_lines(text)
-    episodes, seen = [], {}
+    episodes: list[tuple[int, Episode]] = []
+    seen: dict[int, int] = {}
     torn = (warnings is not None and bool(rows) and not text.endswith(("\n", "\r"))
             and rows[-1][0] == len(text.splitlines()))
     for i, (lineno, s) in enumerate(rows):
         if torn and i == len(rows) - 1:
+            assert warnings is not None  # torn only with warnings
             try:
                 episodes.append((lineno, parse_episode_line(s, path, lineno, seen)))
             except RunFormatError as exc:
@@ -316,7 +318,7 @@ def _columns(path, header, ncols: int, labels) -> tuple[tuple[str, ...], bool]:
     return tuple(default_label(i) for i in range(k)), has_t
 
 
-def _finite(tok: str, path, lineno: int, what: str = "") -> float:
+def _finite(tok: str, path, lineno: int | None, what: str = "") -> float:
     """A token as a finite float, or a RunFormatError naming the file, the line and (`what`) the column."""
     try:
         v = float(tok)
@@ -327,7 +329,7 @@ def _finite(tok: str, path, lineno: int, what: str = "") -> float:
     return v
 
 
-def _no_goal(tok_x: str, tok_y: str, path, lineno: int) -> bool:
+def _no_goal(tok_x: str, tok_y: str, path, lineno: int | None) -> bool:
     """Whether goal_x goal_y are `nan nan` (a wander episode); RunFormatError when only one of them is."""
     nx, ny = tok_x.lower() == NO_GOAL, tok_y.lower() == NO_GOAL
     if nx != ny:

@@ -127,7 +127,7 @@ class GoalRunner:
             if steps is not None:
                 steps.discard()
             raise
-        if write:
+        if steps is not None:  # written
             with self.deferred():
                 self.folder.finish_episode(result, steps)
                 if self.on_result:
