@@ -145,7 +145,8 @@ def wander_verdict(spec: Spec, ev) -> str:
     best = spec.claim_best
     if best not in ev.wander or len(ev.wander) < 2:
         return "not tested (the claimed configuration has no evaluated trial)"
-    wins, losses = [], []
+    wins: list[str] = []
+    losses: list[str] = []
     for cmp in ev.wander_comps:
         if best not in (cmp.a, cmp.b):
             continue
@@ -169,7 +170,9 @@ def claim_verdict(spec: Spec, aggs: dict, comps: list) -> str:
     best = spec.claim_best
     if best not in aggs or len(aggs) < 2:
         return "not tested (the claimed configuration has no evaluated trial)"
-    wins, losses, wide = [], [], []
+    wins: list[str] = []
+    losses: list[str] = []
+    wide: list[str] = []
     for cmp in comps:
         if best not in (cmp.a, cmp.b):
             continue
@@ -206,7 +209,8 @@ def main(argv=None) -> int:
     trials = experiment_trials(spec, work)
     print(f"experiment {spec.name}: {len(spec.configs)} configurations x {len(spec.seeds)} seeds, "
           f"{spec.episodes} episodes each, in {work}", flush=True)
-    outcomes, interrupted = {}, False
+    outcomes: dict[str, dict] = {}
+    interrupted = False
     if not a.report_only:
         outcomes, interrupted = run_sweep(trials, lambda: LocalRunner(a.jobs), Progress(len(trials)), TRIAL_TIMEOUT)
     if interrupted:

@@ -19,6 +19,7 @@ import argparse
 import shlex
 import sys
 import time
+from collections.abc import Hashable
 from dataclasses import replace
 from pathlib import Path
 
@@ -72,7 +73,9 @@ def run_trials(trials: list, runner, progress: Progress, trial_timeout: float, p
 
     Every wait lasts at most `poll` seconds, after which the progress line says which trials it waits for; a trial
     running longer than `trial_timeout` seconds is cancelled and reported failed."""
-    outcomes, queue, running = {}, list(trials), {}  # running: handle -> (trial, submitted at)
+    outcomes: dict[str, dict] = {}
+    queue = list(trials)
+    running: dict[Hashable, tuple[Trial, float]] = {}  # the runner's handle -> (trial, submitted at)
     while queue or running:
         while queue and len(running) < runner.capacity:
             t = queue.pop(0)
@@ -157,7 +160,7 @@ def write_report(spec, trials: list, report: Path, failed: dict, command: str) -
     return out
 
 
-def checked_spec(prog: str, load, error: type, jobs: int):
+def checked_spec(prog: str, load, error: type[Exception], jobs: int):
     """The spec `load()` reads, or None after one line on stderr (`prog: ...`): the spec's `error`, or --jobs < 1
     (the first checks of `sweep` and `experiment`)."""
     try:
@@ -195,7 +198,8 @@ def main(argv=None) -> int:
     command = "python -m tb3_studies.sweep " + shlex.join(sys.argv[1:] if argv is None else list(argv))
     print(f"sweep {spec.name}: {len(spec.configs)} configurations x {len(spec.seeds)} seeds = {len(trials)} trials, "
           f"{spec.episodes} episodes each, in {out}", flush=True)
-    outcomes, interrupted = {}, False
+    outcomes: dict[str, dict] = {}
+    interrupted = False
     if not a.report_only:
         progress = Progress(len(trials))
         runner_of = lambda: make_runner(a.runner, a.jobs, a.address, out, progress.note)  # noqa: E731

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from tb3_eval_gui.groups import GroupSpec, load_groups
+from tb3_eval_gui.groups import Group, GroupSpec, load_groups
 from tb3_eval_gui.report import write_report as write_eval_report
 from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
 from tb3_eval_gui.stats import describe
 from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
-from tb3_studies.trial import finished_result
+from tb3_studies.trial import Config, Trial, finished_result
 from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
 
 WINDOW = 20  # episodes in the curves' moving average
@@ -69,7 +69,7 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
     """`trials`: every Trial of the report (in configuration order); `failed`: {trial name: error} of this run."""
     report.mkdir(parents=True, exist_ok=True)
     ev = Evidence(trials=list(trials))
-    by_config = {}
+    by_config: dict[str, tuple[Config, list[Trial]]] = {}  # label -> (config, its trials)
     for t in trials:
         by_config.setdefault(t.config.label, (t.config, []))[1].append(t)
         result = finished_result(t)
@@ -103,7 +103,7 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
     ev.wander_comps = compare_all_wander_groups(wander)
     ev.aggs = {g.name: aggregate_group(g, "all") for g in groups}
     # compare only configurations that drove the same test goals (one goals file, the same for every trial)
-    families = {}
+    families: dict[str | int, list[Group]] = {}  # the one goals sha256 of a group (else its id) -> groups
     for g in groups:
         shas = goals_of.get(g.name, set())
         families.setdefault(next(iter(shas)) if len(shas) == 1 else id(g), []).append(g)

@@ -25,6 +25,7 @@ import itertools
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from tb3_sim_bullet.paths import workspace_path
 from tb3_studies.trial import DEFAULT_VALIDATION_GOALS, SELECT_MODES, Config
@@ -175,7 +176,8 @@ def load_sweep_spec(path) -> SweepSpec:
 
     keys = list(grid_set)
     short = short_names(keys)
-    configs, labels = [], {}
+    configs: list[Config] = []
+    labels: dict[str, list[tuple[str, Any]]] = {}  # label -> its grid point's (field, value) pairs
     for preset, algorithm, *values in itertools.product(presets, algorithms, *grid_set.values()):
         pairs = list(zip(keys, values))
         label = config_label(preset, algorithm, pairs, short)

@@ -26,6 +26,7 @@ import time
 import traceback
 from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
+from typing import Any
 
 from tb3_eval_gui.wanderstats import wander_rows
 from tb3_sim_bullet.atomicfile import atomic_write
@@ -121,7 +122,9 @@ class Trial:
     def from_dict(cls, d: dict) -> Trial:
         c = dict(d["config"])
         c["overrides"] = tuple((k, v) for k, v in c.get("overrides", ()))
-        return cls(**dict(d, config=Config(**c), root=Path(d["root"])))
+        values: dict[str, Any] = dict(d)  # the JSON values, with the config and the root as their types
+        values["config"], values["root"] = Config(**c), Path(d["root"])
+        return cls(**values)
 
     def write_plan(self) -> Path:
         self.root.mkdir(parents=True, exist_ok=True)
@@ -187,6 +190,7 @@ def goals_file(trial: Trial, which: str) -> Path:
         return Path(spec)
     task = trial.config.task()
     if which == "validation":
+        assert spec is not None  # validation_goals is a count or a file, never None
         goals = generate_goals(spec, seed=VALIDATION_SEED, task=task)
         header = f"{spec} validation goals: the {task.name} respawn sampler, seed {VALIDATION_SEED}"
     else:

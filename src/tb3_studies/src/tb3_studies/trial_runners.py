@@ -25,6 +25,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import tb3_eval_gui
 import tb3_sim_bullet
@@ -32,6 +34,9 @@ import tb3_studies
 import turtlebot3_dqn
 from tb3_studies.trial import Trial, execute
 from turtlebot3_dqn.runs.prepare import WORKSPACE
+
+if TYPE_CHECKING:
+    from ray import ObjectRef
 
 RAY_TEMP_MAX = 40  # Ray's socket paths (<temp>/session_<date>_<pid>/sockets/plasma_store) must fit in 107 bytes
 
@@ -48,7 +53,7 @@ class LocalRunner:
     def __init__(self, jobs: int):
         self.capacity = jobs
         self.where = f"local processes, {jobs} at a time"
-        self._procs = {}  # name -> (trial, Popen)
+        self._procs: dict[str, tuple[Trial, subprocess.Popen[bytes]]] = {}  # name -> (trial, Popen)
 
     def submit(self, trial) -> str:
         trial.write_plan()
@@ -119,11 +124,16 @@ def ray_error_line(e: Exception) -> str:
     return (last or f"{type(cause).__name__}: {lines[0] if lines else ''}")[:300]
 
 
+def _src_dir(package: ModuleType) -> str:
+    """The folder a package was imported from (its src/ folder)."""
+    assert package.__file__ is not None  # the workspace's packages are regular ones (an __init__.py each)
+    return str(Path(package.__file__).resolve().parents[1])
+
+
 def worker_env() -> dict:
     """The Ray workers' runtime_env: this checkout's packages first on their path (a cluster started from another
     checkout's venv, or a venv shared by several, would import that checkout's sources)."""
-    dirs = [str(Path(m.__file__).resolve().parents[1])
-            for m in (turtlebot3_dqn, tb3_sim_bullet, tb3_eval_gui, tb3_studies)]
+    dirs = [_src_dir(m) for m in (turtlebot3_dqn, tb3_sim_bullet, tb3_eval_gui, tb3_studies)]
     old = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and p not in dirs]
     return {"env_vars": {"PYTHONPATH": os.pathsep.join(dirs + old)}}
 
@@ -143,7 +153,7 @@ class RayRunner:
         self.ray = ray
         self._scratch = None  # a temp dir of ours in /tmp, removed at the end (one in OUT/.ray is kept, with its logs)
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report, and no prompt about it
-        quiet = {"include_dashboard": False, "log_to_driver": False, "logging_level": logging.WARNING,
+        quiet: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": logging.WARNING,
                  "configure_logging": True}
         try:
             if address:
@@ -164,7 +174,7 @@ class RayRunner:
             raise RunnerError(f"ray: cannot {'join ' + address if address else 'start a local Ray'}: "
                               f"{' '.join(str(e).split())[:300]}") from None
         self._task = ray.remote(num_cpus=1, max_calls=1, max_retries=0)(_execute_plan)
-        self._refs = {}  # ObjectRef -> trial
+        self._refs: dict[ObjectRef, Trial] = {}
 
     def submit(self, trial):
         trial.write_plan()
