@@ -27,13 +27,13 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from turtlebot3_dqn.runs.prepare import WORKSPACE
-from turtlebot3_dqn.tasks.preset import load_task, read_yaml_mapping
 from tb3_studies.progress import Progress
 from tb3_studies.sweep import checked_spec, failures, plan_trials, run_sweep
 from tb3_studies.sweep_report import FLATTEN_SHARE, FLATTEN_WINDOW, body, collect
 from tb3_studies.trial import Config
 from tb3_studies.trial_runners import LocalRunner
+from turtlebot3_dqn.runs.prepare import WORKSPACE
+from turtlebot3_dqn.tasks.preset import load_task, read_yaml_mapping
 
 EXPERIMENT_DIR = Path(__file__).resolve().parents[2] / "experiments"
 SAVE_EVERY = 50  # checkpoint interval of an experiment's trainings
@@ -145,7 +145,8 @@ def wander_verdict(spec: Spec, ev) -> str:
     best = spec.claim_best
     if best not in ev.wander or len(ev.wander) < 2:
         return "not tested (the claimed configuration has no evaluated trial)"
-    wins, losses = [], []
+    wins: list[str] = []
+    losses: list[str] = []
     for cmp in ev.wander_comps:
         if best not in (cmp.a, cmp.b):
             continue
@@ -158,8 +159,8 @@ def wander_verdict(spec: Spec, ev) -> str:
         return f"refuted: {', '.join(losses)} cover more than {best} ({cov})"
     if len(wins) == len(ev.wander) - 1:
         return f"holds: {best} covers more than every other configuration ({cov})"
-    return (f"not shown: {best} does not cover more than {', '.join(k for k in ev.wander if k != best and k not in wins)}"
-            f" beyond seed noise ({cov})")
+    others = ', '.join(k for k in ev.wander if k != best and k not in wins)
+    return f"not shown: {best} does not cover more than {others} beyond seed noise ({cov})"
 
 
 def claim_verdict(spec: Spec, aggs: dict, comps: list) -> str:
@@ -169,7 +170,9 @@ def claim_verdict(spec: Spec, aggs: dict, comps: list) -> str:
     best = spec.claim_best
     if best not in aggs or len(aggs) < 2:
         return "not tested (the claimed configuration has no evaluated trial)"
-    wins, losses, wide = [], [], []
+    wins: list[str] = []
+    losses: list[str] = []
+    wide: list[str] = []
     for cmp in comps:
         if best not in (cmp.a, cmp.b):
             continue
@@ -206,7 +209,8 @@ def main(argv=None) -> int:
     trials = experiment_trials(spec, work)
     print(f"experiment {spec.name}: {len(spec.configs)} configurations x {len(spec.seeds)} seeds, "
           f"{spec.episodes} episodes each, in {work}", flush=True)
-    outcomes, interrupted = {}, False
+    outcomes: dict[str, dict] = {}
+    interrupted = False
     if not a.report_only:
         outcomes, interrupted = run_sweep(trials, lambda: LocalRunner(a.jobs), Progress(len(trials)), TRIAL_TIMEOUT)
     if interrupted:

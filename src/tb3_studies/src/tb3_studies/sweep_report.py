@@ -15,13 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from tb3_eval_gui.groups import GroupSpec, load_groups
+from tb3_eval_gui.groups import Group, GroupSpec, load_groups
 from tb3_eval_gui.report import write_report as write_eval_report
 from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
 from tb3_eval_gui.stats import describe
 from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
+from tb3_studies.trial import Config, Trial, finished_result
 from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
-from tb3_studies.trial import finished_result
 
 WINDOW = 20  # episodes in the curves' moving average
 FINAL = 50  # episodes in the "final reward" window
@@ -69,7 +69,7 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
     """`trials`: every Trial of the report (in configuration order); `failed`: {trial name: error} of this run."""
     report.mkdir(parents=True, exist_ok=True)
     ev = Evidence(trials=list(trials))
-    by_config = {}
+    by_config: dict[str, tuple[Config, list[Trial]]] = {}  # label -> (config, its trials)
     for t in trials:
         by_config.setdefault(t.config.label, (t.config, []))[1].append(t)
         result = finished_result(t)
@@ -103,7 +103,7 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
     ev.wander_comps = compare_all_wander_groups(wander)
     ev.aggs = {g.name: aggregate_group(g, "all") for g in groups}
     # compare only configurations that drove the same test goals (one goals file, the same for every trial)
-    families = {}
+    families: dict[str | int, list[Group]] = {}  # the one goals sha256 of a group (else its id) -> groups
     for g in groups:
         shas = goals_of.get(g.name, set())
         families.setdefault(next(iter(shas)) if len(shas) == 1 else id(g), []).append(g)
@@ -202,10 +202,12 @@ def wander_lines(ev: Evidence) -> list[str]:
     if ev.wander_comps:
         lines += ["", "Differences a - b (mean of the per-seed differences, t interval across seeds, paired t test, "
                       "Holm-adjusted over each comparison's quantities):", "",
-                  "| a | b | coverage | 95 % CI | Holm p | distance (m) | 95 % CI | Holm p |", "|---|---|---|---|---|---|---|---|"]
+                  "| a | b | coverage | 95 % CI | Holm p | distance (m) | 95 % CI | Holm p |",
+                  "|---|---|---|---|---|---|---|---|"]
         for cmp in ev.wander_comps:
             e = {x.name: x for x in cmp.effects}
             c, d = e["coverage"], e["distance"]
-            lines.append(f"| {cmp.a} | {cmp.b} | {100 * c.mean:+.1f} pp | [{100 * c.ci_low:+.1f}, {100 * c.ci_high:+.1f}] "
-                         f"| {c.p_holm:.3g} | {d.mean:+.1f} | [{d.ci_low:+.1f}, {d.ci_high:+.1f}] | {d.p_holm:.3g} |")
+            lines.append(f"| {cmp.a} | {cmp.b} | {100 * c.mean:+.1f} pp "
+                         f"| [{100 * c.ci_low:+.1f}, {100 * c.ci_high:+.1f}] | {c.p_holm:.3g} "
+                         f"| {d.mean:+.1f} | [{d.ci_low:+.1f}, {d.ci_high:+.1f}] | {d.p_holm:.3g} |")
     return lines

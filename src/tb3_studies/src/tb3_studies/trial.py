@@ -26,10 +26,10 @@ import time
 import traceback
 from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
+from typing import Any
 
-from tb3_sim_bullet.atomicfile import atomic_write
 from tb3_eval_gui.wanderstats import wander_rows
-
+from tb3_sim_bullet.atomicfile import atomic_write
 from turtlebot3_dqn import train as train_cli
 from turtlebot3_dqn.guard import FolderLock, GuardError
 from turtlebot3_dqn.runs.folder import read_episodes, sha256_of
@@ -119,10 +119,12 @@ class Trial:
         return json.loads(json.dumps(d))
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Trial":
+    def from_dict(cls, d: dict) -> Trial:
         c = dict(d["config"])
         c["overrides"] = tuple((k, v) for k, v in c.get("overrides", ()))
-        return cls(**dict(d, config=Config(**c), root=Path(d["root"])))
+        values: dict[str, Any] = dict(d)  # the JSON values, with the config and the root as their types
+        values["config"], values["root"] = Config(**c), Path(d["root"])
+        return cls(**values)
 
     def write_plan(self) -> Path:
         self.root.mkdir(parents=True, exist_ok=True)
@@ -165,10 +167,11 @@ def _error_line(log_path: Path, offset: int) -> str:
     try:
         with open(log_path, "rb") as f:
             f.seek(offset)
-            lines = [l.strip() for l in f.read().decode("utf-8", "replace").splitlines() if l.strip()]
+            lines = [line.strip() for line in f.read().decode("utf-8", "replace").splitlines() if line.strip()]
     except OSError:
         return ""
-    errors = [l for l in lines if l.lower().startswith(("error", "evaluate:", "traceback")) or "Error:" in l]
+    errors = [line for line in lines
+              if line.lower().startswith(("error", "evaluate:", "traceback")) or "Error:" in line]
     return (errors or lines or [""])[0]
 
 
@@ -187,6 +190,7 @@ def goals_file(trial: Trial, which: str) -> Path:
         return Path(spec)
     task = trial.config.task()
     if which == "validation":
+        assert spec is not None  # validation_goals is a count or a file, never None
         goals = generate_goals(spec, seed=VALIDATION_SEED, task=task)
         header = f"{spec} validation goals: the {task.name} respawn sampler, seed {VALIDATION_SEED}"
     else:

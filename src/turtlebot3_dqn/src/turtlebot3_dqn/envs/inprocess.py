@@ -16,7 +16,6 @@ from tb3_sim_bullet import simulator as simmod
 from tb3_sim_bullet.paths import goal_box_sdf as goal_box_sdf_path
 from tb3_sim_bullet.transforms import quat_from_yaw
 from tb3_sim_bullet.world import load_world
-
 from turtlebot3_dqn.envs.engine import Env
 from turtlebot3_dqn.tasks.preset import Task
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion
@@ -36,7 +35,7 @@ class InProcessBackend:
                                                  robot=robot)
         self.scan_period_ticks = simmod.LOCKSTEP_TICKS  # what the gazebo node advances per command
         self.goal_xml = goal_box_sdf()
-        self._observation = None
+        self._observation: tuple[np.ndarray, tuple[float, float, float], float] | None = None  # (scan, pose, time)
         # as the LaserScan message carries it (float32), so -inf/NaN beams map to the same number on both paths
         self.range_min = float(np.float32(self.sim.lidar.range_min))
 

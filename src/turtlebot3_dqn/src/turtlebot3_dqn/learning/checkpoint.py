@@ -14,8 +14,8 @@ import tempfile
 from pathlib import Path
 
 import torch
-from tb3_sim_bullet.atomicfile import AtomicFile
 
+from tb3_sim_bullet.atomicfile import AtomicFile
 from turtlebot3_dqn.learning.agent import ALGORITHMS, Agent, build_network
 from turtlebot3_dqn.tasks.preset import Task, TaskError, reference_task, require_task, task_from_dict
 
@@ -64,7 +64,7 @@ def save_checkpoint(agent: Agent, path, episode: int, training_command: str = ""
         "global_step": int(agent.global_step),
         "seed": agent.seed,
         "training_command": training_command,
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "task": task.to_dict(),
     }
     if extra:
@@ -73,6 +73,7 @@ def save_checkpoint(agent: Agent, path, episode: int, training_command: str = ""
     new_pt = new_js = None
     try:
         new_pt, new_js = AtomicFile(pt), AtomicFile(js)
+        assert new_pt.file is not None and new_js.file is not None  # opened: AtomicFile without name_only
         torch.save(agent.state_dict_to_save(), new_pt.file)
         new_js.file.write((json.dumps(meta, indent=2) + "\n").encode())
         new_pt.commit()  # the weights first: a .json always describes weights that are there

@@ -10,8 +10,8 @@ stages, 502 in stage 2), global_step += 1 except on the last step; at the end: t
 CSV row, one progress line, a checkpoint every `save_every` episodes and after the last one.
 
 Files in `save_dir`: `training.csv` (columns CSV_COLUMNS), `<preset>_<episode>.{pt,json}` and
-`<preset>_latest.{pt,json}` (see checkpoint.py; `stage_N_...` for the reference stages). Episodes are numbered from 1; a resumed run continues at the
-checkpoint's episode + 1 and keeps the CSV rows before it.
+`<preset>_latest.{pt,json}` (see checkpoint.py; `stage_N_...` for the reference stages). Episodes are numbered
+from 1; a resumed run continues at the checkpoint's episode + 1 and keeps the CSV rows before it.
 
 A save dir that already holds a training is refused unless the run resumes (`resume`) or replaces it
 (`overwrite`, which deletes only those files); the dir is locked while a training writes it (guard.FolderLock).
@@ -35,13 +35,18 @@ from pathlib import Path
 import numpy as np
 
 from tb3_sim_bullet.atomicfile import atomic_write
-
-from turtlebot3_dqn.learning.agent import Agent, check_algorithm
-from turtlebot3_dqn.learning.checkpoint import CheckpointError, check_writable, checkpoint_paths, load_checkpoint, save_checkpoint
 from turtlebot3_dqn.envs.engine import Shutdown
-from turtlebot3_dqn.learning.fast_agent import FastAgent
 from turtlebot3_dqn.guard import FolderLock, GuardError, Interrupts, describe, raised_by_interrupt, remove_owned
+from turtlebot3_dqn.learning.agent import Agent, check_algorithm
+from turtlebot3_dqn.learning.checkpoint import (
+    CheckpointError,
+    check_writable,
+    checkpoint_paths,
+    load_checkpoint,
+    save_checkpoint,
+)
 from turtlebot3_dqn.learning.config import TrainConfig
+from turtlebot3_dqn.learning.fast_agent import FastAgent
 from turtlebot3_dqn.tasks.preset import Task
 
 CSV_NAME = "training.csv"
@@ -67,8 +72,9 @@ class EventLog:
     and the checkpoints are the training's record. A resumed training marks its first episode, so TensorBoard drops
     the later steps of the earlier files."""
 
-    TAGS = {"score": "reward/total", "goals": "episode/goals", "max_q": "q/average_max", "epsilon": "exploration/epsilon",
-            "steps": "episode/steps", "steps_per_s": "speed/env_steps_per_s", "loss": "learning/last_loss"}
+    TAGS = {"score": "reward/total", "goals": "episode/goals", "max_q": "q/average_max",
+            "epsilon": "exploration/epsilon", "steps": "episode/steps", "steps_per_s": "speed/env_steps_per_s",
+            "loss": "learning/last_loss"}
 
     def __init__(self, save_dir: Path, first_episode: int, log):
         self.log, self._file, self._writer = log, None, None
@@ -92,6 +98,7 @@ class EventLog:
             self._fail(exc)
 
     def _put(self, event) -> None:
+        assert self._writer is not None  # called only while the writer is open
         self._writer.write(event.SerializeToString())
         self._writer.flush()
 
@@ -322,7 +329,7 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
     except ValueError as e:
         raise CheckpointError(str(e)) from None
     save_dir, lock = open_save_dir(cfg)
-    agent.optimizer  # made here, before the clock starts (torch's first optimizer import takes seconds)
+    _ = agent.optimizer  # made here, before the clock starts (torch's first optimizer import takes seconds)
     signals = Interrupts() if threading.current_thread() is threading.main_thread() else None
     try:
         if signals is None:
@@ -395,11 +402,12 @@ class _Run:
             self.events = EventLog(save_dir, first_episode, log) if cfg.tensorboard else None
         except OSError as exc:
             raise CheckpointError(f"cannot write {self.csv_path}: {exc.strerror or exc}") from None
-        self.window = deque(maxlen=cfg.success_window)
-        self.checkpoints, self.stopped, self.episode_done = [], "done", first_episode - 1
+        self.window: deque[tuple[int, int]] = deque(maxlen=cfg.success_window)  # success_rate's records
+        self.checkpoints: list[Path] = []
+        self.stopped, self.episode_done = "done", first_episode - 1
         self.env_steps = 0
         self.best_rate, self.best_at = -1.0, first_episode
-        self.fault = None
+        self.fault: CheckpointError | None = None
 
     def save(self, episode):
         for name in (episode, "latest"):

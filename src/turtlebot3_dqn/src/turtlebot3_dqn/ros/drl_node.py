@@ -12,20 +12,27 @@ import rosgraph
 import rospy
 from gazebo_msgs.msg import ModelStates
 from gazebo_msgs.srv import GetModelState
-from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import PointStamped, Pose, Twist
 from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
 from tb3_sim_bullet.world import WorldError, load_world
-
 from turtlebot3_dqn.envs.goal_marker import Respawn, RespawnError
 from turtlebot3_dqn.envs.ros_backend import RosBackend, SimulatorTimeout
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, read_checkpoint
 from turtlebot3_dqn.runs.folder import BAG_NAME
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, summarize, tracked_positions
 from turtlebot3_dqn.runs.options import RunOptions
-from turtlebot3_dqn.runs.prepare import (RunSetupError, arena_warnings, asked_task, check_world, goal_env,
-                                         prepare_run, run_guarded, run_task)
+from turtlebot3_dqn.runs.prepare import (
+    RunSetupError,
+    arena_warnings,
+    asked_task,
+    check_world,
+    goal_env,
+    prepare_run,
+    run_guarded,
+    run_task,
+)
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion
 
 GOAL_TOPIC, RESULT_TOPIC, INFO_TOPIC = "/tb3_drl/goal", "/tb3_drl/result", "/tb3_drl/run_info"
@@ -125,7 +132,7 @@ class RosModelPoses:
     def __init__(self, timeout: float):
         rospy.wait_for_service("/gazebo/get_model_state", timeout=timeout)
         self.proxy = rospy.ServiceProxy("/gazebo/get_model_state", GetModelState, persistent=True)
-        self.last = {}
+        self.last: dict[str, tuple[Pose, Twist]] = {}  # model name -> its pose and twist when last asked
 
     def pose(self, name: str):
         try:
@@ -145,7 +152,8 @@ def simulator_settings() -> dict:
     lockstep = bool(rospy.get_param("/gazebo/lockstep", False))
     return {"mode": "ros-lockstep" if lockstep else "ros-realtime", "lockstep": lockstep,
             "real_time_factor": float(rospy.get_param("/gazebo/real_time_factor", 1.0)),
-            "seed": int(rospy.get_param("/gazebo/seed", 0)), "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24)),
+            "seed": int(rospy.get_param("/gazebo/seed", 0)),
+            "lidar_beams": int(rospy.get_param("/gazebo/lidar_beams", 24)),
             "robot": str(rospy.get_param("/gazebo/robot_model", "burger")),
             "noise_seeding": str(rospy.get_param("/gazebo/noise_seeding", "fixed"))}  # kept for wander runs only
 
@@ -214,7 +222,7 @@ def run_on_ros(opts: RunOptions, log=print, command: str = "") -> int:
     announced = announced_world(min(timeout, 5.0))
     _check_task_world(opts, announced, log)
     prep = prepare_run(opts, settings, command, announced_world=announced)
-    reason = []
+    reason: list[str] = []  # why ROS shut the node down
     rospy.core.add_preshutdown_hook(reason.append)
     return run_guarded(prep, "tb3_drl.py", log, lambda intr: _run(prep, opts, settings, timeout, intr, log, reason))
 

@@ -15,14 +15,31 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TextIO
 
 from tb3_sim_bullet.atomicfile import atomic_write
-
 from turtlebot3_dqn.guard import FolderLock, GuardError, describe, foreign_files, remove_owned
-from turtlebot3_dqn.runs.format import (BAG_NAME, EPISODES_FILE, EPISODES_HEADER, FORMAT, IDENTITY_KEYS, OUTCOMES, RUN_JSON,
-                         STEP_SUFFIX, RunFormatError, episode_line, identity_diffs, numbered_episodes,
-                         parse_episode_line, read_text, step_file_episode, step_file_name, step_header, step_line,
-                         succeeded_for)
+from turtlebot3_dqn.runs.format import (
+    BAG_NAME,
+    EPISODES_FILE,
+    EPISODES_HEADER,
+    FORMAT,
+    IDENTITY_KEYS,
+    OUTCOMES,
+    RUN_JSON,
+    STEP_SUFFIX,
+    RunFormatError,
+    episode_line,
+    identity_diffs,
+    numbered_episodes,
+    parse_episode_line,
+    read_text,
+    step_file_episode,
+    step_file_name,
+    step_header,
+    step_line,
+    succeeded_for,
+)
 
 __all__ = ["BAG_NAME", "EPISODES_HEADER", "FORMAT", "IDENTITY_KEYS", "OUTCOMES", "EpisodeResult", "RunFolder",
            "RunFolderError", "StepWriter", "now_iso", "owns_run_file", "read_episodes", "sha256_of"]
@@ -48,7 +65,7 @@ def sha256_of(path: str | Path) -> str:
 
 
 def now_iso() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 @dataclass(frozen=True)
@@ -68,7 +85,7 @@ class EpisodeResult:
         return episode_line(self.episode, self.goal_x, self.goal_y, self.travel_time, self.succeeded, self.outcome)
 
     @classmethod
-    def parse(cls, text: str, where: str) -> "EpisodeResult":
+    def parse(cls, text: str, where: str) -> EpisodeResult:
         """One line of episodes.txt (run_format's parser); RunFolderError naming `where`."""
         try:
             e = parse_episode_line(text, where)
@@ -113,9 +130,9 @@ class RunFolder:
         settings, files but no run.json. `overwrite` deletes only the run format's files (owns_run_file), never
         the paths in `keep` (the goals file and model in use) nor anything else."""
         self.path = Path(path)
-        self.meta = dict(meta, format=FORMAT)
+        self.meta: dict[str, Any] = dict(meta, format=FORMAT)
         self.removed: list[str] = []
-        self._episodes = None
+        self._episodes: TextIO | None = None
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             probe = self.path / ".write_test"
@@ -194,6 +211,7 @@ class RunFolder:
 
     def finish_episode(self, result: EpisodeResult, steps: StepWriter) -> None:
         steps.close()
+        assert self._episodes is not None  # opened by _open, which a RunFolder that exists has passed
         self._episodes.write(result.line() + "\n")
         self._episodes.flush()
         os.fsync(self._episodes.fileno())
@@ -226,7 +244,7 @@ def read_episodes(path: Path) -> list[EpisodeResult]:
         episodes = numbered_episodes(read_text(path, EPISODES_FILE), path)
     except RunFormatError as exc:
         raise RunFolderError(str(exc)) from None
-    out = []
+    out: list[EpisodeResult] = []
     for n, e in episodes:
         if e.number != len(out):
             raise RunFolderError(f"{path}:{n}: episode {e.number} out of order (expected {len(out)})")

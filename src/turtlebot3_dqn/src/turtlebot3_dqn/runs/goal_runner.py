@@ -14,8 +14,8 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 from turtlebot3_dqn.runs.folder import EpisodeResult, RunFolder, RunFolderError
 
@@ -127,7 +127,7 @@ class GoalRunner:
             if steps is not None:
                 steps.discard()
             raise
-        if write:
+        if steps is not None:  # written
             with self.deferred():
                 self.folder.finish_episode(result, steps)
                 if self.on_result:

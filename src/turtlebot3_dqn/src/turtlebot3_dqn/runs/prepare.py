@@ -12,13 +12,12 @@ from pathlib import Path
 
 from tb3_sim_bullet.paths import WORKSPACE
 from tb3_sim_bullet.world import WorldError, load_world
-
 from turtlebot3_dqn.envs.engine import Env
-from turtlebot3_dqn.learning.checkpoint import CheckpointError, load_checkpoint
-from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.guard import Interrupted, Interrupts, raised_by_interrupt
-from turtlebot3_dqn.runs.options import DEFAULT_WANDER_EPISODES, OptionError, RunOptions
+from turtlebot3_dqn.learning.checkpoint import CheckpointError, load_checkpoint
 from turtlebot3_dqn.runs.folder import RunFolder, RunFolderError, now_iso, sha256_of
+from turtlebot3_dqn.runs.options import DEFAULT_WANDER_EPISODES, OptionError, RunOptions
+from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.tasks.preset import Task, TaskError, load_task
 
 WORKSPACE_GOALS = WORKSPACE / "goals.txt"
@@ -141,7 +140,8 @@ def check_world(task: Task, stage_world, announced: dict | None, allow_mismatch:
     return ["world mismatch allowed: " + what]
 
 
-def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None) -> PreparedRun:
+def prepare_run(opts: RunOptions, settings: dict, command: str = "",
+                announced_world: dict | None = None) -> PreparedRun:
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
     obstacles tracked are that world's."""
