@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import stats as st
@@ -139,7 +140,8 @@ def resample(s: np.ndarray, rng, n: int = N_RESAMPLES) -> np.ndarray:
     return s[rng.integers(0, runs, size=(n, runs, tasks)), np.arange(tasks)]
 
 
-def _percentiles(boot) -> tuple[float, float]:
+def _percentiles(boot) -> tuple[Any, Any]:
+    """The interval's ends over the resamples (axis 0): floats for a statistic, arrays for a profile."""
     lo, hi = np.percentile(boot, [50 * (1 - LEVEL), 50 * (1 + LEVEL)], axis=0)
     return lo, hi
 
@@ -182,9 +184,9 @@ def _run_std(s: np.ndarray) -> float:
 def summarize(scores, target: float | None = None, resamples: int = N_RESAMPLES, seed: int = SEED) -> Summary:
     raw = np.asarray(scores, dtype=float)
     s = as_scores(raw)
-    est = [estimate(f, s, resamples, seed) for f in (mean, median, iqm)]
+    m, med, q = (estimate(f, s, resamples, seed) for f in (mean, median, iqm))
     gap = None if target is None else estimate(lambda a: optimality_gap(a, target), s, resamples, seed)
-    return Summary(len(s), s.shape[1], len(raw) - len(s), _run_std(s), *est, gap)
+    return Summary(len(s), s.shape[1], len(raw) - len(s), _run_std(s), m, med, q, gap)
 
 
 def welch_p(x, y) -> float:
