@@ -13,10 +13,10 @@ SAVE_DIR ?= training/$(PRESET)_$(ALGO)_s$(SEED)
 NAME  ?= seed001_optimisers
 SPEC  ?= src/tb3_studies/sweeps/tiny.yaml
 
-.PHONY: setup build test demo bench train experiment sweep clean help
+.PHONY: setup build test test-fast demo bench train experiment sweep clean help
 
 help:
-	@echo "make setup | build | test | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [PRESET=... EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | experiment NAME=seed001_optimisers [EXPERIMENT_ARGS=...] | sweep SPEC=src/tb3_studies/sweeps/tiny.yaml [SWEEP_ARGS=\"--jobs 2 | --address HOST:PORT\"] | clean"
+	@echo "make setup | build | test [PYTEST_ARGS=...] | test-fast | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [PRESET=... EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | experiment NAME=seed001_optimisers [EXPERIMENT_ARGS=...] | sweep SPEC=src/tb3_studies/sweeps/tiny.yaml [SWEEP_ARGS=\"--jobs 2 | --address HOST:PORT\"] | clean"
 
 setup:
 	@bash tools/setup.sh
@@ -29,8 +29,20 @@ build: setup
 	@$(MAKE) --no-print-directory -s -C build > build/make.log 2>&1 || { cat build/make.log; echo "make build: catkin build failed (log above)"; exit 1; }
 	@test -f devel/setup.bash
 
+# Tests run on TEST_WORKERS xdist workers (the cores, at most 4); loadgroup keeps each module's shared fixtures (one
+# simulator, one finished training) on one worker (tests/kinds.py). The kinds: markers unit / ros / gui / slow.
+TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n > 4 ? 4 : n )))
+TEST_XDIST   := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
+
+# the whole suite (what CI runs); ends with its wall time
 test: build
-	@$(RUN) $(PY) -m pytest tests --durations=25 $(PYTEST_ARGS)
+	@start=$$(date +%s); $(RUN) $(PY) -m pytest tests $(TEST_XDIST) --durations=25 $(PYTEST_ARGS); rc=$$?; \
+	  echo "make test: exit $$rc, $$(( $$(date +%s) - start )) s wall on $(TEST_WORKERS) workers"; exit $$rc
+
+# the developer's loop: no rosmaster and nothing slow (a few minutes at most)
+test-fast: build
+	@start=$$(date +%s); $(RUN) $(PY) -m pytest tests $(TEST_XDIST) -m "not ros and not slow" -q --durations=10 $(PYTEST_ARGS); \
+	  rc=$$?; echo "make test-fast: exit $$rc, $$(( $$(date +%s) - start )) s wall on $(TEST_WORKERS) workers"; exit $$rc
 
 demo: build
 	@$(RUN) $(PY) tools/demo.py $(DEMO_ARGS)

@@ -1,14 +1,36 @@
-"""Shared fixtures: a real rosmaster on a free port, started nodes stopped at teardown, an in-process rospy client."""
+"""Shared fixtures: a real rosmaster on a free port, started nodes stopped at teardown, an in-process rospy client;
+and the test kinds (unit / ros / gui / slow), their check and the xdist grouping, from tests/kinds.py."""
 import pytest
 
 # The workspace's packages come from the .venv (tools/setup.sh writes a .pth) or a sourced workspace; the test
 # helpers of tests/ and bench/ are on sys.path through pytest.ini (`pythonpath`).
 from tb3_sim_bullet.harness import RosMaster, start_node, stop_process, use_master_in_this_process
 
+import kinds
+from kinds import _kind_is_right  # noqa: F401  (autouse: only ros tests start rosmaster, only gui tests Xvfb / Qt)
+
+
+def pytest_addoption(parser):
+    kinds.add_options(parser)
+
+
+def pytest_configure(config):
+    if not hasattr(config, "workerinput"):  # the controller (or a run without xdist) prints the suite's wall time
+        config.pluginmanager.register(kinds.Clock(config.getoption("--record-durations")), "tb3-clock")
+
+
+def pytest_collection_modifyitems(config, items):
+    kinds.modify_items(config, items)
+
+
+def _not_unit(request):
+    if not request.node.get_closest_marker("ros"):
+        pytest.fail(f"{request.node.nodeid} uses a rosmaster but is not marked ros (see tests/kinds.py)", pytrace=False)
+
 
 @pytest.fixture(scope="session")
 def ros_master():
-    """One real master for the session; tests must stop the nodes they start (use `nodes`)."""
+    """One real master for the session (one per xdist worker); tests must stop the nodes they start (use `nodes`)."""
     master = RosMaster().start()
     use_master_in_this_process(master)
     yield master
@@ -16,16 +38,18 @@ def ros_master():
 
 
 @pytest.fixture
-def fresh_master():
+def fresh_master(request):
     """A master of the test's own (for tests that need an empty graph or parameter server)."""
+    _not_unit(request)
     master = RosMaster().start()
     yield master
     master.stop()
 
 
 @pytest.fixture
-def nodes(ros_master):
+def nodes(request, ros_master):
     """`nodes.start(argv, ...)` starts a process against the session master; all are stopped at teardown."""
+    _not_unit(request)
     started = []
 
     class Starter:
