@@ -29,20 +29,22 @@ build: setup
 	@$(MAKE) --no-print-directory -s -C build > build/make.log 2>&1 || { cat build/make.log; echo "make build: catkin build failed (log above)"; exit 1; }
 	@test -f devel/setup.bash
 
-# Tests run on TEST_WORKERS xdist workers (the cores, at most 4); loadgroup keeps each module's shared fixtures (one
+# Tests run on TEST_WORKERS xdist workers (the cores, at most 4; PYTEST_ARGS="-n 0" runs them in one process); loadgroup keeps each module's shared fixtures (one
 # simulator, one finished training) on one worker (tests/kinds.py). The kinds: markers unit / ros / gui / slow.
 TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n > 4 ? 4 : n )))
 TEST_XDIST   := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
-# the whole suite (what CI runs); ends with its wall time
+# the whole suite (what CI runs); its last line: make test: N passed, ... in S s wall on W workers
 test: build
-	@start=$$(date +%s); $(RUN) $(PY) -m pytest tests $(TEST_XDIST) --durations=25 $(PYTEST_ARGS); rc=$$?; \
-	  echo "make test: exit $$rc, $$(( $$(date +%s) - start )) s wall on $(TEST_WORKERS) workers"; exit $$rc
+	@rm -f build/test-summary.txt; $(RUN) TB3_SUITE_SUMMARY=$(ROOT)/build/test-summary.txt $(PY) -m pytest tests $(TEST_XDIST) \
+	  --durations=25 $(PYTEST_ARGS); rc=$$?; \
+	  echo "make test: $$(cat build/test-summary.txt 2>/dev/null || echo 'no summary') (exit $$rc)"; exit $$rc
 
-# the developer's loop: no rosmaster and nothing slow (a few minutes at most)
+# the developer's loop: no rosmaster and nothing slow (tests/durations.txt), in parallel
 test-fast: build
-	@start=$$(date +%s); $(RUN) $(PY) -m pytest tests $(TEST_XDIST) -m "not ros and not slow" -q --durations=10 $(PYTEST_ARGS); \
-	  rc=$$?; echo "make test-fast: exit $$rc, $$(( $$(date +%s) - start )) s wall on $(TEST_WORKERS) workers"; exit $$rc
+	@rm -f build/test-summary.txt; $(RUN) TB3_SUITE_SUMMARY=$(ROOT)/build/test-summary.txt $(PY) -m pytest tests $(TEST_XDIST) \
+	  -m "not ros and not slow" -q --durations=10 $(PYTEST_ARGS); rc=$$?; \
+	  echo "make test-fast: $$(cat build/test-summary.txt 2>/dev/null || echo 'no summary') (exit $$rc)"; exit $$rc
 
 demo: build
 	@$(RUN) $(PY) tools/demo.py $(DEMO_ARGS)

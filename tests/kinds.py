@@ -1,5 +1,6 @@
-"""Test kinds (the markers unit / ros / gui / slow, registered in pytest.ini), given centrally at collection, a check
-that a `unit` test starts no rosmaster, no X server and no QApplication, and the xdist grouping and order.
+"""Test kinds (the markers unit / ros / gui / slow, registered in pytest.ini), given centrally at collection; a check
+that only `ros` tests start a rosmaster and only `gui` tests an X server or a QApplication; the xdist grouping and
+order; the suite's wall time.
 
 A test is
 - `ros` if it uses a master fixture (ros_master, fresh_master, nodes, rospy_node, or any fixture built on them), if
@@ -231,5 +232,8 @@ class Clock:
         counts = ", ".join(f"{len(tr.stats[k])} {k}" for k in ("passed", "failed", "error", "skipped", "xfailed")
                            if tr.stats.get(k))
         workers = getattr(tr.config.option, "numprocesses", None)
-        tr.write_line(f"suite: {counts or 'no tests'} in {time.monotonic() - self.t0:.0f} s wall"
-                      + (f" on {workers} workers" if workers else ""))
+        line = (f"{counts or 'no tests'} in {time.monotonic() - self.t0:.0f} s wall"
+                + (f" on {workers} workers" if workers else ""))
+        tr.write_line(f"suite: {line}")
+        if os.environ.get("TB3_SUITE_SUMMARY"):  # the Makefile prints it as its last line
+            Path(os.environ["TB3_SUITE_SUMMARY"]).write_text(line + "\n")
