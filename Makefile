@@ -13,10 +13,10 @@ SAVE_DIR ?= training/$(PRESET)_$(ALGO)_s$(SEED)
 NAME  ?= seed001_optimisers
 SPEC  ?= src/tb3_studies/sweeps/tiny.yaml
 
-.PHONY: setup build test test-fast demo bench train experiment sweep clean help
+.PHONY: setup build lint test test-fast demo bench train experiment sweep clean help
 
 help:
-	@echo "make setup | build | test [PYTEST_ARGS=...] | test-fast | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [PRESET=... EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | experiment NAME=seed001_optimisers [EXPERIMENT_ARGS=...] | sweep SPEC=src/tb3_studies/sweeps/tiny.yaml [SWEEP_ARGS=\"--jobs 2 | --address HOST:PORT\"] | clean"
+	@echo "make setup | build | lint | test [PYTEST_ARGS=...] | test-fast | demo | bench | train STAGE=1 ALGO=d3qn SEED=0 [PRESET=... EPISODES=3000 SAVE_DIR=... TRAIN_ARGS=...] | experiment NAME=seed001_optimisers [EXPERIMENT_ARGS=...] | sweep SPEC=src/tb3_studies/sweeps/tiny.yaml [SWEEP_ARGS=\"--jobs 2 | --address HOST:PORT\"] | clean"
 
 setup:
 	@bash tools/setup.sh
@@ -34,8 +34,13 @@ build: setup
 TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n > 4 ? 4 : n )))
 TEST_XDIST   := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
+# style and types of src/ (pyproject.toml: ruff, line length 120; mypy); make test runs it first
+lint: build
+	@$(ROOT)/.venv/bin/ruff check src || { echo "make lint: ruff found the problems above"; exit 1; }
+	@$(RUN) $(ROOT)/.venv/bin/mypy || { echo "make lint: mypy found the problems above"; exit 1; }
+
 # the whole suite (what CI runs); its last line: make test: N passed, ... in S s wall on W workers
-test: build
+test: lint
 	@rm -f build/test-summary.txt; $(RUN) TB3_SUITE_SUMMARY=$(ROOT)/build/test-summary.txt $(PY) -m pytest tests $(TEST_XDIST) \
 	  --durations=25 $(PYTEST_ARGS); rc=$$?; \
 	  echo "make test: $$(cat build/test-summary.txt 2>/dev/null || echo 'no summary') (exit $$rc)"; exit $$rc
