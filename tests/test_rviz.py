@@ -43,6 +43,7 @@ def counts(img, box):
     return int(green.sum()), int(grey.sum())
 
 
+@pytest.mark.timeout(600)  # the window's wait (240 s) and the drawing waits under load
 def test_rviz_shows_robot_model_and_scan(tmp_path, display):  # noqa: F811
     master = RosMaster().start()
     env = dict(DISPLAY=display, QT_QPA_PLATFORM="xcb")  # the suite runs Qt offscreen; rviz needs the X server
@@ -54,10 +55,10 @@ def test_rviz_shows_robot_model_and_scan(tmp_path, display):  # noqa: F811
     try:
         sim = start_simulator(master, 2, launch=True, params={"rviz": True, "rviz_config": config}, log_name="sim_rviz",
                               env=env)
-        deadline = time.monotonic() + 90
+        deadline = time.monotonic() + 240  # rviz's start-up (OGRE, plugins) took > 90 s at a load of 7 on 2 cores
         while "RViz" not in subprocess.run(["xwininfo", "-root", "-tree", "-display", display], capture_output=True,
                                            text=True, timeout=10).stdout:
-            assert time.monotonic() < deadline, "no rviz window within 90 s"
+            assert time.monotonic() < deadline, "no rviz window within 240 s"
             assert sim.poll() is None
             time.sleep(0.5)
         # rviz subscribes after the simulator's start-up messages: until a command comes, it has no tf from odom
