@@ -53,7 +53,9 @@ class Announcer:
         self.pub_world = rospy.Publisher(WORLD_TOPIC, String, queue_size=1, latch=True)
         self.pub_world.publish(String(data=json.dumps(info, sort_keys=True)))
         self.pub_joints = rospy.Publisher(JOINT_TOPIC, JointState, queue_size=5)
-        self.pub_markers = rospy.Publisher(MARKER_TOPIC, MarkerArray, queue_size=5)
+        # one MarkerArray per scan; in lockstep scans come far faster than real time, and a queue of 5 dropped
+        # markers under load, which a bag's import needs for each step's poses (--import-bag)
+        self.pub_markers = rospy.Publisher(MARKER_TOPIC, MarkerArray, queue_size=200)
         self._joints = JointState(name=list(WHEEL_JOINTS), position=[0.0, 0.0], velocity=[0.0, 0.0])
         self._wheel = [0.0, 0.0]
         self._last_t = None
