@@ -1,12 +1,8 @@
 """Shared fixtures: a real rosmaster on a free port, started nodes stopped at teardown, an in-process rospy client;
 and the test kinds (unit / ros / gui / slow), their check and the xdist grouping, from tests/kinds.py."""
-import os
-
 import pytest
 
-# torch's and MKL's portable kernels, before any test computes a tensor (turtlebot3_dqn/__init__.py says why)
-os.environ.setdefault("ATEN_CPU_CAPABILITY", "default")
-os.environ.setdefault("MKL_CBWR", "COMPATIBLE")
+import turtlebot3_dqn  # noqa: F401  (first: pins torch's and MKL's portable kernels before any test computes)
 
 # The workspace's packages come from the .venv (tools/setup.sh writes a .pth) or a sourced workspace; the test
 # helpers of tests/ and bench/ are on sys.path through pytest.ini (`pythonpath`).
