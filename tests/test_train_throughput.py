@@ -58,9 +58,9 @@ def test_fast_update_is_the_autograd_update(algo, optimizer, more):
 
 def test_default_training_is_unchanged(tmp_path):
     """The first 10 episodes of the default stage-1 D3QN training, as the code before the fast paths wrote them
-    (re-made with that code under the portable kernels of turtlebot3_dqn/__init__.py: the file made without them on
-    another machine kind parted from this machine's in max_q's fourth digit)."""
-    assert torch.backends.cpu.get_cpu_capability() == "DEFAULT"
+    (re-made with that code, commit b74a525, under the AVX2 kernels that turtlebot3_dqn/__init__.py pins: a file
+    made with other kernels parts from it in max_q's fourth digit)."""
+    assert torch.backends.cpu.get_cpu_capability() == "AVX2"
     assert train_cli.main([*STAGE_1, "--seed", "0", "--episodes", "10", "--save-every", "0",
                            "--save-dir", str(tmp_path)]) == 0
     assert first_columns(tmp_path / "training.csv") == first_columns(DATA / "train_default_stage1_d3qn_seed0_10ep.csv")
