@@ -75,11 +75,12 @@ class TrainConfig:
         require_task(self.task, "TrainConfig")
 
 
-# the flags of train.py and of train_multi (which takes --seeds for seed, always trains fast, and does not resume)
+# the flags of train.py and of train_multi (which takes --seeds for seed, always trains fast, and has --resume as a
+# switch: every seed from its own latest checkpoint)
 TRAIN_OPTIONS = ("algorithm", "seed", "episodes", "save_dir", "save_every", "resume", "stop_at_success",
                  "success_window", "plateau", "overwrite", "noise_seeding", "world", "tensorboard", "fast")
-MULTI_OPTIONS = ("algorithm", "episodes", "save_dir", "save_every", "noise_seeding", "world", "overwrite",
-                 "tensorboard")
+MULTI_OPTIONS = ("algorithm", "episodes", "save_dir", "save_every", "stop_at_success", "success_window", "plateau",
+                 "noise_seeding", "world", "overwrite", "tensorboard")
 
 
 def _field(name: str):

@@ -41,10 +41,18 @@ class FastAgent(Agent):
         """One FastAgent per seed (each initialised as Agent(task, algorithm, seed)), their networks the rows of one
         BatchedQNetworks (train_multi)."""
         agents = [cls._wrap(Agent(task, algorithm, seed=seed)) for seed in seeds]
+        cls.regroup(agents)
+        return agents
+
+    @staticmethod
+    def regroup(agents) -> BatchedQNetworks:
+        """Make the agents (fresh or resumed FastAgents of one task and algorithm) the rows of one new
+        BatchedQNetworks, with their current weights; its optimiser state and dropout generators start as a lone
+        agent's do (from_agent), so a resumed seed goes on as `train --fast --resume` would."""
         networks = BatchedQNetworks(agents)
         for row, agent in enumerate(agents):
             agent.networks, agent.row = networks, row
-        return agents
+        return networks
 
     @property
     def last_loss(self):

@@ -141,8 +141,9 @@ def check_config(cfg: TrainConfig, first_episode: int = 1) -> None:
         raise ValueError(f"--stop-at-success {cfg.stop_at_success} must be a rate between 0 and 1")
 
 
-def open_save_dir(cfg: TrainConfig) -> tuple[Path, FolderLock]:
-    """Lock the save dir and check it may be written: a training already there needs resume or overwrite."""
+def open_save_dir(cfg: TrainConfig, resume_hint: str | None = None) -> tuple[Path, FolderLock]:
+    """Lock the save dir and check it may be written: a training already there needs resume or overwrite
+    (`resume_hint`: how the caller's command resumes, instead of train's --resume CHECKPOINT)."""
     save_dir = check_writable(cfg.save_dir)
     prefix = re.escape(cfg.task.checkpoint_prefix)
     owns = lambda name: owns_training_file(name, prefix)  # noqa: E731
@@ -155,7 +156,7 @@ def open_save_dir(cfg: TrainConfig) -> tuple[Path, FolderLock]:
         lock.release()
         rows = _count_rows(save_dir / CSV_NAME)
         latest = checkpoint_name(save_dir, cfg.task, "latest").with_suffix(".pt")
-        hint = f"continue it with --resume {latest}, " if latest.exists() else ""
+        hint = (f"continue it with {resume_hint or f'--resume {latest}'}, " if latest.exists() else "")
         raise CheckpointError(f"save dir {save_dir} holds a training ({describe(ours)}"
                               + (f"; training.csv has {rows} rows" if rows else "") + f"); nothing was changed: "
                               f"{hint}replace it with --overwrite (deletes only those files), or use another "
@@ -408,20 +409,31 @@ class _Run:
         self.env_steps = 0
         self.best_rate, self.best_at = -1.0, first_episode
         self.fault: CheckpointError | None = None
+        self.extra: dict = {"fast": True}  # recorded in each checkpoint's JSON of a fast training
+        self.label = ""  # the progress line's prefix (train_multi: the seed's)
 
     def save(self, episode):
+        extra = dict(self.extra) if self.cfg.fast else None
+        if extra is not None and self.stopped in ("success", "plateau"):
+            extra["stopped"] = self.stopped  # a stopped training is not resumed by train_multi --resume
         for name in (episode, "latest"):
             path = save_checkpoint(self.agent, checkpoint_name(self.save_dir, self.task, name), episode,
-                                   self.cfg.command, extra={"fast": True} if self.cfg.fast else None)
+                                   self.cfg.command, extra=extra)
         self.checkpoints.append(checkpoint_name(self.save_dir, self.task, episode))
         return path
 
     def episode(self, e: int, env, step_hook, on_episode) -> float:
         """Run episode e, then write its row, counters and checkpoint whole or not at all; the goal rate after it."""
-        agent, cfg = self.agent, self.cfg
         t0 = time.monotonic()
-        epsilon = agent.epsilon
-        row = run_episode(env, agent, step_hook)
+        epsilon = self.agent.epsilon
+        row = run_episode(env, self.agent, step_hook)
+        return self.finish_episode(e, row, epsilon, t0, on_episode)
+
+    def finish_episode(self, e: int, row: dict, epsilon: float, t0: float, on_episode=None) -> float:
+        """After episode e's last step (`row` as run_episode returns it, `epsilon` the one it was run with, `t0` its
+        start on the monotonic clock): the target copy and epsilon decay, its CSV row and event, the progress line and
+        the checkpoint, whole or not at all; the goal rate after it."""
+        agent, cfg = self.agent, self.cfg
         with self.deferred():
             agent.end_episode()
             wall = time.monotonic() - t0
@@ -432,7 +444,7 @@ class _Run:
             rate = success_rate(self.window)
             if on_episode:
                 on_episode(row["score"], row["max_q"])
-            self.log(f"ep {e}/{cfg.episodes} score {row['score']:.2f} max_q {row['max_q']:.2f} goals "
+            self.log(f"{self.label}ep {e}/{cfg.episodes} score {row['score']:.2f} max_q {row['max_q']:.2f} goals "
                      f"{row['goals']} {row['outcome']} steps {row['steps']} eps {epsilon:.3f} sim "
                      f"{row['sim_seconds']:.1f}s wall {wall:.1f}s ({row['steps'] / max(wall, 1e-9):.0f} steps/s) "
                      f"goal_rate {rate:.2f} memory {len(agent.memory)} global_step {agent.global_step}")
@@ -445,14 +457,15 @@ class _Run:
         cfg, window = self.cfg, self.window
         full = len(window) == window.maxlen
         if cfg.stop_at_success is not None and full and rate >= cfg.stop_at_success:
-            self.log(f"goal rate {rate:.3f} over the last {len(window)} episodes >= {cfg.stop_at_success}; stopping")
+            self.log(f"{self.label}goal rate {rate:.3f} over the last {len(window)} episodes >= "
+                     f"{cfg.stop_at_success}; stopping")
             return "success"
         if (full and rate >= self.best_rate + 0.01) or self.agent.epsilon > self.agent.config.epsilon.min:
             # the plateau clock starts once exploration has decayed
             self.best_rate, self.best_at = max(self.best_rate, rate), e
         if cfg.plateau and full and e - self.best_at >= cfg.plateau:
-            self.log(f"goal rate plateaued: best {self.best_rate:.3f} at episode {self.best_at}, no gain of 0.01 in "
-                     f"{cfg.plateau} episodes; stopping")
+            self.log(f"{self.label}goal rate plateaued: best {self.best_rate:.3f} at episode {self.best_at}, no "
+                     f"gain of 0.01 in {cfg.plateau} episodes; stopping")
             return "plateau"
         return None
 
@@ -469,8 +482,9 @@ class _Run:
         """A checkpoint of the last finished episode, unless it has one; a failure is the run's fault if it has
         none yet."""
         done = self.episode_done
-        if done >= self.first_episode and (not self.checkpoints or self.checkpoints[-1] != checkpoint_name(
-                self.save_dir, self.task, done)):
+        marks_stop = self.cfg.fast and self.stopped in ("success", "plateau")  # recorded in the JSON: save again
+        if done >= self.first_episode and (marks_stop or not self.checkpoints or self.checkpoints[-1] !=
+                                           checkpoint_name(self.save_dir, self.task, done)):
             try:
                 with self.deferred():
                     self.save(done)
