@@ -29,10 +29,14 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from turtlebot3_dqn.guard import Interrupts, raised_by_interrupt
+
+if TYPE_CHECKING:
+    from turtlebot3_dqn.envs.vector import VectorEnv  # noqa: F401
 from turtlebot3_dqn.learning.agent import Agent
 from turtlebot3_dqn.learning.batched_q import BatchedQNetworks
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, checkpoint_paths
@@ -116,8 +120,8 @@ class Lane:
             return int(agent.rng.integers(agent.action_size))
         return int(np.argmax(q_row))
 
-    def step(self, action: int) -> None:
-        next_state, reward, terminal = self.env.step(action)
+    def stepped(self, action: int, next_state, reward: float, terminal: bool) -> None:
+        """Remember the env step just taken with `action`."""
         self.agent.remember(self.state, action, reward, next_state, terminal)
         self.score += reward
         self.state = next_state
@@ -152,19 +156,21 @@ class Lane:
 
 
 class Cohort:
-    """The lanes of one algorithm: rows of one BatchedQNetworks."""
+    """The lanes of one algorithm: rows of one BatchedQNetworks, their envs one VectorEnv (lane i: env i)."""
 
-    def __init__(self, networks: BatchedQNetworks, lanes: list):
-        self.networks, self.lanes = networks, lanes
+    def __init__(self, networks: BatchedQNetworks, lanes: list, venv: VectorEnv):
+        self.networks, self.lanes, self.venv = networks, lanes, venv
 
     def act_and_step(self) -> list:
-        """One batched forward (finished lanes' rows are computed and left unused), then each active lane's action
-        and env step; the lanes that stepped."""
+        """One batched forward (finished lanes' rows are computed and left unused), each active lane's action, one
+        VectorEnv step of their envs; the lanes that stepped."""
         active = [lane for lane in self.lanes if lane.active]
         if active:
             q = self.networks.q_rows(np.stack([lane.state for lane in self.lanes]))
-            for lane in active:
-                lane.step(lane.act(q[lane.agent.row]))
+            actions = [lane.act(q[lane.agent.row]) for lane in active]
+            states, rewards, terminals = self.venv.step(actions, [lane.agent.row for lane in active])
+            for lane, action, state, reward, terminal in zip(active, actions, states, rewards, terminals):
+                lane.stepped(action, state, float(reward), bool(terminal))
         return active
 
     def update(self, stepped: list) -> None:
@@ -297,6 +303,7 @@ def _resumable(cfg: TrainConfig, log) -> TrainConfig | None:
 def build_cohorts(configs: list, log, signals, make_env) -> tuple[list, list]:
     """(cohorts, lanes): per algorithm its agents (fresh or resumed) as rows of one BatchedQNetworks, each with its
     env and open save dir. On an error the lanes made so far are closed."""
+    from turtlebot3_dqn.envs.vector import VectorEnv  # here, not at the top: it imports pybullet
     lanes: list[Lane] = []
     cohorts = []
     try:
@@ -324,7 +331,7 @@ def build_cohorts(configs: list, log, signals, make_env) -> tuple[list, list]:
                     raise
                 lanes.append(lane)
                 cohort_lanes.append(lane)
-            cohorts.append(Cohort(networks, cohort_lanes))
+            cohorts.append(Cohort(networks, cohort_lanes, VectorEnv.of([lane.env for lane in cohort_lanes])))
     except BaseException:
         for lane in lanes:
             lane.close()
@@ -350,7 +357,7 @@ def main(argv=None) -> int:
     except (TaskError, ValueError, CheckpointError) as exc:
         err(exc)
         return 2
-    from turtlebot3_dqn.envs.vector import make_env  # here, not at the top: imports pybullet; after the checks
+    from turtlebot3_dqn.envs.inprocess import make_env  # here, not at the top: imports pybullet; after the checks
     lanes: list[Lane] = []
     signals = Interrupts()
     fault: BaseException | None = None
