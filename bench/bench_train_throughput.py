@@ -1,17 +1,20 @@
 """Benchmark (not a test): in-process training throughput of the default loop, `train --fast` and `train_multi`.
 Figures printed and written to bench/results/train_throughput.json.
 
-    .venv/bin/python bench/bench_train_throughput.py [--episodes 20] [--rounds 3] [--k 4]
+    .venv/bin/python bench/bench_train_throughput.py [--stage 1] [--episodes 20] [--rounds 3] [--k 4]
+    .venv/bin/python bench/bench_train_throughput.py --stage 3 --k 10 --episodes 60 --rounds 2   # the 10-seed case
 
-Stage-1 D3QN, fixed noise, N episodes per seed, in interleaved rounds (every round runs each contender once, on the
-same machine at about the same time), each a separate process timed by its own loop figure (imports and simulator
+D3QN, fixed noise, N episodes per seed, in interleaved rounds (every round runs each contender once, on the same
+machine at about the same time), each a separate process timed by its own loop figure (imports and simulator
 start left out):
   default    `train --seed 0`                         env steps per second
   fast       `train --seed 0 --fast`                  the same
   multi      `train_multi --seeds 0..K-1`             aggregate env steps per second of the K seeds
   separate   K default `train` processes, 2 at a time (the machine's 2 cores): per wave of 2 the sum of their
              rates; the aggregate is the mean over the waves
-Ratios (medians over the rounds): fast / default (target >= 3) and multi / separate (target >= 2).
+Ratios (medians over the rounds): fast / default (target >= 3), multi / separate (target >= 2) and multi / default
+(target >= 8 at K = 10). With bench/results/update.json (bench/bench_update.py) present, the multi figure is also
+set against the arithmetic ceiling: one seed-step costs at least one update of one network at the FLOP floor.
 """
 from __future__ import annotations
 
@@ -25,14 +28,17 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-COMMON = ["--stage", "1", "--algo", "d3qn", "--episodes", "{episodes}", "--save-every", "0", "--noise-seeding",
+COMMON = ["--stage", "{stage}", "--algo", "d3qn", "--episodes", "{episodes}", "--save-every", "0", "--noise-seeding",
           "fixed", "--quiet", "--no-tensorboard"]
 RATE = re.compile(r"\((\d+) steps/s\)")
 
 
+STAGE = {"stage": "1"}
+
+
 def _start(module: str, args: list, episodes: int, save: Path) -> subprocess.Popen:
     cmd = [sys.executable, "-m", f"turtlebot3_dqn.{module}",
-           *[a.format(episodes=episodes) for a in COMMON], "--save-dir", str(save), *args]
+           *[a.format(episodes=episodes, **STAGE) for a in COMMON], "--save-dir", str(save), *args]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
 
 
@@ -63,8 +69,10 @@ def main() -> int:
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--k", type=int, default=4)
+    ap.add_argument("--stage", type=int, default=1, choices=(1, 2, 3, 4))
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "train_throughput.json"))
     a = ap.parse_args()
+    STAGE["stage"] = str(a.stage)
     names = ("default", "fast", "multi", "separate")
     rates = {n: [] for n in names}
     with tempfile.TemporaryDirectory(prefix="tb3_bench_throughput_") as tmp:
@@ -74,15 +82,26 @@ def main() -> int:
                 rates[n].append(got[n])
             print(f"round {r + 1}: " + ", ".join(f"{n} {got[n]:.0f}" for n in names) + " env steps/s", flush=True)
     med = {n: statistics.median(v) for n, v in rates.items()}
-    result = {"stage": 1, "algorithm": "d3qn", "episodes": a.episodes, "rounds": a.rounds, "k": a.k,
+    result = {"stage": a.stage, "algorithm": "d3qn", "episodes": a.episodes, "rounds": a.rounds, "k": a.k,
               "steps_per_s": rates, "median_steps_per_s": med,
               "ratio_fast_over_default": med["fast"] / med["default"],
               "ratio_multi_over_separate": med["multi"] / med["separate"],
               "ratio_multi_over_default": med["multi"] / med["default"]}
-    print(f"stage-1 D3QN, {a.episodes} episodes, {a.rounds} rounds (medians): fast / default = "
+    update = ROOT / "bench" / "results" / "update.json"
+    if update.exists():
+        u = json.loads(update.read_text())
+        floor = u["pins"]["avx2 (pinned)"]["floor_us"]
+        result["arithmetic_ceiling_steps_per_s"] = 1e6 / floor
+        result["multi_over_ceiling"] = med["multi"] / result["arithmetic_ceiling_steps_per_s"]
+    print(f"stage-{a.stage} D3QN, {a.episodes} episodes, {a.rounds} rounds (medians): fast / default = "
           f"{result['ratio_fast_over_default']:.2f}x ({med['fast']:.0f} / {med['default']:.0f} steps/s); "
           f"train_multi K={a.k} / {a.k} separate processes 2 at a time = {result['ratio_multi_over_separate']:.2f}x "
-          f"({med['multi']:.0f} / {med['separate']:.0f} aggregate steps/s)")
+          f"({med['multi']:.0f} / {med['separate']:.0f} aggregate steps/s); train_multi / default = "
+          f"{result['ratio_multi_over_default']:.2f}x")
+    if "multi_over_ceiling" in result:
+        print(f"arithmetic ceiling (one update per seed-step at the FLOP floor of {u['stage']}): "
+              f"{result['arithmetic_ceiling_steps_per_s']:.0f} seed-steps/s; train_multi reaches "
+              f"{100 * result['multi_over_ceiling']:.0f} % of it")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(result, indent=2) + "\n")
     return 0

@@ -85,6 +85,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--stage", default="stage_3")
     ap.add_argument("--algo", default="d3qn")
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "update.json"))
     args = ap.parse_args(argv)
     import turtlebot3_dqn  # noqa: F401
     from turtlebot3_dqn.tasks.preset import load_task
@@ -116,10 +117,10 @@ def main(argv=None) -> int:
             ratio = {k: result["pins"][name]["per_network_us"][k] / base[k] for k in args.ks}
             result["pins"][name]["ratio_to_pinned"] = ratio
             print(f"{name} / pinned: " + ", ".join(f"K={k}: {v:.2f}" for k, v in ratio.items()))
-    out = ROOT / "bench" / "results" / "update.json"
-    out.parent.mkdir(exist_ok=True)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"written {out.relative_to(ROOT)}")
+    print(f"written {out}")
     return 0
 
 

@@ -96,6 +96,7 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=10)
     ap.add_argument("--rounds", type=int, default=300)
     ap.add_argument("--stages", nargs="+", default=["stage_1", "stage_3", "stage_4"])
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "vector_layout.json"))
     args = ap.parse_args(argv)
     result = {}
     for stage in args.stages:
@@ -104,10 +105,10 @@ def main(argv=None) -> int:
         print(f"{stage}, N = {args.n}: clients {r['clients_scans_per_s']:.0f} scans/s, shared "
               f"{r['shared_scans_per_s']:.0f} scans/s (time x{r['shared_over_clients_time']:.2f}); identical hits: "
               f"{r['identical']} ({r['ray_hits']} hits)")
-    out = ROOT / "bench" / "results" / "vector_layout.json"
-    out.parent.mkdir(exist_ok=True)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"written {out.relative_to(ROOT)}")
+    print(f"written {out}")
     return 0
 
 
