@@ -85,6 +85,12 @@ def test_report_seed_level_section(tmp_path):
     assert names[-2:] == ["seed_level.csv", "seed_profile.png"]
     md = (out / "summary.md").read_text()
     assert "(pooled per-goal tests)" in md and "these particular trained models" in md
+    # summary.md opens with the seed-level answer; the pooled tests follow, labelled as about these models
+    lead = md[:md.index("## Runs")]
+    assert lead.index("**d3qn vs d2qn, across training seeds** (5 and 5 runs") < lead.index(
+        "**About these particular trained models**") < lead.index("**d3qn vs d2qn**: ")
+    curvature = next(line for line in lead.splitlines() if line.startswith("- Path curvature: d3qn "))
+    assert ": **d3qn better**" in curvature and "[" in curvature and "P(d3qn better)" in curvature
     section = md[md.index("## Seed-level statistics"):md.index("## Practical thresholds")]
     assert "- **d3qn vs d2qn**: " in section and "path curvature: d3qn better" in section  # the straight driver
     assert "stratified bootstrap percentile (10000 resamples, seed 0)" in section
@@ -105,6 +111,8 @@ def test_report_seed_level_section(tmp_path):
     table = {r["quantity"]: r for r in csv.DictReader(open(tmp_path / "few" / "seed_level.csv"))}
     assert table["Path curvature [rad]"]["verdict"].startswith("no difference established (3 run(s): too few")
     assert "(no CI" in table["Path curvature [rad]"]["IQM a - b [95% CI]"]
+    lead = (tmp_path / "few" / "summary.md").read_text().split("## Runs")[0]
+    assert "no intervals: 3 run(s): too few" in lead and "**d3qn better**" not in lead
 
     a, b = fx.two_runs(tmp_path / "plain", 4)
     names = [f.name for f in report.write_report(tmp_path / "plain_rep", [a, b], episodes=[0])]

@@ -34,6 +34,35 @@ def training_totals(csv_path: Path, upto: int) -> dict:
             "env_steps": sum(int(r["steps"]) for r in rows)}
 
 
+def ship(train_dir: Path, stage: int, algo: str, every: int = 50, val_goals: int = 40, name: str = "",
+         dest: Path = SAVE_MODEL, png: bool = True, command: str = "", do_ship: bool = True, log=print) -> dict:
+    """Choose the checkpoint of `train_dir` on the validation goals and (do_ship) copy it to dest/<name>.*; returns
+    the chosen candidate."""
+    goals = train_dir / "validation_goals.txt"
+    goals.write_text(format_goals(generate_goals(val_goals, seed=1, task=reference_task(stage)),
+                                  f"{val_goals} validation goals: stage-{stage} respawn sampler, seed 1"))
+    best = choose_checkpoint(train_dir, f"stage_{stage}", goals, every, log=log)["chosen"]
+    if not do_ship:
+        return best
+    name = name or f"stage_{stage}_{algo}"
+    dest.mkdir(parents=True, exist_ok=True)
+    src = train_dir / f"stage_{stage}_{best['episode']}"
+    meta = json.loads(src.with_suffix(".json").read_text())
+    meta["selection"] = {"rule": f"best validation success over checkpoints every {every} episodes",
+                         "validation_goals": f"{val_goals} goals, stage-{stage} respawn sampler, seed 1",
+                         "chosen": best, "command": command}
+    meta["training"] = training_totals(train_dir / "training.csv", best["episode"])
+    meta["training"]["episodes_run"] = training_totals(train_dir / "training.csv", 10**9)["episodes"]
+    shutil.copyfile(src.with_suffix(".pt"), dest / f"{name}.pt")
+    (dest / f"{name}.json").write_text(json.dumps(meta, indent=2) + "\n")
+    shutil.copyfile(train_dir / "training.csv", dest / f"{name}.csv")
+    if png:
+        from turtlebot3_dqn.learning.curves import draw_curves
+        draw_curves([dest / f"{name}.csv"], dest / f"{name}.png", labels=[name])
+    log(f"shipped {dest / name}.{{pt,json,csv{',png' if png else ''}}}")
+    return best
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--train-dir", required=True, type=Path)
@@ -43,32 +72,15 @@ def main(argv=None) -> int:
     ap.add_argument("--val-goals", type=int, default=40)
     ap.add_argument("--ship", action="store_true", help="copy the chosen checkpoint to save_model/")
     ap.add_argument("--name", default="", help="shipped name (default stage_N_<algo>)")
+    ap.add_argument("--to", type=Path, default=SAVE_MODEL, help="where to ship (default save_model/)")
+    ap.add_argument("--no-png", action="store_true", help="no curves PNG beside the shipped files")
     a = ap.parse_args(argv)
-    goals = a.train_dir / "validation_goals.txt"
-    goals.write_text(format_goals(generate_goals(a.val_goals, seed=1, task=reference_task(a.stage)),
-                                  f"{a.val_goals} validation goals: stage-{a.stage} respawn sampler, seed 1"))
     try:
-        best = choose_checkpoint(a.train_dir, f"stage_{a.stage}", goals, a.every,
-                                 log=lambda m: print(m, flush=True))["chosen"]
+        ship(a.train_dir, a.stage, a.algo, a.every, a.val_goals, a.name, a.to, not a.no_png,
+             "python tools/ship_models.py " + " ".join(argv or sys.argv[1:]), a.ship,
+             log=lambda m: print(m, flush=True))
     except SelectionError as e:
         raise SystemExit(f"ship_models: {e}") from None
-    if not a.ship:
-        return 0
-    name = a.name or f"stage_{a.stage}_{a.algo}"
-    SAVE_MODEL.mkdir(parents=True, exist_ok=True)
-    src = a.train_dir / f"stage_{a.stage}_{best['episode']}"
-    meta = json.loads(src.with_suffix(".json").read_text())
-    meta["selection"] = {"rule": f"best validation success over checkpoints every {a.every} episodes",
-                         "validation_goals": f"{a.val_goals} goals, stage-{a.stage} respawn sampler, seed 1",
-                         "chosen": best, "command": "python tools/ship_models.py " + " ".join(argv or sys.argv[1:])}
-    meta["training"] = training_totals(a.train_dir / "training.csv", best["episode"])
-    meta["training"]["episodes_run"] = training_totals(a.train_dir / "training.csv", 10**9)["episodes"]
-    shutil.copyfile(src.with_suffix(".pt"), SAVE_MODEL / f"{name}.pt")
-    (SAVE_MODEL / f"{name}.json").write_text(json.dumps(meta, indent=2) + "\n")
-    shutil.copyfile(a.train_dir / "training.csv", SAVE_MODEL / f"{name}.csv")
-    from turtlebot3_dqn.learning.curves import draw_curves
-    draw_curves([SAVE_MODEL / f"{name}.csv"], SAVE_MODEL / f"{name}.png", labels=[name])
-    print(f"shipped {SAVE_MODEL / name}.{{pt,json,csv,png}}")
     return 0
 
 

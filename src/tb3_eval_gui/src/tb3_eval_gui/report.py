@@ -183,6 +183,11 @@ def _markdown(groups, gaggs, gcomps, files, subset, messages, wgroups=(), wcomps
     title = " vs ".join(g.name for g in groups)
     lines = [f"# Model evaluation: {title}", ""]
     by_name = {g.name: g for g in gaggs}
+    if seeds is not None and seeds.comparisons:
+        lines += seed_level_report.headline_lines(seeds)
+        if gcomps:
+            lines += ["**About these particular trained models** (pooled per-goal tests on these goals: whether "
+                      "these files differ, not whether one algorithm is better):", ""]
     if gcomps:
         for c in gcomps:
             lines += tables.headline(c, by_name) + [""]

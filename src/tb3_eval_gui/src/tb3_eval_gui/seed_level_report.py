@@ -194,6 +194,38 @@ def method_lines() -> list[str]:
             ""]
 
 
+def _short(q: Quantity, e: sl.Estimate, signed: bool = False) -> str:
+    """A value with its unit and interval, without the no-interval note (the headline says it once)."""
+    unit = f" {q.unit}" if q.unit and q.name != SUCCESS else ""
+    if not e.has_interval:
+        return q.text(e.value, signed) + unit
+    return f"{q.text(e.value, signed)}{unit} [{q.text(e.low, signed)}, {q.text(e.high, signed)}]"
+
+
+def headline_lines(s: SeedLevel) -> list[str]:
+    """summary.md's first lines: per pair of groups the seed-level answer (IQM per group, the IQM difference and
+    P(a better than b) with their intervals, the verdict) for success and every judged path metric."""
+    out = []
+    for a, b, per in s.comparisons:
+        first = per[QUANTITIES[0].name]
+        intervals = (f"IQM with 95 % {CI_METHOD} intervals" if first.iqm_diff.has_interval else
+                     f"IQM; no intervals: {first.iqm_diff.note or 'too few runs'}")
+        out.append(f"**{a} vs {b}, across training seeds** ({first.runs[0]} and {first.runs[1]} runs, the training "
+                   f"seed as the unit; {intervals}; a group is better only when the interval of the difference "
+                   f"excludes 0 and the difference reaches the practical threshold). Differences are {a} - {b}.")
+        for q in QUANTITIES:
+            if not math.isfinite(q.threshold):
+                continue
+            c = per[q.name]
+            sa, sb = s.summaries[a][q.name], s.summaries[b][q.name]
+            verdict = f"**{c.verdict}**" if c.verdict != sl.NO_DIFFERENCE else c.verdict
+            out.append(f"- {q.title}: {a} {_short(q, sa.iqm)} vs {b} {_short(q, sb.iqm)}; difference "
+                       f"{_short(q, c.iqm_diff, True)}, P({a} better) {_p_ci(c.p_improvement)}: {verdict} "
+                       f"(threshold {q.threshold_text()}; about {_runs_text(c)} seeds per group would detect it).")
+        out.append("")
+    return out
+
+
 def markdown_lines(s: SeedLevel) -> list[str]:
     lines = ["## Seed-level statistics (the training seed as the unit)", ""] + method_lines()
     lines += ["### Per group", "", markdown(*group_table(s)), ""]
