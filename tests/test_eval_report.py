@@ -82,7 +82,8 @@ def test_report_seed_level_section(tmp_path):
         fx.write_run(root / "d2qn" / f"s{k}", "d2qn", 4, seed=20 + k, gain=1.2, weave=0.8, training_seed=k)
     out = tmp_path / "report"
     names = [f.name for f in report.write_report(out, [root / "d3qn", root / "d2qn"], episodes=[0])]
-    assert names[-2:] == ["seed_level.csv", "seed_profile.png"]
+    assert names[-3:] == ["seed_level.csv", "seed_profile.png", "seed_power.png"]
+    assert png_size(out / "seed_power.png")[0] >= 600
     md = (out / "summary.md").read_text()
     assert "(pooled per-goal tests)" in md and "these particular trained models" in md
     # summary.md opens with the seed-level answer; the pooled tests follow, labelled as about these models

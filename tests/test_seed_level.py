@@ -152,3 +152,13 @@ def test_welch_false_positive_rate_at_five_seeds():
                             resamples=2000, seed=i)
         boot += not (d.low <= 0 <= d.high)
     assert boot / 100 > welch  # the percentile bootstrap at n = 5 is anti-conservative
+
+
+def test_power_is_the_inverse_of_runs_needed():
+    """At runs_needed seeds the power is 0.8; by hand: sx = sy = 0.1, delta 0.05, n = 10 gives
+    Phi(0.05 / sqrt(0.002) - 1.95996) = Phi(-0.8419) = 0.1999."""
+    n = sl.runs_needed(0.1, 0.1, 0.05)
+    assert sl.power(0.1, 0.1, 0.05, n) == pytest.approx(0.8, abs=1e-9)
+    assert sl.power(0.1, 0.1, 0.05, 10) == pytest.approx(0.1999, abs=1e-4)
+    assert sl.power(0.1, 0.1, 0.05, 10) < sl.power(0.1, 0.1, 0.05, 20) < sl.power(0.1, 0.1, 0.05, 200)
+    assert sl.power(0.0, 0.0, 0.05, 3) == 1.0

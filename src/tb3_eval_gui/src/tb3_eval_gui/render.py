@@ -205,3 +205,23 @@ def profile_png(curves, path, width: int = 640, height: int = 460) -> None:
     app.processEvents()
     export_png(win.scene(), path)
     dispose(app, win)
+
+
+def power_png(title: str, curves, seeds_at_hand: int, path, width: int = 640, height: int = 460) -> None:
+    """Power against seeds per algorithm: one curve per (label, seeds, power), the 0.8 line, and the seeds at hand."""
+    app, win = _layout(width, height)
+    plot = win.addPlot(row=0, col=0)
+    plot.setTitle(title, size="9pt")
+    plot.setLabel("bottom", "training seeds per algorithm")
+    plot.setLabel("left", "power to detect the practical threshold")
+    plot.showGrid(x=True, y=True, alpha=0.2)
+    plot.setYRange(0, 1, padding=0.02)
+    plot.addLegend(offset=(-10, -10))
+    plot.addItem(pg.InfiniteLine(0.8, angle=0, pen=pg.mkPen((120, 120, 120), style=QtCore.Qt.DashLine)))
+    plot.addItem(pg.InfiniteLine(seeds_at_hand, angle=90, pen=pg.mkPen((120, 120, 120), style=QtCore.Qt.DotLine)))
+    for i, (label, ns, power) in enumerate(curves):
+        plot.addItem(pg.PlotDataItem(ns, power, pen=pg.mkPen(pg.intColor(i, hues=max(len(curves), 1)), width=2),
+                                     name=label))
+    app.processEvents()
+    export_png(win.scene(), path)
+    dispose(app, win)

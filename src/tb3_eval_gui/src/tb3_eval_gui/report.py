@@ -292,6 +292,12 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
         tables.write_csv(files[-2], *seed_level_report.comparison_table(seeds))
         gcol = {g.name: colour_of[id(g.models[0])] for g in goal}
         render.profile_png([(n, p, gcol[n]) for n, p in seeds.profiles.items()], files[-1])
+        a, b, curves = seed_level_report.power_curves(seeds)
+        if curves:
+            files.append(out / "seed_power.png")
+            at_hand = min(seeds.comparisons[0][2][seed_level_report.QUANTITIES[0].name].runs)
+            render.power_png(f"{a} vs {b}: power of Welch's test (alpha 0.05), spread across seeds",
+                             curves, at_hand, files[-1])
     if wcomps:
         files.append(out / "wander_paired.csv")
         tables.write_csv(files[-1], *tables.wander_comparison_table(wcomps))

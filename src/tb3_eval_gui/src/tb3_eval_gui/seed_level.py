@@ -211,6 +211,15 @@ def runs_needed(sx: float, sy: float, delta: float, alpha: float = ALPHA, power:
     return _z(alpha, power) ** 2 * (sx ** 2 + sy ** 2) / delta ** 2
 
 
+def power(sx: float, sy: float, delta: float, n: int, alpha: float = ALPHA) -> float:
+    """Power of Welch's test (normal approximation, two-sided, n runs per algorithm) to detect a difference delta
+    between algorithms whose run scores spread by sx and sy; the inverse of runs_needed (power(runs_needed) = POWER)."""
+    spread = math.sqrt((sx ** 2 + sy ** 2) / n)
+    if spread == 0.0:
+        return 1.0 if delta else NAN
+    return float(st.norm.cdf(abs(delta) / spread - st.norm.ppf(1 - alpha / 2)))
+
+
 def detectable_difference(sx: float, sy: float, nx: int, ny: int, alpha: float = ALPHA, power: float = POWER) -> float:
     """The smallest difference that nx and ny runs detect with the given level and power."""
     return _z(alpha, power) * math.sqrt(sx ** 2 / nx + sy ** 2 / ny)

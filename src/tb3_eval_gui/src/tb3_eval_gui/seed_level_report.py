@@ -202,6 +202,25 @@ def _short(q: Quantity, e: sl.Estimate, signed: bool = False) -> str:
     return f"{q.text(e.value, signed)}{unit} [{q.text(e.low, signed)}, {q.text(e.high, signed)}]"
 
 
+POWER_SEEDS = np.arange(2, 61)  # seeds per algorithm on the power figure's x axis
+
+
+def power_curves(s: SeedLevel) -> tuple[str, str, list[tuple[str, np.ndarray, np.ndarray]]]:
+    """(a, b, [(label, seeds, power)]) for the first pair of groups: per judged quantity, the power of Welch's test
+    to detect its practical threshold with n seeds per algorithm, from the observed spread across seeds."""
+    a, b, _per = s.comparisons[0]
+    curves = []
+    for q in QUANTITIES:
+        if not math.isfinite(q.threshold):
+            continue
+        sx, sy = s.summaries[a][q.name].std, s.summaries[b][q.name].std
+        if not (math.isfinite(sx) and math.isfinite(sy)):
+            continue
+        power = np.array([sl.power(sx, sy, q.threshold, int(n)) for n in POWER_SEEDS])
+        curves.append((f"{q.title} ({q.threshold_text()})", POWER_SEEDS, power))
+    return a, b, curves
+
+
 def headline_lines(s: SeedLevel) -> list[str]:
     """summary.md's first lines: per pair of groups the seed-level answer (IQM per group, the IQM difference and
     P(a better than b) with their intervals, the verdict) for success and every judged path metric."""
@@ -234,7 +253,9 @@ def markdown_lines(s: SeedLevel) -> list[str]:
         verdicts = [f"{q.title.lower()}: {per[q.name].verdict}" for q in QUANTITIES if math.isfinite(q.threshold)]
         lines.append(f"- **{a} vs {b}**: {'; '.join(verdicts)}.")
     lines += ["", markdown(*comparison_table(s)), "", "Performance profile of the per-seed success rate: "
-              "`seed_profile.png`.", ""]
+              "`seed_profile.png`. Power of Welch's test to detect each practical threshold against the seeds per "
+              f"algorithm, from the observed spread across seeds (first pair of groups, alpha {sl.ALPHA:g}): "
+              "`seed_power.png`.", ""]
     if s.notes:
         lines += [f"- {n}" for n in s.notes] + [""]
     return lines
