@@ -14,8 +14,9 @@ from __future__ import annotations
 import contextlib
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from turtlebot3_dqn.runs.folder import EpisodeResult, RunFolder, RunFolderError
 
@@ -64,6 +65,26 @@ def tracked_positions(tracked, model_pose: Callable[[str], tuple]) -> list[tuple
     return out
 
 
+# GoalRunner.steps(): yields a state, takes its action (an int; None to start), returns the Summary
+RunSteps = Generator[Any, Any, Summary]
+
+
+def drive(steps: RunSteps, policy: Callable) -> Summary:
+    """Run a `GoalRunner.steps()` generator to its end with `policy(state) -> action`; returns its Summary. An
+    error of the policy (or a signal) ends the run as one inside it would: the open episode's step file is
+    discarded (the generator is closed) and the error goes on."""
+    action = None  # the first send() starts the generator
+    try:
+        while True:
+            try:
+                state = steps.send(action)
+            except StopIteration as stop:
+                return stop.value
+            action = policy(state)
+    finally:
+        steps.close()
+
+
 class GoalRunner:
     """Drives `policy(state) -> action` over `goals` with `env` (an env_core.Env whose goal_ends_episode is on),
     writing into `folder`.
@@ -82,15 +103,22 @@ class GoalRunner:
         self.deferred = deferred  # a signal must not tear an episode's files: see guard.Interrupts
 
     def run(self, goals: Sequence[tuple[float, float]]) -> Summary:
+        return drive(self.steps(goals), self.policy)
+
+    def steps(self, goals: Sequence[tuple[float, float]]) -> RunSteps:
+        """The run as a generator: it yields each state that needs an action, takes the action by `send()`, and
+        returns the Summary (StopIteration.value). `run()` is `drive()` over it with `self.policy`; a caller that
+        drives several runs side by side (runs.batch_eval) gives each its own actions. Closing it mid-episode
+        discards that episode's step file, as an error inside the run does."""
         t_wall = time.monotonic()
         start = len(self.folder.done)
         self.env.restart()
         if start:
-            self._replay(goals[:start])
+            yield from self._replay(goals[:start])
         for ep in range(start, len(goals)):
             if self.stop_requested():
                 break
-            result = self._episode(ep, goals[ep], write=True)
+            result = yield from self._episode(ep, goals[ep], write=True)
             self.log(self._progress(result, len(goals)))
         summary = summarize(self.folder.done, time.monotonic() - t_wall)
         self.log("summary: " + summary.line())
@@ -101,7 +129,7 @@ class GoalRunner:
         uninterrupted run would have them; a line that does not reproduce means the run is not resumable."""
         self.log(f"resuming: replaying {len(goals)} finished episodes to restore the simulator state")
         for ep, goal in enumerate(goals):
-            result = self._episode(ep, goal, write=False)
+            result = yield from self._episode(ep, goal, write=False)
             if result.line() != self.folder.done[ep].line():
                 raise RunFolderError(
                     f"resume: episode {ep} does not reproduce ({result.line()!r} now, "
@@ -120,7 +148,8 @@ class GoalRunner:
             self._record(steps, env.step_pose, t0)
             record = None if steps is None else (lambda pose, t: self._record(steps, pose, t))
             while not env.ended:
-                state, _reward, _terminal = env.step(self.policy(state), record)
+                action = yield state
+                state, _reward, _terminal = env.step(action, record)
             t = env.step_stamp if env.steps else t0
             result = EpisodeResult(ep, gx, gy, t - t0, env.outcome)
         except BaseException:

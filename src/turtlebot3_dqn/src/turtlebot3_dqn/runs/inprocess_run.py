@@ -25,28 +25,48 @@ def in_process_obstacles(sim, tracked):
     return lambda _robot_pose, _t: tracked_positions(tracked, pose)
 
 
+def run_options(opts) -> RunOptions:
+    """`opts` (RunOptions or a dict of them) as RunOptions; RunSetupError naming the bad one."""
+    try:
+        return opts if isinstance(opts, RunOptions) else RunOptions.from_mapping(opts)
+    except OptionError as e:
+        raise RunSetupError(str(e)) from None
+
+
+def in_process_settings(seed: int) -> dict:
+    """The settings an in-process run records in run.json. noise_seeding is recorded (and used) for wander runs
+    only: their episodes all start at the spawn pose."""
+    return {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed,
+            "noise_seeding": "per_reset"}
+
+
+def in_process_runner(prep, seed: int, log, deferred, **runner_kw) -> tuple[InProcessBackend, GoalRunner]:
+    """The run's simulator (the caller closes it) and its GoalRunner, after the arena warnings."""
+    for w in arena_warnings(prep.goals, prep.world):
+        log("warning: " + w)
+    backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams, robot=prep.task.robot,
+                               noise_seeding=prep.folder.meta["settings"].get("noise_seeding", "fixed"))
+    try:
+        runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
+                            in_process_obstacles(backend.sim, prep.tracked), prep.folder,
+                            reset_each_episode=prep.options.reset_each_episode, log=log, deferred=deferred,
+                            **runner_kw)
+    except BaseException:
+        backend.close()
+        raise
+    return backend, runner
+
+
 def run(opts, seed: int = 0, log=print, command: str = "") -> int:
     """The run (`opts`: RunOptions or a dict of them); returns the exit code (0 done, 130 / 143 stopped by SIGINT /
     SIGTERM); RunSetupError otherwise."""
-    try:
-        opts = opts if isinstance(opts, RunOptions) else RunOptions.from_mapping(opts)
-    except OptionError as e:
-        raise RunSetupError(str(e)) from None
-    # noise_seeding is recorded (and used) for wander runs only: their episodes all start at the spawn pose
-    prep = prepare_run(opts, {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed,
-                              "noise_seeding": "per_reset"}, command)
+    opts = run_options(opts)
+    prep = prepare_run(opts, in_process_settings(seed), command)
     backend = None
 
     def body(intr):
         nonlocal backend
-        for w in arena_warnings(prep.goals, prep.world):
-            log("warning: " + w)
-        backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams,
-                                   robot=prep.task.robot,
-                                   noise_seeding=prep.folder.meta["settings"].get("noise_seeding", "fixed"))
-        runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
-                            in_process_obstacles(backend.sim, prep.tracked), prep.folder,
-                            reset_each_episode=opts.reset_each_episode, log=log, deferred=intr.deferred)
+        backend, runner = in_process_runner(prep, seed, log, intr.deferred)
         runner.run(prep.goals)
         return 0
     try:
@@ -56,9 +76,12 @@ def run(opts, seed: int = 0, log=print, command: str = "") -> int:
             backend.close()
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def add_run_flags(ap: argparse.ArgumentParser, skip=()) -> None:
+    """evaluate's flags: the run options (RunOptions, without the ROS-only ones and those in `skip`), --seed and
+    --quiet."""
     for name, typ, default, help_ in RunOptions.specs(ros=False):
+        if name in skip:
+            continue
         flag = "--" + name.replace("_", "-")
         if typ is bool:
             ap.add_argument(flag, action="store_true", help=help_)
@@ -67,13 +90,29 @@ def main(argv=None) -> int:
                             help=f"{help_} (default {default!r})")
     ap.add_argument("--seed", type=int, default=0, help="seed of the simulator's lidar noise")
     ap.add_argument("--quiet", action="store_true", help="print only the summary")
+
+
+def options_from_flags(a: argparse.Namespace, skip=()) -> RunOptions:
+    """The RunOptions of parsed add_run_flags flags; OptionError names the flag."""
+    values = {name: getattr(a, name) for name, *_ in RunOptions.specs(ros=False) if name not in skip}
+    return RunOptions.from_mapping(values, where=lambda n: "--" + n.replace("_", "-"))
+
+
+def flag_log(quiet: bool, prefix: str = ""):
+    """What a run prints: every line, or with --quiet only the summary, warnings and the stop / error lines."""
+    def log(m):
+        if not quiet or m.startswith(("summary", "warning", "evaluate")):
+            print(prefix + m, flush=True)
+    return log
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    add_run_flags(ap)
     a = ap.parse_args(argv)
-    values = {name: getattr(a, name) for name, *_ in RunOptions.specs(ros=False)}
-    log = ((lambda m: print(m, flush=True) if m.startswith(("summary", "warning", "evaluate")) else None) if a.quiet
-           else (lambda m: print(m, flush=True)))
     try:
-        opts = RunOptions.from_mapping(values, where=lambda n: "--" + n.replace("_", "-"))
-        return run(opts, a.seed, log,
+        opts = options_from_flags(a)
+        return run(opts, a.seed, flag_log(a.quiet),
                    "python -m turtlebot3_dqn.evaluate " + " ".join(sys.argv[1:] if argv is None else argv))
     except (RunSetupError, OptionError) as e:
         print(f"evaluate: {e}", file=sys.stderr)

@@ -29,6 +29,20 @@ class RunSetupError(RuntimeError):
 
 
 @dataclass
+class PlannedRun:
+    """A run checked and described (model, task, goals, run.json) but not started: no folder touched yet."""
+    agent: object
+    model_meta: dict
+    task: Task
+    goals: list
+    tracked: list
+    world: object
+    options: RunOptions
+    run_meta: dict
+    keep: tuple  # the paths `overwrite` must never delete (the goals file and the model in use)
+
+
+@dataclass
 class PreparedRun:
     agent: object
     model_meta: dict
@@ -145,6 +159,12 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
     obstacles tracked are that world's."""
+    return open_run(plan_run(opts, settings, command, announced_world))
+
+
+def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None) -> PlannedRun:
+    """prepare_run's checks and loading, without touching the run folder (so that several runs can all be checked
+    before any folder is written)."""
     try:
         opts.check()
     except OptionError as e:
@@ -200,14 +220,20 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
         run_meta["world_file"] = {"name": announced_world.get("name"), "sha256": announced_world.get("sha256"),
                                   "path": recorded_path(announced_world["path"]) if announced_world.get("path")
                                   else None, "source": "simulator (/gazebo/world)"}
+    return PlannedRun(agent, meta, task, goals, tracked, world, opts, run_meta,
+                      keep=(goals_path or "", pt, pt.with_suffix(".json")))
+
+
+def open_run(plan: PlannedRun) -> PreparedRun:
+    """Open (or resume) the planned run's folder: it is locked and its run.json written from here on."""
+    opts = plan.options
     try:
-        folder = RunFolder(Path(opts.out).expanduser(), run_meta, overwrite=opts.overwrite,
-                           keep=(goals_path or "", pt, pt.with_suffix(".json")))
+        folder = RunFolder(Path(opts.out).expanduser(), plan.run_meta, overwrite=opts.overwrite, keep=plan.keep)
     except RunFolderError as e:
         raise RunSetupError(str(e)) from None
     if folder.removed:
         print(f"overwrite: deleted the earlier run's {len(folder.removed)} files in {folder.path}", flush=True)
-    return PreparedRun(agent, meta, task, goals, folder, tracked, world, opts)
+    return PreparedRun(plan.agent, plan.model_meta, plan.task, plan.goals, folder, plan.tracked, plan.world, opts)
 
 
 def goal_env(prep: PreparedRun, backend, range_min: float):
@@ -225,24 +251,46 @@ def run_guarded(prep: PreparedRun, prog: str, log, body) -> int:
     """`body(interrupts)` with SIGINT / SIGTERM, write errors and the run folder's closing handled as every front end
     (tb3_drl.py, evaluate) needs: returns body's exit code, or 130 / 143 after saying how far the run got; a folder
     or write problem becomes a one-line RunSetupError; the folder is closed (finished or not) in every case."""
+    return run_all_guarded([prep], prog, log, body)
+
+
+def run_all_guarded(preps, prog: str, log, body) -> int:
+    """run_guarded for runs driven together in one process (runs.batch_eval): a signal stops them all, each says how
+    far it got, and every folder is closed. An OSError is put down to the folder only when there is one run (a
+    batch's driver names the run itself)."""
     intr = Interrupts()
     try:
         with intr:
             return body(intr)
     except Interrupted:
-        log(stopped_line(prog, intr.name, prep.folder, len(prep.goals)))
+        for prep in preps:
+            log(stopped_line(prog, intr.name, prep.folder, len(prep.goals)))
         return intr.exit_code
     except Exception as e:
         if raised_by_interrupt(e):
-            log(stopped_line(prog, intr.name, prep.folder, len(prep.goals)))
+            for prep in preps:
+                log(stopped_line(prog, intr.name, prep.folder, len(prep.goals)))
             return intr.exit_code
         if isinstance(e, RunFolderError):
             raise RunSetupError(str(e)) from None
-        if isinstance(e, OSError):
-            raise RunSetupError(write_error(e, prep.folder)) from None
+        if isinstance(e, OSError) and len(preps) == 1:
+            raise RunSetupError(write_error(e, preps[0].folder)) from None
         raise
     finally:
-        prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
+        close_folders(preps)
+
+
+def close_folders(preps) -> None:
+    """Close every run's folder (finished when all its episodes are done); the first error goes on after all."""
+    first: BaseException | None = None
+    for prep in preps:
+        try:
+            prep.folder.close(finished=len(prep.folder.done) == len(prep.goals))
+        except BaseException as e:  # the other folders are closed first, then it goes on
+            if first is None:
+                first = e
+    if first is not None:
+        raise first
 
 
 def write_error(exc: OSError, folder) -> str:
