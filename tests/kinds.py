@@ -5,7 +5,7 @@ order; the suite's wall time.
 A test is
 - `ros` if it uses a master fixture (ros_master, fresh_master, nodes, rospy_node, or any fixture built on them), if
   its code or the code of a fixture of tests/ it uses calls `RosMaster(` or `start_simulator(`, or if it is listed in
-  ROS_BY_NAME (a command that starts its own master, e.g. tools/demo.py);
+  ROS_BY_NAME (a command that starts its own master, e.g. tools/demo.py --ros);
 - `gui` if it uses qtbot / qapp / display (Xvfb), if its code sets QT_QPA_PLATFORM or DISPLAY or draws with Qt
   (GUI_CODE: the report's figures, the eval CLI), or if it is listed in GUI_BY_NAME;
 - `slow` if tests/durations.txt gives it SLOW_SECONDS or more (measured in a `make test` on the 2-core machine) or it
@@ -16,7 +16,7 @@ re-marked, so the check below holds it to it). Lists here are by node id without
 "file.py::Class::test") or by file ("file.py").
 
 The check: while a test not marked `ros` runs, `rosmaster` on PATH is a shim that records the call and exits 1 (it
-catches a master started by the harness, by roslaunch / roscore or by a child process such as tools/demo.py); for a
+catches a master started by the harness, by roslaunch / roscore or by a child process such as tools/demo.py --ros); for a
 test not marked `gui`, so is `Xvfb`, and a QApplication made during the test (the first in its process) is caught
 too. The test then fails and names what it started; so a `unit` test starts none of them.
 
@@ -47,7 +47,7 @@ GUI_CODE = ("QT_QPA_PLATFORM", "DISPLAY", "write_report(", "ensure_app(", "tb3_e
 
 # commands that start a master of their own (not seen in the test's code)
 ROS_BY_NAME = {
-    "test_readme_demo.py::test_demo_fast_variant_end_to_end",   # tools/demo.py starts masters
+    "test_readme_demo.py::test_demo_ros_fast_variant_end_to_end",   # tools/demo.py --ros starts masters
 }
 GUI_BY_NAME: set[str] = set()
 

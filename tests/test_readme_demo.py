@@ -203,32 +203,94 @@ def test_readme_has_no_unfilled_placeholders():
     assert not re.search(r"\b[A-Z]+_TABLE\b", README)
 
 
-def test_demo_fast_variant_end_to_end(tmp_path):
-    """`make demo`'s own script on the first 3 goals: the three seeds of both shipped stage-3 algorithms on two
-    lockstep simulators side by side, and the grouped report."""
-    out = tmp_path / "demo"
-    res = subprocess.run([sys.executable, str(WORKSPACE / "tools" / "demo.py"), "--goals", "3", "--no-window",
-                          "--out", str(out)], capture_output=True, text=True, timeout=900)
+def demo(*args, timeout=900):
+    return subprocess.run([sys.executable, str(WORKSPACE / "tools" / "demo.py"), "--no-window", *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def shipped_stage_3():
+    """(algorithm, seed) of every shipped stage-3 model, read from the file names here (not by the demo's code)."""
+    found = []
+    for path in (WORKSPACE / "src" / "turtlebot3_dqn" / "save_model").glob("stage_3_*.pt"):
+        m = re.fullmatch(r"stage_3_([A-Za-z0-9]+?)(?:_s([1-9][0-9]*))?\.pt", path.name)
+        if m:
+            found.append((m.group(1), int(m.group(2) or 0)))
+    return sorted(found)
+
+
+def check_demo_runs(out, res, labels, goals):
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
-    for algo in ("d2qn", "d3qn"):
-        for seed in (0, 1, 2):
-            label = f"{algo}_s{seed}"
-            run = out / "runs" / label
-            lines = (run / "episodes.txt").read_text().splitlines()
-            assert len(lines) == 4 and all(len(l.split()) == 6 for l in lines[1:])
-            meta = json.loads((run / "run.json").read_text())
-            assert meta["stage"] == 3 and meta["label"] == label and meta["finished"]
-            assert meta["obstacles"] == [f"obstacle_{i}" for i in range(1, 5)]
-            assert (run / "0.txt").exists()
+    for label in labels:
+        run = out / "runs" / label
+        lines = (run / "episodes.txt").read_text().splitlines()
+        assert len(lines) == goals + 1 and all(len(l.split()) == 6 for l in lines[1:])
+        meta = json.loads((run / "run.json").read_text())
+        assert meta["stage"] == 3 and meta["label"] == label and meta["finished"]
+        assert meta["settings"]["reset_each_episode"] is True
+        assert meta["obstacles"] == [f"obstacle_{i}" for i in range(1, 5)]
+        assert (run / "0.txt").exists()
+        assert res.stdout.count(f"demo: {label}: summary: {goals} episodes") == 1
+    assert sorted(p.name for p in (out / "runs").iterdir()) == sorted(labels)
     report = out / "report"
     md = (report / "summary.md").read_text()
     assert "d2qn" in md and "d3qn" in md
     for name in ("summary.csv", "paths.png", "distributions.png"):
         assert (report / name).stat().st_size > 0
-    assert res.stdout.count("summary: 3 episodes") == 6 and "no display" in res.stdout
-    assert "run took" in res.stdout and "of wall time" in res.stdout
+    assert "run took" in res.stdout and "no display" in res.stdout
+    assert res.stdout.strip().splitlines()[-1].startswith("demo: done in ")
+    assert res.stdout.strip().splitlines()[-1].endswith(" s of wall time")
+
+
+def test_demo_fast_variant_end_to_end(tmp_path):
+    """`make demo`'s own script on the first 3 goals: every shipped stage-3 model (all seeds of both algorithms)
+    evaluated in process, two batches side by side, and the grouped report."""
+    models = shipped_stage_3()
+    assert {algo for algo, _ in models} == {"d2qn", "d3qn"} and len(models) >= 6
+    out = tmp_path / "demo"
+    res = demo("--goals", 3, "--out", out)
+    check_demo_runs(out, res, [f"{algo}_s{seed}" for algo, seed in models], 3)
+    assert "evaluated in process, 2 batches side by side" in res.stdout
+    assert res.stdout.count("demo: batch ") == 2 and not (out / "ros_home_0").exists()
+
+
+def test_demo_ros_fast_variant_end_to_end(tmp_path):
+    """`make demo DEMO_ARGS=--ros` on the first 2 goals, seed 0 of each algorithm: tb3_drl.py on two lockstep
+    simulators with masters of their own, stopped at the end; its runs are the in-process demo's, byte for byte."""
+    out = tmp_path / "demo"
+    res = demo("--ros", "--goals", 2, "--seeds", 0, "--out", out)
+    check_demo_runs(out, res, ["d2qn", "d3qn"], 2)
+    assert "2 runs of tb3_drl.py on stage 3" in res.stdout and "2 lockstep simulators" in res.stdout
     for home in ("ros_home_0", "ros_home_1"):
         assert not list((out / home).glob("**/*.pid"))
+    inproc = tmp_path / "inproc"
+    res = demo("--goals", 2, "--seeds", 0, "--out", inproc)
+    assert res.returncode == 0, res.stderr[-3000:]
+    for label in ("d2qn", "d3qn"):
+        ros_files = {p.name: p.read_bytes() for p in sorted((out / "runs" / label).glob("*.txt"))}
+        assert ros_files == {p.name: p.read_bytes() for p in sorted((inproc / "runs" / label).glob("*.txt"))}
+        assert set(ros_files) == {"episodes.txt", "0.txt", "1.txt"}
+
+
+def test_demo_finds_every_shipped_seed_by_name(tmp_path):
+    import demo as demo_tool
+    for name in ("stage_3_d2qn.pt", "stage_3_d2qn_s1.pt", "stage_3_d2qn_s12.pt", "stage_3_d3qn_s3.pt",
+                 "stage_3_d3qn_s0.pt", "stage_3_d3qn.json", "stage_3_d3qn_best.pt", "stage_2_d2qn_s4.pt"):
+        (tmp_path / name).write_text("")
+    # seed 0 is only stage_3_<algo>.pt; _s0, other suffixes, other stages and other files are not models of it
+    assert demo_tool.shipped_models(3, tmp_path) == {"d2qn": [0, 1, 12], "d3qn": [3]}
+    assert demo_tool.shipped_models(2, tmp_path) == {"d2qn": [4]}
+    chosen, missing = demo_tool.select_models(3, "d2qn,d3qn", "0,99")
+    assert chosen == {"d2qn": [0, 99], "d3qn": [0, 99]}
+    assert missing == [str(demo_tool.model_file(3, algo, 99)) for algo in ("d2qn", "d3qn")]
+    assert [len(part) for part in demo_tool.halves(list(range(7)), 2)] == [3, 4]
+    assert demo_tool.halves(list(range(4)), 2) == [[0, 1], [2, 3]]
+
+
+def test_demo_refuses_missing_models_before_touching_its_folder(tmp_path):
+    out = tmp_path / "demo"
+    res = demo("--goals", 1, "--seeds", "0,99", "--out", out, timeout=120)
+    assert res.returncode == 2 and "missing shipped model(s)" in res.stderr and "stage_3_d3qn_s99.pt" in res.stderr
+    assert not out.exists()
 
 
 def test_demo_refuses_a_folder_it_did_not_make(tmp_path):

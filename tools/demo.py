@@ -1,19 +1,24 @@
 #!/usr/bin/env python3
-"""`make demo`: compare D2QN and D3QN on stage 3 over goals.txt, three training seeds each, end to end.
+"""`make demo`: compare D2QN and D3QN on stage 3 over goals.txt, every shipped training seed of each, end to end.
 
-Starts ROS masters of its own on free ports (never a user's), one stage-3 simulator in lockstep per lane (two
-lanes, one per core), runs `tb3_drl.py` for each shipped model (save_model/stage_3_<algo>.pt is seed 0,
-stage_3_<algo>_s<k>.pt seed k) with every goal driven from the spawn point (so that a goal is the same drive for
-every model and the per-goal comparison pairs like with like; `--continue-from-goal` for [DQN-eval]'s protocol), stops what it started, writes the grouped report (the algorithms compared across
-seeds) and opens the comparison window when a display is available. `--goals N` uses the first N goals (the tests'
-fast variant). The output folder is the demo's own: it refuses a folder it did not make, and replaces only the
-runs, report and goals it wrote there before.
+Evaluates every shipped stage-3 model (save_model/stage_3_<algo>.pt is seed 0, stage_3_<algo>_s<k>.pt seed k; any
+number of seeds per algorithm) with every goal driven from the spawn point (so that a goal is the same drive for
+every model and the per-goal comparison pairs like with like; `--continue-from-goal` for [DQN-eval]'s protocol),
+writes the grouped report (the algorithms compared across seeds) and opens the comparison window when a display is
+available. By default the models are evaluated in process (`evaluate_batch`: the models driven together, each with
+its own simulator and run folder, in one process per core, half the models each); its run folders are the ones
+`tb3_drl.py` writes in lockstep (the tests compare the two). `--ros` runs `tb3_drl.py` over ROS instead: ROS
+masters of its own on free ports (never a user's), one stage-3 simulator in lockstep per lane (two lanes, one per
+core), stopped at the end. `--goals N` uses the first N goals (the tests' fast variant). The output folder is the
+demo's own: it refuses a folder it did not make, and replaces only the runs, report and goals it wrote there before.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -29,6 +34,19 @@ OWNED = ("runs", "report", "goals.txt", "ros_home_0", "ros_home_1")
 
 def model_file(stage: int, algo: str, seed: int) -> Path:
     return MODELS / (f"stage_{stage}_{algo}.pt" if seed == 0 else f"stage_{stage}_{algo}_s{seed}.pt")
+
+
+def shipped_models(stage: int, folder: Path | None = None) -> dict[str, list[int]]:
+    """{algorithm: its seeds, ascending} of the models in `folder` (default: the shipped ones) for a stage:
+    stage_<stage>_<algo>.pt is seed 0, stage_<stage>_<algo>_s<k>.pt seed k."""
+    folder = folder or MODELS
+    name = re.compile(rf"stage_{stage}_([A-Za-z0-9]+)(?:_s(\d+))?\.pt")
+    found: dict[str, set[int]] = {}
+    for path in sorted(folder.glob(f"stage_{stage}_*.pt")):
+        m = name.fullmatch(path.name)
+        if m and path.name == model_file(stage, m.group(1), int(m.group(2) or 0)).name:  # _s0 is not seed 0's name
+            found.setdefault(m.group(1), set()).add(int(m.group(2) or 0))
+    return {algo: sorted(seeds) for algo, seeds in sorted(found.items())}
 
 
 def prepare_out(out: Path) -> None:
@@ -82,28 +100,107 @@ def lane(index, jobs, stage, goals, out, lines, errors, extra):
         master.stop()
 
 
+def select_models(stage: int, algos_arg: str, seeds_arg: str) -> tuple[dict[str, list[int]], list[str]]:
+    """({algorithm: seeds} to compare, the model files missing): the algorithms and seeds asked for, by default
+    every shipped one (`shipped_models`)."""
+    found = shipped_models(stage)
+    algos = [m for m in algos_arg.split(",") if m] or list(found)
+    seeds = [int(s) for s in seeds_arg.split(",") if s]
+    chosen = {algo: seeds or found.get(algo, [0]) for algo in algos}
+    missing = [str(model_file(stage, algo, seed)) for algo, ss in chosen.items() for seed in ss
+               if not model_file(stage, algo, seed).exists()]
+    return chosen, missing
+
+
+def halves(jobs, n):
+    """`jobs` cut into `n` consecutive parts of (nearly) equal size."""
+    return [jobs[i * len(jobs) // n:(i + 1) * len(jobs) // n] for i in range(n)]
+
+
+def batch_lanes(jobs, n, goals, out, lines, continue_from_goal, timeout=900) -> None:
+    """`evaluate_batch` in `n` processes side by side (`halves(jobs, n)`: each its share of the models), the run
+    folders under out/runs; each model's summary line printed as it comes. RuntimeError naming the batch when one
+    fails; on any exit the batches still running are stopped as Ctrl-C stops them (finished episodes kept)."""
+    procs, readers, logs = [], [], []
+    for i, part in enumerate(halves(jobs, n)):
+        cmd = ([sys.executable, "-m", "turtlebot3_dqn.evaluate_batch", "--models"] + [str(m) for _l, m in part]
+               + ["--labels"] + [label for label, _m in part]
+               + ["--out-root", str(out / "runs"), "--goals", str(goals), "--quiet"]
+               + ([] if continue_from_goal else ["--reset-each-episode"]))
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        procs.append((cmd, proc))
+        logs.append([])
+        labels = {label for label, _m in part}
+        readers.append(threading.Thread(target=echo_summaries, args=(proc, labels, logs[-1], lines, i, n)))
+        readers[-1].start()
+    try:
+        deadline = time.monotonic() + timeout
+        for cmd, proc in procs:
+            try:
+                proc.wait(max(1.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                raise RuntimeError(f"{' '.join(cmd)} did not finish within {timeout} s") from None
+    finally:
+        for _cmd, proc in procs:
+            stop_batch(proc)
+        for t in readers:
+            t.join()
+    for (cmd, proc), log in zip(procs, logs):
+        if proc.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n" + "".join(log)[-3000:])
+
+
+def stop_batch(proc) -> None:
+    """Stop a batch that still runs as Ctrl-C does (its finished episodes kept), once: a batch that got the same
+    Ctrl-C as the demo is given a moment to end on its own, as a second signal could tear its closing."""
+    for signum in (None, signal.SIGINT, signal.SIGKILL):
+        if proc.poll() is not None:
+            return
+        if signum is not None:
+            proc.send_signal(signum)
+        try:
+            proc.wait(5 if signum is None else 60)
+        except subprocess.TimeoutExpired:
+            pass
+
+
+def echo_summaries(proc, labels, log, lines, index, n) -> None:
+    """Read a batch's output; print each model's summary (and the batch's total) as a demo line."""
+    for text in proc.stdout:
+        log.append(text)
+        label, _, rest = text.rstrip("\n").partition(": ")
+        if label in labels and rest.startswith("summary:"):
+            lines.append(f"demo: {label}: {rest}")
+            print(lines[-1], flush=True)
+        elif label == "evaluate_batch":
+            print(f"demo: batch {index + 1} of {n}: {rest}", flush=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=str(WORKSPACE / "demo_out"), help="where runs and report go")
     ap.add_argument("--goals", type=int, default=0, help="use only the first N goals of goals.txt")
     ap.add_argument("--stage", type=int, default=3)
-    ap.add_argument("--models", default="d2qn,d3qn", help="algorithms to compare")
-    ap.add_argument("--seeds", default="0,1,2", help="training seeds of each algorithm")
-    ap.add_argument("--lanes", type=int, default=2, help="simulators run side by side (one per core)")
+    ap.add_argument("--models", default="", help="algorithms to compare, e.g. d2qn,d3qn (default: every one "
+                                                 "shipped for the stage)")
+    ap.add_argument("--seeds", default="", help="training seeds of each algorithm, e.g. 0,1,2 (default: every "
+                                                "one shipped)")
+    ap.add_argument("--lanes", type=int, default=2, help="processes (in process) or simulators (--ros) run side "
+                                                         "by side (one per core)")
+    ap.add_argument("--ros", action="store_true",
+                    help="run tb3_drl.py over ROS (masters and lockstep simulators of its own) instead of the "
+                         "in-process batches")
     ap.add_argument("--continue-from-goal", action="store_true",
                     help="start each goal where the last episode ended ([DQN-eval]'s protocol) instead of from the "
                          "spawn point; the per-goal comparison then pairs drives from different start points")
     ap.add_argument("--no-window", action="store_true")
     a = ap.parse_args(argv)
-    extra = [] if a.continue_from_goal else ["_reset_each_episode:=true"]
     t_start = time.monotonic()
-    algos = [m for m in a.models.split(",") if m]
-    seeds = [int(s) for s in a.seeds.split(",") if s]
-    models = {(algo, seed): model_file(a.stage, algo, seed) for algo in algos for seed in seeds}
-    missing = [str(m) for m in models.values() if not m.exists()]
-    if missing:
-        print(f"demo: missing shipped model(s): {', '.join(missing)} (train them with `make train STAGE={a.stage} "
-              f"ALGO=... SEED=...` and ship them with tools/ship_models.py)", file=sys.stderr)
+    chosen, missing = select_models(a.stage, a.models, a.seeds)
+    if missing or not chosen:
+        print(f"demo: missing shipped model(s): {', '.join(missing) or f'none for stage {a.stage}'} (train them "
+              f"with `make train STAGE={a.stage} ALGO=... SEED=...` and ship them with tools/ship_models.py)",
+              file=sys.stderr)
         return 2
     out = Path(a.out).resolve()
     prepare_out(out)
@@ -113,25 +210,45 @@ def main(argv=None) -> int:
         goals = out / "goals.txt"
         goals.write_text(f"# first {a.goals} goals of goals.txt\n" + "\n".join(lines) + "\n")
 
-    label = (lambda algo, seed: algo if len(seeds) == 1 else f"{algo}_s{seed}")
-    jobs = [(label(algo, seed), models[(algo, seed)]) for seed in seeds for algo in algos]
+    algos = list(chosen)
+    one_seed = all(len(seeds) == 1 for seeds in chosen.values())
+    label = (lambda algo, seed: algo if one_seed else f"{algo}_s{seed}")
+    # seed by seed, the algorithms side by side: consecutive halves hold both algorithms
+    jobs = [(label(algo, seed), model_file(a.stage, algo, seed))
+            for seed, algo in sorted((seed, algo) for algo, seeds in chosen.items() for seed in seeds)]
     n = max(1, min(a.lanes, len(jobs)))
-    print(f"demo: {len(jobs)} runs of tb3_drl.py on stage {a.stage} ({len(algos)} algorithms x {len(seeds)} seeds), "
-          f"{n} lockstep simulators side by side, masters of their own; "
-          + ("each goal from where the last ended" if a.continue_from_goal else
-             "each goal from the spawn point (the same drive for every model, so goals pair exactly)"))
-    results, errors = [], []
-    threads = [threading.Thread(target=lane, args=(i, jobs[i::n], a.stage, goals, out, results, errors, extra))
-               for i in range(n)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    if errors:
-        print(f"demo: {errors[0]}", file=sys.stderr)
-        return 1
+    seeds_text = ", ".join(f"{algo} seeds {','.join(map(str, seeds))}" for algo, seeds in chosen.items())
+    protocol = ("each goal from where the last ended" if a.continue_from_goal else
+                "each goal from the spawn point (the same drive for every model, so goals pair exactly)")
+    results: list[str] = []
+    if a.ros:
+        print(f"demo: {len(jobs)} runs of tb3_drl.py on stage {a.stage} ({seeds_text}), {n} lockstep simulators "
+              f"side by side, masters of their own; {protocol}")
+        extra = [] if a.continue_from_goal else ["_reset_each_episode:=true"]
+        errors: list[BaseException] = []
+        threads = [threading.Thread(target=lane, args=(i, jobs[i::n], a.stage, goals, out, results, errors, extra))
+                   for i in range(n)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        if errors:
+            print(f"demo: {errors[0]}", file=sys.stderr)
+            return 1
+    else:
+        print(f"demo: {len(jobs)} models on stage {a.stage} ({seeds_text}) evaluated in process, {n} batches side "
+              f"by side (evaluate_batch: each model its own simulator, in lockstep); {protocol}")
+        try:
+            batch_lanes(jobs, n, goals, out, results, a.continue_from_goal)
+        except RuntimeError as e:
+            print(f"demo: {e}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt:
+            print(f"demo: stopped; the finished episodes are in {out / 'runs'} (the next `make demo` starts over)",
+                  file=sys.stderr)
+            return 130
     report = out / "report"
-    groups = [f"{algo}=" + ",".join(str(out / "runs" / label(algo, seed)) for seed in seeds) for algo in algos]
+    groups = [f"{algo}=" + ",".join(str(out / "runs" / label(algo, seed)) for seed in chosen[algo]) for algo in algos]
     cmd = [sys.executable, "-m", "tb3_eval_gui", "--report", str(report)] + groups
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=300,
                          env=dict(os.environ, QT_QPA_PLATFORM="offscreen"))
