@@ -28,12 +28,13 @@ from pathlib import Path
 from tb3_sim_bullet.harness import WORKSPACE, RosMaster, node_output, start_simulator, start_node, stop_process
 
 MODELS = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
+SEED_MODELS = MODELS / "stage_3_seeds"  # the ten-seed stage-3 study (tools/seed_study.py); the same names
 MARKER = ".made_by_make_demo"
 OWNED = ("runs", "report", "goals.txt", "ros_home_0", "ros_home_1")
 
 
-def model_file(stage: int, algo: str, seed: int) -> Path:
-    return MODELS / (f"stage_{stage}_{algo}.pt" if seed == 0 else f"stage_{stage}_{algo}_s{seed}.pt")
+def model_file(stage: int, algo: str, seed: int, folder: Path | None = None) -> Path:
+    return (folder or MODELS) / (f"stage_{stage}_{algo}.pt" if seed == 0 else f"stage_{stage}_{algo}_s{seed}.pt")
 
 
 def shipped_models(stage: int, folder: Path | None = None) -> dict[str, list[int]]:
@@ -100,15 +101,22 @@ def lane(index, jobs, stage, goals, out, lines, errors, extra):
         master.stop()
 
 
-def select_models(stage: int, algos_arg: str, seeds_arg: str) -> tuple[dict[str, list[int]], list[str]]:
+def default_models_dir(stage: int) -> Path:
+    """The ten-seed study's folder when it holds models of the stage, else save_model/ (the three-seed set)."""
+    return SEED_MODELS if SEED_MODELS.is_dir() and shipped_models(stage, SEED_MODELS) else MODELS
+
+
+def select_models(stage: int, algos_arg: str, seeds_arg: str, folder: Path | None = None
+                  ) -> tuple[dict[str, list[int]], list[str]]:
     """({algorithm: seeds} to compare, the model files missing): the algorithms and seeds asked for, by default
-    every shipped one (`shipped_models`)."""
-    found = shipped_models(stage)
+    every shipped one (`shipped_models`) of `folder` (default save_model/)."""
+    folder = folder or MODELS
+    found = shipped_models(stage, folder)
     algos = [m for m in algos_arg.split(",") if m] or list(found)
     seeds = [int(s) for s in seeds_arg.split(",") if s]
     chosen = {algo: seeds or found.get(algo, [0]) for algo in algos}
-    missing = [str(model_file(stage, algo, seed)) for algo, ss in chosen.items() for seed in ss
-               if not model_file(stage, algo, seed).exists()]
+    missing = [str(model_file(stage, algo, seed, folder)) for algo, ss in chosen.items() for seed in ss
+               if not model_file(stage, algo, seed, folder).exists()]
     return chosen, missing
 
 
@@ -194,9 +202,13 @@ def main(argv=None) -> int:
                     help="start each goal where the last episode ended ([DQN-eval]'s protocol) instead of from the "
                          "spawn point; the per-goal comparison then pairs drives from different start points")
     ap.add_argument("--no-window", action="store_true")
+    ap.add_argument("--models-dir", type=Path, default=None,
+                    help="where the models are (default: save_model/stage_3_seeds/, the ten-seed study, when it "
+                         "holds models of the stage, else save_model/, the three-seed set)")
     a = ap.parse_args(argv)
     t_start = time.monotonic()
-    chosen, missing = select_models(a.stage, a.models, a.seeds)
+    models_dir = a.models_dir or default_models_dir(a.stage)
+    chosen, missing = select_models(a.stage, a.models, a.seeds, models_dir)
     if missing or not chosen:
         print(f"demo: missing shipped model(s): {', '.join(missing) or f'none for stage {a.stage}'} (train them "
               f"with `make train STAGE={a.stage} ALGO=... SEED=...` and ship them with tools/ship_models.py)",
@@ -214,7 +226,7 @@ def main(argv=None) -> int:
     one_seed = all(len(seeds) == 1 for seeds in chosen.values())
     label = (lambda algo, seed: algo if one_seed else f"{algo}_s{seed}")
     # seed by seed, the algorithms side by side: consecutive halves hold both algorithms
-    jobs = [(label(algo, seed), model_file(a.stage, algo, seed))
+    jobs = [(label(algo, seed), model_file(a.stage, algo, seed, models_dir))
             for seed, algo in sorted((seed, algo) for algo, seeds in chosen.items() for seed in seeds)]
     n = max(1, min(a.lanes, len(jobs)))
     seeds_text = ", ".join(f"{algo} seeds {','.join(map(str, seeds))}" for algo, seeds in chosen.items())
