@@ -217,8 +217,8 @@ def power_png(title: str, curves, seeds_at_hand: int, path, width: int = 640, he
     plot.showGrid(x=True, y=True, alpha=0.2)
     plot.setYRange(0, 1, padding=0.02)
     plot.addLegend(offset=(-10, -10))
-    plot.addItem(pg.InfiniteLine(0.8, angle=0, pen=pg.mkPen((120, 120, 120), style=QtCore.Qt.DashLine)))
-    plot.addItem(pg.InfiniteLine(seeds_at_hand, angle=90, pen=pg.mkPen((120, 120, 120), style=QtCore.Qt.DotLine)))
+    plot.addItem(pg.InfiniteLine(0.8, angle=0, pen=pg.mkPen((120, 120, 120), style=QtCore.Qt.PenStyle.DashLine)))
+    plot.addItem(pg.InfiniteLine(seeds_at_hand, angle=90, pen=pg.mkPen((120, 120, 120), style=QtCore.Qt.PenStyle.DotLine)))
     for i, (label, ns, power) in enumerate(curves):
         plot.addItem(pg.PlotDataItem(ns, power, pen=pg.mkPen(pg.intColor(i, hues=max(len(curves), 1)), width=2),
                                      name=label))
