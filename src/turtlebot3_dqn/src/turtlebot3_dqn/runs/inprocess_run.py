@@ -14,7 +14,18 @@ import sys
 from turtlebot3_dqn.envs.inprocess import InProcessBackend
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, tracked_positions
 from turtlebot3_dqn.runs.options import OptionError, RunOptions
-from turtlebot3_dqn.runs.prepare import RunSetupError, arena_warnings, goal_env, prepare_run, run_guarded
+from turtlebot3_dqn.runs.prepare import (
+    PreparedRun,
+    RunSetupError,
+    arena_warnings,
+    check_options,
+    goal_env,
+    open_run,
+    prepare_run,
+    run_guarded,
+    run_task,
+)
+from turtlebot3_dqn.tasks.preset import Task
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion
 
 
@@ -25,16 +36,41 @@ def in_process_obstacles(sim, tracked):
     return lambda _robot_pose, _t: tracked_positions(tracked, pose)
 
 
+SETTINGS = {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0}
+
+
 def run(opts, seed: int = 0, log=print, command: str = "") -> int:
     """The run (`opts`: RunOptions or a dict of them); returns the exit code (0 done, 130 / 143 stopped by SIGINT /
     SIGTERM); RunSetupError otherwise."""
+    opts = _options(opts)
+    # noise_seeding is recorded (and used) for wander runs only: their episodes all start at the spawn pose
+    prep = prepare_run(opts, dict(SETTINGS, seed=seed, noise_seeding="per_reset"), command)
+    return drive(prep, prep.agent.greedy_action, seed, log)
+
+
+def run_policy(opts, task: Task, policy, model_record: dict, seed: int = 0, log=print, command: str = "",
+               keep=()) -> int:
+    """The same run for any `policy(state) -> action` of `task` (a learner of its own, e.g. a Stable-Baselines3
+    model's predict): `model_record` is run.json's `model` (path, sha256, algorithm, ...), `keep` the model's files;
+    opts.model is only checked to be given. The run folder is the one `run` writes, so tb3_eval_gui reads and
+    compares both."""
+    opts = _options(opts)
+    check_options(opts)
+    prep = open_run(opts, run_task(opts, task, None), policy, dict(model_record), model_record,
+                    dict(SETTINGS, seed=seed, noise_seeding="per_reset"), command, keep=keep)
+    return drive(prep, policy, seed, log)
+
+
+def _options(opts) -> RunOptions:
     try:
-        opts = opts if isinstance(opts, RunOptions) else RunOptions.from_mapping(opts)
+        return opts if isinstance(opts, RunOptions) else RunOptions.from_mapping(opts)
     except OptionError as e:
         raise RunSetupError(str(e)) from None
-    # noise_seeding is recorded (and used) for wander runs only: their episodes all start at the spawn pose
-    prep = prepare_run(opts, {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed,
-                              "noise_seeding": "per_reset"}, command)
+
+
+def drive(prep: PreparedRun, policy, seed: int, log) -> int:
+    """Drive `policy` over the prepared run's goals in a fresh in-process simulator seeded `seed`."""
+    opts = prep.options
     backend = None
 
     def body(intr):
@@ -44,7 +80,7 @@ def run(opts, seed: int = 0, log=print, command: str = "") -> int:
         backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams,
                                    robot=prep.task.robot,
                                    noise_seeding=prep.folder.meta["settings"].get("noise_seeding", "fixed"))
-        runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
+        runner = GoalRunner(goal_env(prep, backend, backend.range_min), policy,
                             in_process_obstacles(backend.sim, prep.tracked), prep.folder,
                             reset_each_episode=opts.reset_each_episode, log=log, deferred=intr.deferred)
         runner.run(prep.goals)

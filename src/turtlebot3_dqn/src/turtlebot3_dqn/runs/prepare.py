@@ -9,6 +9,7 @@ import sys
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 from tb3_sim_bullet.paths import WORKSPACE
 from tb3_sim_bullet.world import WorldError, load_world
@@ -30,7 +31,7 @@ class RunSetupError(RuntimeError):
 
 @dataclass
 class PreparedRun:
-    agent: object
+    agent: Any  # a learning.agent.Agent; run_policy: the policy it was given
     model_meta: dict
     task: Task  # what the run drives: the model's task (or the preset asked for), with the run's step limit
     goals: list
@@ -145,6 +146,24 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
     obstacles tracked are that world's."""
+    check_options(opts)
+    model = Path(opts.model).expanduser()
+    asked = asked_task(opts)
+    try:
+        agent, meta = load_checkpoint(model, task=asked)
+    except CheckpointError as e:
+        raise RunSetupError(str(e)) from None
+    task = run_task(opts, agent.task, asked)
+    pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
+    record = {"path": recorded_path(pt), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
+              "trained_preset": agent.task.name, "trained_stage": agent.task.stage,
+              "episode": meta.get("episode"), "seed": meta.get("seed")}
+    return open_run(opts, task, agent, meta, record, settings, command, announced_world,
+                    keep=(pt, pt.with_suffix(".json")))
+
+
+def check_options(opts: RunOptions) -> None:
+    """The options' own checks, and a model and a run folder given (RunSetupError otherwise)."""
     try:
         opts.check()
     except OptionError as e:
@@ -153,13 +172,13 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
         raise RunSetupError("no model given: set _model:=PATH.pt (or --model PATH.pt)")
     if not opts.out:
         raise RunSetupError("no run folder given: set _out:=FOLDER (or --out FOLDER)")
-    model = Path(opts.model).expanduser()
-    asked = asked_task(opts)
-    try:
-        agent, meta = load_checkpoint(model, task=asked)
-    except CheckpointError as e:
-        raise RunSetupError(str(e)) from None
-    task = run_task(opts, agent.task, asked)
+
+
+def open_run(opts: RunOptions, task: Task, agent, model_meta: dict, model_record: dict, settings: dict,
+             command: str = "", announced_world: dict | None = None, keep=()) -> PreparedRun:
+    """The goals and world of `task`, the run.json of a model (`model_record`: run.json's `model`, with its
+    `algorithm`), the run folder opened (or resumed); `keep`: the model's files, which overwrite never deletes.
+    prepare_run's second half, and the way in for a policy that is not one of our checkpoints (an SB3 model)."""
     if not task.has_goal and opts.goals:
         raise RunSetupError(f"task {task.name} is a wander task (no goals): give episodes and max_steps, not a goals "
                             f"file ({opts.goals})")
@@ -178,12 +197,9 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
     if not task.has_goal:  # wander episodes all start at the spawn pose: only the noise makes them differ; the
         # world is in settings (which a resume must match) because no goals file pins where the episodes ran
         settings.update(episodes=len(goals), noise_seeding=noise_seeding, world=task.world)
-    pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
     run_meta = {
-        "label": opts.label or meta["algorithm"],
-        "model": {"path": recorded_path(pt), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
-                  "trained_preset": agent.task.name, "trained_stage": agent.task.stage,
-                  "episode": meta.get("episode"), "seed": meta.get("seed")},
+        "label": opts.label or model_record["algorithm"],
+        "model": model_record,
         "stage": task.stage,
         "goals": ({"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)}
                   if goals_path else {"kind": "wander", "count": len(goals)}),
@@ -202,12 +218,12 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
                                   else None, "source": "simulator (/gazebo/world)"}
     try:
         folder = RunFolder(Path(opts.out).expanduser(), run_meta, overwrite=opts.overwrite,
-                           keep=(goals_path or "", pt, pt.with_suffix(".json")))
+                           keep=(goals_path or "", *keep))
     except RunFolderError as e:
         raise RunSetupError(str(e)) from None
     if folder.removed:
         print(f"overwrite: deleted the earlier run's {len(folder.removed)} files in {folder.path}", flush=True)
-    return PreparedRun(agent, meta, task, goals, folder, tracked, world, opts)
+    return PreparedRun(agent, model_meta, task, goals, folder, tracked, world, opts)
 
 
 def goal_env(prep: PreparedRun, backend, range_min: float):
