@@ -38,13 +38,13 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-import turtlebot3_dqn  # noqa: F401  (first: pins torch's CPU kernels, see its docstring)
 import torch
 from stable_baselines3 import DQN
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+import turtlebot3_dqn  # noqa: F401  (first: pins torch's CPU kernels, see its docstring)
 from turtlebot3_dqn.envs.sb3_vec import sb3_vec_env
 from turtlebot3_dqn.learning.agent import ACTIVATIONS, lecun_uniform_
 from turtlebot3_dqn.runs.folder import sha256_of

@@ -37,7 +37,7 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
     || fail "pip install" "cannot install requirements.txt from PyPI; check the network (torch must be pinned to 2.13.0, the CPU build)"
   echo "$want" > "$stamp"
 fi
-.venv/bin/python -c "import rospy, torch, pybullet, PyQt5, pyqtgraph, rosbags" >/dev/null 2>&1 \
+.venv/bin/python -c "import rospy, torch, pybullet, PyQt5, pyqtgraph, rosbags, gymnasium, stable_baselines3" >/dev/null 2>&1 \
   || fail "import check" "the venv cannot import its packages; delete .venv and run make setup again"
 
 # 4. The workspace's own packages (src/*/src) on the venv's sys.path, so that `.venv/bin/python bench/x.py`, tools/
