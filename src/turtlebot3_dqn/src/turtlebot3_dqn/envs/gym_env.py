@@ -8,7 +8,7 @@
 
 Ids (registered when this module is imported): tb3/Stage1-v0 .. tb3/Stage4-v0 (the reference stages) and tb3/Nav-v0
 (any preset: `preset=`, default stage_1; `overrides={"termination.max_steps": 50}` as `--set` does). Gymnasium 1.x
-has no plugin entry points (the `gymnasium.envs` entry-point group of gym 0.2x is gone), so the "module:id" form
+has no plugin entry points (the `gymnasium.envs` entry-point group of Gymnasium 0.2x is gone), so the "module:id" form
 above, or importing this module first, is how an id outside gymnasium is found (docs/gym.md).
 
 The episodes are exactly those of the engine (envs/engine.Env over envs/inprocess, the training loop's): after
