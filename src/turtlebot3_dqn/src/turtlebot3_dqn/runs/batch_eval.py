@@ -155,7 +155,7 @@ def drive_together(batch: Sequence[BatchRun], check: Callable[[], None]) -> None
                 continue
             except OSError as e:
                 raise RunSetupError(f"{r.label}: {write_error(e, r.prep.folder)}") from None
-            r.action = r.prep.agent.greedy_action(state)  # type: ignore[attr-defined]
+            r.action = r.prep.agent.greedy_action(state)
             still.append(r)
         active = still
 

@@ -14,7 +14,19 @@ import sys
 from turtlebot3_dqn.envs.inprocess import InProcessBackend
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, tracked_positions
 from turtlebot3_dqn.runs.options import OptionError, RunOptions
-from turtlebot3_dqn.runs.prepare import RunSetupError, arena_warnings, goal_env, prepare_run, run_guarded
+from turtlebot3_dqn.runs.prepare import (
+    PreparedRun,
+    RunSetupError,
+    arena_warnings,
+    check_options,
+    goal_env,
+    open_run,
+    plan_model_run,
+    prepare_run,
+    run_guarded,
+    run_task,
+)
+from turtlebot3_dqn.tasks.preset import Task
 from turtlebot3_dqn.tasks.state import yaw_from_quaternion
 
 
@@ -40,14 +52,16 @@ def in_process_settings(seed: int) -> dict:
             "noise_seeding": "per_reset"}
 
 
-def in_process_runner(prep, seed: int, log, deferred, **runner_kw) -> tuple[InProcessBackend, GoalRunner]:
-    """The run's simulator (the caller closes it) and its GoalRunner, after the arena warnings."""
+def in_process_runner(prep, seed: int, log, deferred, policy=None,
+                      **runner_kw) -> tuple[InProcessBackend, GoalRunner]:
+    """The run's simulator (the caller closes it) and its GoalRunner driving `policy` (default: the run's model's
+    greedy action), after the arena warnings."""
     for w in arena_warnings(prep.goals, prep.world):
         log("warning: " + w)
     backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams, robot=prep.task.robot,
                                noise_seeding=prep.folder.meta["settings"].get("noise_seeding", "fixed"))
     try:
-        runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
+        runner = GoalRunner(goal_env(prep, backend, backend.range_min), policy or prep.agent.greedy_action,
                             in_process_obstacles(backend.sim, prep.tracked), prep.folder,
                             reset_each_episode=prep.options.reset_each_episode, log=log, deferred=deferred,
                             **runner_kw)
@@ -62,11 +76,29 @@ def run(opts, seed: int = 0, log=print, command: str = "") -> int:
     SIGTERM); RunSetupError otherwise."""
     opts = run_options(opts)
     prep = prepare_run(opts, in_process_settings(seed), command)
+    return drive(prep, prep.agent.greedy_action, seed, log)
+
+
+def run_policy(opts, task: Task, policy, model_record: dict, seed: int = 0, log=print, command: str = "",
+               keep=()) -> int:
+    """The same run for any `policy(state) -> action` of `task` (a learner of its own, e.g. a Stable-Baselines3
+    model's predict): `model_record` is run.json's `model` (path, sha256, algorithm, ...), `keep` the model's files;
+    opts.model is only checked to be given. The run folder is the one `run` writes, so tb3_eval_gui reads and
+    compares both."""
+    opts = run_options(opts)
+    check_options(opts)
+    prep = open_run(plan_model_run(opts, run_task(opts, task, None), policy, dict(model_record), model_record,
+                                   in_process_settings(seed), command, keep=keep))
+    return drive(prep, policy, seed, log)
+
+
+def drive(prep: PreparedRun, policy, seed: int, log) -> int:
+    """Drive `policy` over the prepared run's goals in a fresh in-process simulator seeded `seed`."""
     backend = None
 
     def body(intr):
         nonlocal backend
-        backend, runner = in_process_runner(prep, seed, log, intr.deferred)
+        backend, runner = in_process_runner(prep, seed, log, intr.deferred, policy)
         runner.run(prep.goals)
         return 0
     try:

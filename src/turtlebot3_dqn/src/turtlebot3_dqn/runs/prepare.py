@@ -9,6 +9,7 @@ import sys
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 from tb3_sim_bullet.paths import WORKSPACE
 from tb3_sim_bullet.world import WorldError, load_world
@@ -44,7 +45,7 @@ class PlannedRun:
 
 @dataclass
 class PreparedRun:
-    agent: object
+    agent: Any  # a learning.agent.Agent; run_policy: the policy it was given
     model_meta: dict
     task: Task  # what the run drives: the model's task (or the preset asked for), with the run's step limit
     goals: list
@@ -165,6 +166,24 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
 def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None) -> PlannedRun:
     """prepare_run's checks and loading, without touching the run folder (so that several runs can all be checked
     before any folder is written)."""
+    check_options(opts)
+    model = Path(opts.model).expanduser()
+    asked = asked_task(opts)
+    try:
+        agent, meta = load_checkpoint(model, task=asked)
+    except CheckpointError as e:
+        raise RunSetupError(str(e)) from None
+    task = run_task(opts, agent.task, asked)
+    pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
+    record = {"path": recorded_path(pt), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
+              "trained_preset": agent.task.name, "trained_stage": agent.task.stage,
+              "episode": meta.get("episode"), "seed": meta.get("seed")}
+    return plan_model_run(opts, task, agent, meta, record, settings, command, announced_world,
+                          keep=(pt, pt.with_suffix(".json")))
+
+
+def check_options(opts: RunOptions) -> None:
+    """The options' own checks, and a model and a run folder given (RunSetupError otherwise)."""
     try:
         opts.check()
     except OptionError as e:
@@ -173,13 +192,13 @@ def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_worl
         raise RunSetupError("no model given: set _model:=PATH.pt (or --model PATH.pt)")
     if not opts.out:
         raise RunSetupError("no run folder given: set _out:=FOLDER (or --out FOLDER)")
-    model = Path(opts.model).expanduser()
-    asked = asked_task(opts)
-    try:
-        agent, meta = load_checkpoint(model, task=asked)
-    except CheckpointError as e:
-        raise RunSetupError(str(e)) from None
-    task = run_task(opts, agent.task, asked)
+
+
+def plan_model_run(opts: RunOptions, task: Task, agent, model_meta: dict, model_record: dict, settings: dict,
+                   command: str = "", announced_world: dict | None = None, keep=()) -> PlannedRun:
+    """The goals and world of `task` and the run.json of a model (`model_record`: run.json's `model`, with its
+    `algorithm`), nothing written yet; `keep`: the model's files, which overwrite never deletes. plan_run's second
+    half, and the way in for a policy that is not one of our checkpoints (an SB3 model: inprocess_run.run_policy)."""
     if not task.has_goal and opts.goals:
         raise RunSetupError(f"task {task.name} is a wander task (no goals): give episodes and max_steps, not a goals "
                             f"file ({opts.goals})")
@@ -198,12 +217,9 @@ def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_worl
     if not task.has_goal:  # wander episodes all start at the spawn pose: only the noise makes them differ; the
         # world is in settings (which a resume must match) because no goals file pins where the episodes ran
         settings.update(episodes=len(goals), noise_seeding=noise_seeding, world=task.world)
-    pt = model.with_suffix(".pt") if model.suffix != ".pt" else model
     run_meta = {
-        "label": opts.label or meta["algorithm"],
-        "model": {"path": recorded_path(pt), "sha256": sha256_of(pt), "algorithm": meta["algorithm"],
-                  "trained_preset": agent.task.name, "trained_stage": agent.task.stage,
-                  "episode": meta.get("episode"), "seed": meta.get("seed")},
+        "label": opts.label or model_record["algorithm"],
+        "model": model_record,
         "stage": task.stage,
         "goals": ({"path": recorded_path(goals_path), "sha256": sha256_of(goals_path), "count": len(goals)}
                   if goals_path else {"kind": "wander", "count": len(goals)}),
@@ -220,8 +236,8 @@ def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_worl
         run_meta["world_file"] = {"name": announced_world.get("name"), "sha256": announced_world.get("sha256"),
                                   "path": recorded_path(announced_world["path"]) if announced_world.get("path")
                                   else None, "source": "simulator (/gazebo/world)"}
-    return PlannedRun(agent, meta, task, goals, tracked, world, opts, run_meta,
-                      keep=(goals_path or "", pt, pt.with_suffix(".json")))
+    return PlannedRun(agent, model_meta, task, goals, tracked, world, opts, run_meta,
+                      keep=(goals_path or "", *keep))
 
 
 def open_run(plan: PlannedRun) -> PreparedRun:
