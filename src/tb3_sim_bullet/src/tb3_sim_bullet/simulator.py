@@ -396,6 +396,15 @@ class Simulator:
         """Resets so far, the constructor's included."""
         return self._resets
 
+    @resets.setter
+    def resets(self, count):
+        """Continue the reset count of another simulator of this world and seed (a resumed training's): the next
+        reset reseeds the noise as reset number `count` of that one would (noise_seeding per_reset)."""
+        count = int(count)
+        if count < 1:
+            raise SimError(f"resets must be >= 1 (the constructor's reset counts), got {count}")
+        self._resets = count
+
     def close(self):
         for attr in ("_client", "_ray_client"):
             cid = getattr(self, attr, None)

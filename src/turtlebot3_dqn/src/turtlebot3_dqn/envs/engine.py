@@ -24,6 +24,11 @@ an episode from the current pose, and it ends by a collision or the step limit. 
 each episode draws that many points in the free space reachable from the spawn point (tb3_sim_bullet.free_space,
 cells farther than the collision range from every obstacle); a point pays reward.exploration_reward once, on the
 step the robot comes within reward.exploration_radius of it.
+
+Between episodes, `training_state()` is what the next episodes depend on (the goal sampler's place in its sequence,
+the goal and its marker, the exploration points' generator, and the backend's own: an in-process simulator's reset
+count, from which noise_seeding per_reset seeds its noise); `restore_training_state(state)` puts it into a fresh Env
+of the same task and seed, so that a resumed training's episodes are the ones an uninterrupted run would have had.
 """
 from __future__ import annotations
 
@@ -156,6 +161,34 @@ class Env:
             geometry, spawn = self.backend.world_layout()
             self._free_space = FreeSpace(geometry, spawn, clearance=self.collision_range)
         self.exploration_points = self._free_space.sample(self._exploration_rng, n)
+
+    # ---- resuming a training
+    def training_state(self) -> dict:
+        """The state the next episodes depend on, taken between episodes (plain values; see the module docstring)."""
+        sampler = getattr(self.sampler, "state", None)
+        backend = getattr(self.backend, "training_state", None)
+        return {"sampler": sampler() if sampler else None, "goal": [float(self.goal_x), float(self.goal_y)],
+                "init_goal": bool(self.initGoal), "goal_spawned": bool(self.goal_spawned),
+                "exploration_rng": self._exploration_rng.bit_generator.state,
+                "backend": backend() if backend else None}
+
+    def restore_training_state(self, state: dict) -> bool:
+        """Put back a training_state() of an Env of the same task and seed, before the next reset(): the goal marker
+        is spawned where that Env had it. Returns whether the backend took its part too (an in-process simulator
+        does; a backend without restore_training_state, the ROS one, keeps its own reset count)."""
+        if state["sampler"] is not None:
+            self.sampler.restore(state["sampler"])
+        self._exploration_rng.bit_generator.state = state["exploration_rng"]
+        self.goal_x, self.goal_y = (float(v) for v in state["goal"])
+        self.initGoal, self.goal_spawned = bool(state["init_goal"]), bool(state["goal_spawned"])
+        if self.goal_spawned:
+            self.backend.delete_goal()
+            self.backend.spawn_goal(self.goal_x, self.goal_y)
+        restore = getattr(self.backend, "restore_training_state", None)
+        if state["backend"] is None or restore is None:
+            return False
+        restore(state["backend"])
+        return True
 
     # ---- episode API
     def _observe(self):

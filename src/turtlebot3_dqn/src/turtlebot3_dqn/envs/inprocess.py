@@ -67,6 +67,13 @@ class InProcessBackend:
         if self.sim.has_model(GOAL_NAME):
             self.sim.delete_model(GOAL_NAME)
 
+    def training_state(self) -> dict:
+        """engine.Env.training_state's backend part: the simulator's reset count (the goal marker is the Env's)."""
+        return {"resets": int(self.sim.resets)}
+
+    def restore_training_state(self, state: dict) -> None:
+        self.sim.resets = int(state["resets"])
+
     def world_layout(self):
         world = self.sim.world
         return world.geometry(), (world.robot.x, world.robot.y)

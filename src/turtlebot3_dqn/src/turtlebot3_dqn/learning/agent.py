@@ -106,6 +106,11 @@ class QNetwork(nn.Module):
         return self.head(h)
 
 
+def _copied(state_dict) -> dict:
+    """A state_dict's tensors as tensors of their own (not views of a larger storage), in a plain dict."""
+    return {k: v.detach().clone() for k, v in state_dict.items()}
+
+
 def build_network(algorithm: str, state_size: int, action_size: int = 5, network: Network | None = None) -> QNetwork:
     return QNetwork(state_size, action_size, network, dueling=ALGORITHMS[check_algorithm(algorithm)][1] == "dueling")
 
@@ -185,6 +190,11 @@ class Agent:
     (target copy every task.learning.target.copy_every_episodes episodes, epsilon decay). Inference:
     `greedy_action(state)` (eval mode: no dropout, no randomness)."""
 
+    uses_torch_rng = True  # dropout (and extra_terminal_rows' shuffle) draw from torch's global generator
+    # a resumed agent's training state (learning/training_state.py) until train_loop has put its env and run parts
+    # into the Env and the run
+    resumed: dict | None = None
+
     def __init__(self, task: Task, algorithm: str = "d3qn", seed: int = 0, threads: int | None = 1):
         self.task = require_task(task, "Agent")
         if threads:
@@ -262,6 +272,37 @@ class Agent:
     def state_dict_to_save(self) -> dict:
         """The online network's weights as a checkpoint stores them."""
         return self.online.state_dict()
+
+    # ---- resuming a training
+    def snapshot(self) -> dict:
+        """Copies of everything that changes as the agent trains but its replay memory: the online and target
+        weights, the optimiser state, its generators' states, epsilon and the step and episode counters (tensors and
+        plain values; `restore` puts them back)."""
+        snap = {"online": _copied(self.online.state_dict()), "target": _copied(self.target.state_dict()),
+                "optimizer": self._optimizer_state(), "rng": self.rng.bit_generator.state,
+                "epsilon": float(self.epsilon), "global_step": int(self.global_step),
+                "episodes_done": int(self.episodes_done)}
+        if self.uses_torch_rng:
+            snap["torch_rng"] = torch.get_rng_state()
+        return snap
+
+    def restore(self, snap: dict) -> None:
+        """Put back a snapshot() of an agent of the same task and algorithm (RuntimeError / ValueError / KeyError
+        when it does not fit)."""
+        self.online.load_state_dict(snap["online"])
+        self.target.load_state_dict(snap["target"])
+        self._load_optimizer_state(snap["optimizer"])
+        self.rng.bit_generator.state = snap["rng"]
+        if self.uses_torch_rng:
+            torch.set_rng_state(snap["torch_rng"])
+        self.epsilon = float(snap["epsilon"])
+        self.global_step, self.episodes_done = int(snap["global_step"]), int(snap["episodes_done"])
+
+    def _optimizer_state(self) -> dict:
+        return copy.deepcopy(self.optimizer.state_dict())
+
+    def _load_optimizer_state(self, state: dict) -> None:
+        self.optimizer.load_state_dict(copy.deepcopy(state))
 
     def decay_epsilon(self) -> None:
         if self.epsilon > self.config.epsilon.min:

@@ -123,6 +123,27 @@ class BatchedQNetworks:
         for t, part in zip(views.tensors(), _Views(flat, self.shapes, len(idx)).tensors()):
             t[idx] = part
 
+    # ---- a network's optimiser state (a resumed training's)
+    def row_state(self, row: int) -> dict:
+        """Copies of network `row`'s slices of the optimiser's running averages, its step count and its dropout
+        generator's state (load_row_state puts them back)."""
+        idx = torch.tensor([row])
+        state = {name: self._gather(_Views(t, self.shapes, self.k), idx) for name, t in self.state.items()}
+        return {**state, "steps": int(self.steps[row]), "dropout_rng": self.generators[row].bit_generator.state}
+
+    def load_row_state(self, row: int, state: dict) -> None:
+        """Put a row_state() of a network of this shape into row `row` (ValueError when it does not fit)."""
+        for name in self.state:
+            t = state[name]
+            if not isinstance(t, torch.Tensor) or tuple(t.shape) != (self.size,) or t.dtype != self.params.dtype:
+                raise ValueError(f"optimizer.{name}: expected {self.params.dtype} of shape ({self.size},), got "
+                                 f"{getattr(t, 'dtype', type(t).__name__)} of shape {tuple(getattr(t, 'shape', ()))}")
+        idx = torch.tensor([row])
+        for name, t in self.state.items():
+            self._scatter(_Views(t, self.shapes, self.k), idx, state[name])
+        self.steps[row] = int(state["steps"])
+        self.generators[row].bit_generator.state = state["dropout_rng"]
+
     # ---- forward passes
     def _act(self, z):
         return torch.relu(z) if self.activation == "relu" else torch.nn.functional.elu(z)

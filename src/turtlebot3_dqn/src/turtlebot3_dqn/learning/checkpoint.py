@@ -1,7 +1,10 @@
-"""Checkpoints: `<name>.pt` (state_dict of the online network) beside `<name>.json` (what it is and how it was made).
+"""Checkpoints: `<name>.pt` (state_dict of the online network) beside `<name>.json` (what it is and how it was made),
+and for a save dir's `latest` one `<name>.state.pt`, the training state a resume goes on from
+(learning/training_state.py).
 
-Both files are written to temporary files in the target directory first and then moved into place with
-`os.replace`, so a crash or a full disk never leaves a half-written checkpoint under the final name.
+The files are written to temporary files in the target directory first and then moved into place with `os.replace`
+(the weights, the training state, then the .json), so a crash or a full disk never leaves a half-written checkpoint
+under the final name.
 Loading uses `torch.load(..., weights_only=True)` and checks algorithm, sizes and tensor shapes, raising
 `CheckpointError` with the file name and the problem.
 """
@@ -35,6 +38,12 @@ def checkpoint_paths(path) -> tuple[Path, Path]:
     return path.with_name(path.name + ".pt"), path.with_name(path.name + ".json")
 
 
+def state_path(path) -> Path:
+    """`<name>.state.pt`, the training state beside a checkpoint given as `<name>`, `<name>.pt` or `<name>.json`."""
+    pt, _ = checkpoint_paths(path)
+    return pt.with_name(pt.name[:-len(".pt")] + ".state.pt")
+
+
 def check_writable(directory) -> Path:
     """Create `directory` if needed and prove it can hold new files; CheckpointError otherwise."""
     directory = Path(directory)
@@ -48,9 +57,11 @@ def check_writable(directory) -> Path:
     return directory
 
 
-def save_checkpoint(agent: Agent, path, episode: int, training_command: str = "", extra=None) -> Path:
-    """Write `<path>.pt` + `<path>.json` atomically; returns the .pt path. The .json holds the resolved task."""
+def save_checkpoint(agent: Agent, path, episode: int, training_command: str = "", extra=None, state=None) -> Path:
+    """Write `<path>.pt` + `<path>.json` atomically, and `<path>.state.pt` when a training `state` is given (else an
+    old one is removed); returns the .pt path. The .json holds the resolved task."""
     pt, js = checkpoint_paths(path)
+    st = state_path(path)
     task = agent.task
     meta = {
         "format": FORMAT,
@@ -70,21 +81,29 @@ def save_checkpoint(agent: Agent, path, episode: int, training_command: str = ""
     if extra:
         meta.update(extra)
     check_writable(pt.parent)
-    new_pt = new_js = None
+    new_pt = new_js = new_st = None
     try:
         new_pt, new_js = AtomicFile(pt), AtomicFile(js)
         assert new_pt.file is not None and new_js.file is not None  # opened: AtomicFile without name_only
         torch.save(agent.state_dict_to_save(), new_pt.file)
+        if state is not None:
+            new_st = AtomicFile(st)
+            assert new_st.file is not None
+            torch.save(state, new_st.file)
         new_js.file.write((json.dumps(meta, indent=2) + "\n").encode())
         new_pt.commit()  # the weights first: a .json always describes weights that are there
+        if new_st is not None:
+            new_st.commit()  # a state of another episode than the .json's is not used (training_state.read_state)
         new_js.commit()
+        if state is None:
+            st.unlink(missing_ok=True)
     except OSError as exc:
         raise CheckpointError(f"cannot write checkpoint {pt}: {exc.strerror or exc}") from None
     except RuntimeError as exc:  # torch's zip writer reports a short write (full disk, ulimit -f) this way
         raise CheckpointError(f"cannot write checkpoint {pt}: the write was cut short (a full disk or a file-size "
                               f"limit, ulimit -f?): {' '.join(str(exc).split())}") from None
     finally:
-        for new in (new_pt, new_js):
+        for new in (new_pt, new_js, new_st):
             if new is not None:
                 new.discard()
     return pt

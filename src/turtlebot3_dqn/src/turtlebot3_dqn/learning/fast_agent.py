@@ -15,6 +15,7 @@ from turtlebot3_dqn.tasks.preset import Task
 
 class FastAgent(Agent):
     networks: BatchedQNetworks  # set by every constructor (Agent.__init__ runs before it is: see last_loss)
+    uses_torch_rng = False  # its dropout masks come from the networks' own generators
 
     def __init__(self, task: Task, algorithm: str = "d3qn", seed: int = 0, threads: int | None = 1,
                  networks: BatchedQNetworks | None = None, row: int = 0):
@@ -47,11 +48,16 @@ class FastAgent(Agent):
     @staticmethod
     def regroup(agents) -> BatchedQNetworks:
         """Make the agents (fresh or resumed FastAgents of one task and algorithm) the rows of one new
-        BatchedQNetworks, with their current weights; its optimiser state and dropout generators start as a lone
-        agent's do (from_agent), so a resumed seed goes on as `train --fast --resume` would."""
+        BatchedQNetworks, with their current weights; an agent that had networks (a resumed one: from_agent) brings
+        its optimiser state, step count and dropout generator along, so a resumed seed goes on as
+        `train --fast --resume` would; a fresh one starts as a lone agent does."""
+        carried = [agent.networks.row_state(agent.row) if getattr(agent, "networks", None) is not None else None
+                   for agent in agents]
         networks = BatchedQNetworks(agents)
-        for row, agent in enumerate(agents):
+        for row, (agent, state) in enumerate(zip(agents, carried)):
             agent.networks, agent.row = networks, row
+            if state is not None:
+                networks.load_row_state(row, state)
         return networks
 
     @property
@@ -85,6 +91,12 @@ class FastAgent(Agent):
 
     def update_target(self) -> None:
         self.networks.copy_target(self.row)
+
+    def _optimizer_state(self) -> dict:
+        return self.networks.row_state(self.row)
+
+    def _load_optimizer_state(self, state: dict) -> None:
+        self.networks.load_row_state(self.row, state)
 
     def state_dict_to_save(self) -> dict:
         # the parameters are views of the shared flat tensor: save copies, not the whole storage

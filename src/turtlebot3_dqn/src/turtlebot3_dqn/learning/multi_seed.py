@@ -15,9 +15,10 @@ the seeds whose replay is ready. Every batched op works network by network, so a
 What `train` does, per seed: training.csv, `<preset>_<episode|latest>.{pt,json}` every --save-every episodes and
 after the last, TensorBoard events, the --plateau and --stop-at-success stops (a stopped seed leaves the batch and
 the others go on), SIGINT / SIGTERM (every seed keeps its last finished episode; exit 130 / 143), and --resume:
-every seed continues from its save dir's `latest` checkpoint as `train --fast --resume` would (fresh replay and
-generator stream; a seed that had stopped, or reached --episodes, stays as it is). `wall_seconds` of a row is the
-shared process's wall time for that episode. A progress line every --progress-every seconds sums up the seeds.
+every seed continues from its save dir's `latest` checkpoint as `train --fast --resume` would (with its training
+state: as if it had not stopped; a seed that had stopped, or reached --episodes, stays as it is). `wall_seconds` of
+a row is the shared process's wall time for that episode. A progress line every --progress-every seconds sums up the
+seeds.
 """
 from __future__ import annotations
 
@@ -91,7 +92,7 @@ class Lane:
         self.cfg, self.agent, self.env = cfg, agent, env
         self.save_dir, self.lock = open_save_dir(cfg, "the same command and --resume (every seed)")
         try:
-            self.run = _Run(agent, cfg, self.save_dir, first_episode, log, signals)
+            self.run = _Run(agent, cfg, self.save_dir, first_episode, log, signals, env)
         except BaseException:
             self.lock.release()
             raise

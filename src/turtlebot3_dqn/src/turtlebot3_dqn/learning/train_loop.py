@@ -10,13 +10,17 @@ stages, 502 in stage 2), global_step += 1 except on the last step; at the end: t
 CSV row, one progress line, a checkpoint every `save_every` episodes and after the last one.
 
 Files in `save_dir`: `training.csv` (columns CSV_COLUMNS), `<preset>_<episode>.{pt,json}` and
-`<preset>_latest.{pt,json}` (see checkpoint.py; `stage_N_...` for the reference stages). Episodes are numbered
-from 1; a resumed run continues at the checkpoint's episode + 1 and keeps the CSV rows before it.
+`<preset>_latest.{pt,json,state.pt}` (see checkpoint.py; `stage_N_...` for the reference stages). Episodes are
+numbered from 1; a resumed run continues at the checkpoint's episode + 1 and keeps the CSV rows before it. From a
+checkpoint with its training state (`latest`: training_state.py) it goes on exactly as the uninterrupted run would
+have (the same rows and weights, bit for bit); from one without (an `<episode>` checkpoint) with an empty replay
+memory and a new generator stream, and a warning saying so.
 
 A save dir that already holds a training is refused unless the run resumes (`resume`) or replaces it
 (`overwrite`, which deletes only those files); the dir is locked while a training writes it (guard.FolderLock).
-SIGINT / SIGTERM stop at once and save the last finished episode (`TrainResult.signum`); a failed write (full disk,
-file-size limit) or a lost simulator ends with the last complete state on disk and `TrainingFault` (one line).
+SIGINT / SIGTERM stop at once and save the last finished episode as it ended (the agent goes back to its state at
+that episode's end: training_state.rewind) (`TrainResult.signum`); a failed write (full disk, file-size limit) or a
+lost simulator ends with the last complete state on disk and `TrainingFault` (one line).
 """
 from __future__ import annotations
 
@@ -26,6 +30,7 @@ import io
 import os
 import re
 import socket
+import sys
 import threading
 import time
 from collections import deque
@@ -44,9 +49,11 @@ from turtlebot3_dqn.learning.checkpoint import (
     checkpoint_paths,
     load_checkpoint,
     save_checkpoint,
+    state_path,
 )
 from turtlebot3_dqn.learning.config import TrainConfig
 from turtlebot3_dqn.learning.fast_agent import FastAgent
+from turtlebot3_dqn.learning.training_state import capture, read_state, restore, rewind, with_memory
 from turtlebot3_dqn.tasks.preset import Task
 
 CSV_NAME = "training.csv"
@@ -60,8 +67,8 @@ class TrainingFault(RuntimeError):
 def owns_training_file(name: str, prefix: str = r"stage_\d+") -> bool:
     """The names a training of checkpoint prefix `prefix` (a regex) writes in its save dir (and `overwrite` may
     delete); anything else is the user's."""
-    return bool(re.fullmatch(rf"training\.csv|\.training\.csv\..*\.tmp|{prefix}_(\d+|latest)\.(pt|json)|"
-                             rf"\.{prefix}_(\d+|latest)\.(pt|json)\..*\.tmp|\.probe-.*|"
+    return bool(re.fullmatch(rf"training\.csv|\.training\.csv\..*\.tmp|{prefix}_(\d+|latest)\.(pt|json|state\.pt)|"
+                             rf"\.{prefix}_(\d+|latest)\.(pt|json|state\.pt)\..*\.tmp|\.probe-.*|"
                              rf"events\.out\.tfevents\.[^/]*", name))
 
 
@@ -162,7 +169,7 @@ def open_save_dir(cfg: TrainConfig, resume_hint: str | None = None) -> tuple[Pat
                               f"{hint}replace it with --overwrite (deletes only those files), or use another "
                               f"--save-dir")
     if cfg.overwrite:
-        keep = checkpoint_paths(cfg.resume) if cfg.resume else ()
+        keep = (*checkpoint_paths(cfg.resume), state_path(cfg.resume)) if cfg.resume else ()
         remove_owned(save_dir, owns, keep)
     return save_dir, lock
 
@@ -211,9 +218,16 @@ def task_difference(a: Task, b: Task) -> str | None:
     return walk(da, db, "")
 
 
-def make_agent(cfg: TrainConfig):
-    """(agent, first_episode): a fresh agent, or the one in cfg.resume with its weights, epsilon and global_step.
-    A resumed training goes on with the task its checkpoint records, which must be cfg's task."""
+def _warn(message: str) -> None:
+    print(f"warning: {message}", file=sys.stderr, flush=True)
+
+
+def make_agent(cfg: TrainConfig, warn=_warn):
+    """(agent, first_episode): a fresh agent, or the one in cfg.resume with its weights, epsilon and global_step,
+    and, from a checkpoint with its training state (training_state.py), its replay memory, generators, optimiser
+    state and target network (the env's and the run's parts go in when train / train_multi start: `agent.resumed`);
+    without one `warn(message)` says that the training will not be the uninterrupted one. A resumed training goes
+    on with the task its checkpoint records, which must be cfg's task."""
     check_algorithm(cfg.algorithm)
     task = cfg.task
     if cfg.resume:
@@ -223,8 +237,16 @@ def make_agent(cfg: TrainConfig):
             raise CheckpointError(f"{cfg.resume}: the checkpoint was trained on task {agent.task.name}, which "
                                   f"differs from task {task.name} in {diff}; resume with the same preset")
         first = int(meta["episode"]) + 1
-        agent.rng = np.random.default_rng([cfg.seed, first])  # not the stream episode 1 already used
-        return (FastAgent.from_agent(agent) if cfg.fast else agent), first
+        if cfg.fast:
+            agent = FastAgent.from_agent(agent)
+        state, why = read_state(cfg.resume, meta, agent, cfg)
+        if state is None:
+            warn(f"{cfg.resume}: {why}; the training goes on with an empty replay memory and new generator streams, "
+                 f"so it is not the run an uninterrupted training would have made")
+            agent.rng = np.random.default_rng([cfg.seed, first])  # not the stream episode 1 already used
+        else:
+            restore(agent, state, state_path(cfg.resume))
+        return agent, first
     return (FastAgent if cfg.fast else Agent)(task, cfg.algorithm, seed=cfg.seed), 1
 
 
@@ -343,7 +365,7 @@ def train(env, agent: Agent, cfg: TrainConfig, first_episode: int = 1, log=print
 
 
 def _train(env, agent, cfg, save_dir, first_episode, log, on_step, on_episode, should_stop, signals):
-    run = _Run(agent, cfg, save_dir, first_episode, log, signals)
+    run = _Run(agent, cfg, save_dir, first_episode, log, signals, env)
     t_start = time.monotonic()
     step_hook = _step_hook(on_step, signals)
     try:
@@ -390,11 +412,13 @@ def _step_hook(on_step, signals):
 
 
 class _Run:
-    """What one train() call keeps while its episodes run: the CSV and event logs, the goal-rate window, the
-    checkpoints written, why it stopped."""
+    """What one train() call keeps while its episodes run: the CSV and event logs, the goal-rate window and the
+    plateau clock, the training state at the last episode end, the checkpoints written, why it stopped. A resumed
+    agent's env and run parts (`agent.resumed`) go into `env` and the run here."""
 
-    def __init__(self, agent, cfg: TrainConfig, save_dir: Path, first_episode: int, log, signals):
+    def __init__(self, agent, cfg: TrainConfig, save_dir: Path, first_episode: int, log, signals, env):
         self.agent, self.cfg, self.task, self.save_dir, self.log = agent, cfg, cfg.task, save_dir, log
+        self.env = env
         self.first_episode = first_episode
         self.deferred = signals.deferred if signals is not None else contextlib.nullcontext
         self.csv_path = save_dir / CSV_NAME
@@ -411,14 +435,41 @@ class _Run:
         self.fault: CheckpointError | None = None
         self.extra: dict = {"fast": True}  # recorded in each checkpoint's JSON of a fast training
         self.label = ""  # the progress line's prefix (train_multi: the seed's)
+        self.boundary: dict | None = None  # the training state at the last episode end (training_state.capture)
+        if agent.resumed is not None:
+            self._resume(agent.resumed)
+            agent.resumed = None
+
+    def _resume(self, resumed: dict) -> None:
+        run = resumed["run"]
+        self.window.extend((int(goals), int(failed)) for goals, failed in run["window"])
+        self.best_rate, self.best_at = float(run["best_rate"]), int(run["best_at"])
+        if not self.env.restore_training_state(resumed["env"]):
+            self.log("warning: this simulator's reset count cannot be restored (it is not in process), so with "
+                     "noise_seeding per_reset its noise goes on from its own count, not the uninterrupted run's")
+
+    def run_state(self) -> dict:
+        """The goal-rate window and the plateau clock (a checkpoint's training state)."""
+        return {"window": [list(r) for r in self.window], "best_rate": float(self.best_rate),
+                "best_at": int(self.best_at)}
 
     def save(self, episode):
         extra = dict(self.extra) if self.cfg.fast else None
         if extra is not None and self.stopped in ("success", "plateau"):
             extra["stopped"] = self.stopped  # a stopped training is not resumed by train_multi --resume
-        for name in (episode, "latest"):
-            path = save_checkpoint(self.agent, checkpoint_name(self.save_dir, self.task, name), episode,
-                                   self.cfg.command, extra=extra)
+        save = lambda name, state=None: save_checkpoint(  # noqa: E731
+            self.agent, checkpoint_name(self.save_dir, self.task, name), episode, self.cfg.command, extra=extra,
+            state=state)
+        save(episode)
+        if self.boundary is not None and self.boundary["episode"] == episode:
+            try:
+                path = save("latest", with_memory(self.boundary, self.agent.memory))
+            except CheckpointError as exc:  # the state is the big file: a file-size limit or a nearly full disk
+                self.log(f"warning: {exc}; saving it without its training state (a resume from it will not be "
+                         f"the uninterrupted run)")
+                path = save("latest")
+        else:
+            path = save("latest")
         self.checkpoints.append(checkpoint_name(self.save_dir, self.task, episode))
         return path
 
@@ -442,6 +493,8 @@ class _Run:
             self.episode_done = e
             self.window.append((row["goals"], 1))
             rate = success_rate(self.window)
+            self._plateau_clock(e, rate)
+            self.boundary = capture(agent, self.env, self.run_state(), e)
             if on_episode:
                 on_episode(row["score"], row["max_q"])
             self.log(f"{self.label}ep {e}/{cfg.episodes} score {row['score']:.2f} max_q {row['max_q']:.2f} goals "
@@ -452,17 +505,21 @@ class _Run:
                 self.save(e)
         return rate
 
+    def _plateau_clock(self, e: int, rate: float) -> None:
+        """The best goal rate and its episode after episode e; the clock starts once exploration has decayed."""
+        full = len(self.window) == self.window.maxlen
+        if (full and rate >= self.best_rate + 0.01) or self.agent.epsilon > self.agent.config.epsilon.min:
+            self.best_rate, self.best_at = max(self.best_rate, rate), e
+
     def stop_reason(self, e: int, rate: float) -> str | None:
-        """"success" or "plateau" when the run stops after episode e (cfg.stop_at_success, cfg.plateau), else None."""
+        """"success" or "plateau" when the run stops after episode e (cfg.stop_at_success, cfg.plateau; the clock
+        was set by finish_episode), else None."""
         cfg, window = self.cfg, self.window
         full = len(window) == window.maxlen
         if cfg.stop_at_success is not None and full and rate >= cfg.stop_at_success:
             self.log(f"{self.label}goal rate {rate:.3f} over the last {len(window)} episodes >= "
                      f"{cfg.stop_at_success}; stopping")
             return "success"
-        if (full and rate >= self.best_rate + 0.01) or self.agent.epsilon > self.agent.config.epsilon.min:
-            # the plateau clock starts once exploration has decayed
-            self.best_rate, self.best_at = max(self.best_rate, rate), e
         if cfg.plateau and full and e - self.best_at >= cfg.plateau:
             self.log(f"{self.label}goal rate plateaued: best {self.best_rate:.3f} at episode {self.best_at}, no "
                      f"gain of 0.01 in {cfg.plateau} episodes; stopping")
@@ -479,14 +536,16 @@ class _Run:
             self.events.close()
 
     def save_last_episode(self) -> None:
-        """A checkpoint of the last finished episode, unless it has one; a failure is the run's fault if it has
-        none yet."""
+        """A checkpoint of the last finished episode, unless it has one, with the agent as that episode left it (an
+        interrupted one is rewound); a failure is the run's fault if it has none yet."""
         done = self.episode_done
         marks_stop = self.cfg.fast and self.stopped in ("success", "plateau")  # recorded in the JSON: save again
         if done >= self.first_episode and (marks_stop or not self.checkpoints or self.checkpoints[-1] !=
                                            checkpoint_name(self.save_dir, self.task, done)):
             try:
                 with self.deferred():
+                    if self.boundary is not None and self.boundary["episode"] == done:
+                        rewind(self.agent, self.boundary)
                     self.save(done)
             except CheckpointError as exc:
                 if self.fault is None:

@@ -86,7 +86,7 @@ def train_node(stage: int) -> int:
         off = {"resume": params["resume"] or None,  # the params' "off" values: "" and a negative rate
                "stop_at_success": params["stop_at_success"] if params["stop_at_success"] >= 0 else None}
         cfg = TrainConfig(**{**params, **off, "task": task}, command=_training_command(stage, recorded))
-        agent, first = make_agent(cfg)
+        agent, first = make_agent(cfg, warn=rospy.logwarn)
         sim_robot = str(rospy.get_param("/gazebo/robot_model", "burger"))
         if sim_robot != task.robot:
             raise ValueError(f"the simulator runs a {sim_robot} but task {task.name} is for a {task.robot}; start it "

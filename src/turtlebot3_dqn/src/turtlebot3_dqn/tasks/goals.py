@@ -1,8 +1,9 @@
 """Goal positions: the reference respawnGoal samplers (reference section 5), a goals-file parser and generator.
 
-Samplers share one interface: `initial()` gives the first goal (no sampling), `next()` a new one.
-They draw from a seeded `numpy.random.Generator`, so a seed fixes the whole goal sequence (the reference used
-the unseeded `random` module).
+Samplers share one interface: `initial()` gives the first goal (no sampling), `next()` a new one; `state()` is
+where a sampler stands in its sequence (plain values: a resumed training's checkpoint holds it) and `restore(state)`
+puts it back there. They draw from a seeded `numpy.random.Generator`, so a seed fixes the whole goal sequence (the
+reference used the unseeded `random` module).
 
 Run `python -m turtlebot3_dqn.goals --count 99 --seed 0 --stage 1` to print a goals file.
 """
@@ -37,6 +38,12 @@ def _rng(seed_or_rng) -> np.random.Generator:
     return np.random.default_rng(seed_or_rng)
 
 
+def _check_kind(state: dict, kind: str) -> None:
+    if not isinstance(state, dict) or state.get("kind") != kind:
+        got = state.get("kind") if isinstance(state, dict) else type(state).__name__
+        raise ValueError(f"goal sampler state: kind {got!r}, expected {kind!r}")
+
+
 def grid_goal_allowed(x: float, y: float, last: tuple[float, float]) -> bool:
     """The stage 1-3 acceptance test, with the reference's float arithmetic (limits inclusive)."""
     for cx, cy in GRID_EXCLUSIONS:
@@ -65,6 +72,14 @@ class GridGoals:
                 self.last = (x, y)
                 return x, y
 
+    def state(self) -> dict:
+        return {"kind": "grid", "rng": self.rng.bit_generator.state, "last": [float(v) for v in self.last]}
+
+    def restore(self, state: dict) -> None:
+        _check_kind(state, "grid")
+        self.rng.bit_generator.state = state["rng"]
+        self.last = tuple(float(v) for v in state["last"])
+
 
 class ListGoals:
     """Stage 4: a uniform index into STAGE4_GOALS (or goals.train_file's list), redrawn while it equals the previous
@@ -87,6 +102,14 @@ class ListGoals:
                 self.last_index = index
                 return self.goals[index]
 
+    def state(self) -> dict:
+        return {"kind": "list", "rng": self.rng.bit_generator.state, "last_index": int(self.last_index)}
+
+    def restore(self, state: dict) -> None:
+        _check_kind(state, "list")
+        self.rng.bit_generator.state = state["rng"]
+        self.last_index = int(state["last_index"])
+
 
 class GoalSequence:
     """Goals from a list (e.g. goals.txt) in order: initial() is the first, next() the following ones."""
@@ -106,6 +129,13 @@ class GoalSequence:
         if self.index >= len(self.goals):
             raise IndexError(f"all {len(self.goals)} goals used")
         return self.goals[self.index]
+
+    def state(self) -> dict:
+        return {"kind": "sequence", "index": int(self.index)}
+
+    def restore(self, state: dict) -> None:
+        _check_kind(state, "sequence")
+        self.index = int(state["index"])
 
 
 def make_sampler(task: Task, seed=0):
