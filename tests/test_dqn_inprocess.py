@@ -183,7 +183,7 @@ def test_short_training_run_writes_checkpoints_csv_and_resumes(tmp_path, capsys)
     names = sorted(p.name for p in save.iterdir())
     assert names[0].startswith("events.out.tfevents.")  # TensorBoard's event file (tests/test_tensorboard.py)
     assert names[1:] == ["stage_1_2.json", "stage_1_2.pt", "stage_1_3.json", "stage_1_3.pt", "stage_1_latest.json",
-                         "stage_1_latest.pt", "training.csv"]
+                         "stage_1_latest.pt", "stage_1_latest.state.pt", "training.csv"]
     rows = read_csv(save / "training.csv")
     assert tuple(rows[0].keys()) == CSV_COLUMNS
     assert [int(r["episode"]) for r in rows] == [1, 2, 3]

@@ -1,5 +1,5 @@
 """train_multi: many seeds of one or several algorithms in one process, each seed's files those of `train --fast`,
-with the plateau stop, SIGTERM and --resume."""
+with the plateau stop, SIGTERM and --resume (a resumed run is the uninterrupted one, training states included)."""
 import json
 import os
 import signal
@@ -83,10 +83,41 @@ def _wait_for_rows(csv_path: Path, rows: int, proc, timeout: float = 600.0) -> N
     raise AssertionError(f"no {rows} rows in {csv_path} within {timeout} s")
 
 
-def test_sigterm_keeps_every_seed_and_resume_goes_on_as_train_fast_resume(tmp_path):
+def test_three_episodes_and_a_resume_to_six_are_six_straight(tmp_path):
+    """Two algorithms x two seeds on stage 3 (its obstacles move), lidar noise per reset (the default, so each
+    simulator's reset count matters): 3 episodes, then --resume to 6, is the straight 6-episode run seed by seed."""
+    args = ["--stage", "3", "--algos", "d2qn", "d3qn", "--seeds", "0-1", "--save-every", "3", "--no-tensorboard",
+            "--quiet"]
+    straight, resumed = tmp_path / "straight", tmp_path / "resumed"
+    assert multi_seed.main([*args, "--episodes", "6", "--save-dir", str(straight)]) == 0
+    assert multi_seed.main([*args, "--episodes", "3", "--save-dir", str(resumed)]) == 0
+    assert multi_seed.main([*args, "--episodes", "6", "--resume", "--save-dir", str(resumed)]) == 0
+    for algo in ("d2qn", "d3qn"):
+        for seed in (0, 1):
+            lane = resumed / algo / f"seed_{seed}"
+            assert "stage_3_latest.state.pt" in checkpoints(lane)
+            assert_same_training(lane, straight / algo / f"seed_{seed}")
+
+
+def test_a_resume_keeps_the_goal_rate_window_and_the_plateau_clock(tmp_path):
+    """QUICK's seeds stop by the plateau rule after episode 2: resumed after it, they stop where the uninterrupted
+    run's did (a fresh window and clock would stop them later)."""
+    straight, resumed = tmp_path / "straight", tmp_path / "resumed"
+    args = [*QUICK, "--algo", "d3qn", "--seeds", "0-1", "--quiet"]
+    assert multi_seed.main([*args, "--episodes", "8", "--save-dir", str(straight)]) == 0
+    assert multi_seed.main([*args, "--episodes", "2", "--save-dir", str(resumed)]) == 0
+    assert multi_seed.main([*args, "--episodes", "8", "--resume", "--save-dir", str(resumed)]) == 0
+    for seed in (0, 1):
+        meta = json.loads((straight / f"seed_{seed}" / "stage_1_latest.json").read_text())
+        assert meta["stopped"] == "plateau" and 2 < meta["episode"] < 8
+        assert_same_training(resumed / f"seed_{seed}", straight / f"seed_{seed}")
+
+
+def test_sigterm_keeps_every_seed_and_resume_goes_on_as_if_not_stopped(tmp_path):
+    """--save-every 0: every seed saves its last finished episode at SIGTERM, rewound from the episode under way."""
     save = tmp_path / "m"
     cmd = [sys.executable, "-m", "turtlebot3_dqn.train_multi", "--stage", "1", "--algo", "d3qn", "--seeds", "0", "1",
-           "--episodes", "400", "--save-every", "1", "--noise-seeding", "fixed", "--no-tensorboard", "--quiet",
+           "--episodes", "400", "--save-every", "0", "--noise-seeding", "fixed", "--no-tensorboard", "--quiet",
            "--save-dir", str(save)]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -105,23 +136,26 @@ def test_sigterm_keeps_every_seed_and_resume_goes_on_as_train_fast_resume(tmp_pa
         assert meta["episode"] == int(rows[-1][0]), "the latest checkpoint is the CSV's last episode"
         assert (lane / f"stage_1_{meta['episode']}.pt").exists()
         assert not (lane / ".lock").exists() and not list(lane.glob(".*.tmp"))
-    # the resumed seed 0 is `train --fast --resume` from the same checkpoint
+    # the resumed seed 0 is `train --fast --resume` from the same checkpoint, and both are the uninterrupted run
     episode = json.loads((save / "seed_0" / "stage_1_latest.json").read_text())["episode"]
     alone = tmp_path / "alone"
     alone.mkdir()
-    for name in ("training.csv", f"stage_1_{episode}.pt", f"stage_1_{episode}.json"):
+    for name in ("training.csv", "stage_1_latest.pt", "stage_1_latest.json", "stage_1_latest.state.pt"):
         (alone / name).write_bytes((save / "seed_0" / name).read_bytes())
     last = episode + 2
-    assert train_cli.main(["--stage", "1", "--algo", "d3qn", "--seed", "0", "--fast", "--noise-seeding", "fixed",
-                           "--no-tensorboard", "--quiet", "--save-every", "1", "--episodes", str(last),
-                           "--resume", str(alone / f"stage_1_{episode}.pt"), "--save-dir", str(alone)]) == 0
+    fast = ["--stage", "1", "--algo", "d3qn", "--seed", "0", "--fast", "--noise-seeding", "fixed", "--no-tensorboard",
+            "--quiet", "--save-every", "1", "--episodes", str(last)]
+    assert train_cli.main([*fast, "--resume", str(alone / "stage_1_latest.pt"), "--save-dir", str(alone)]) == 0
     assert multi_seed.main(["--stage", "1", "--algo", "d3qn", "--seeds", "0", "--episodes", str(last),
                             "--save-every", "1", "--noise-seeding", "fixed", "--no-tensorboard", "--quiet",
                             "--resume", "--save-dir", str(save)]) == 0
+    straight = tmp_path / "straight"
+    assert train_cli.main([*fast, "--save-dir", str(straight)]) == 0
     lane = save / "seed_0"
-    assert first_columns(lane / "training.csv") == first_columns(alone / "training.csv")
+    for other in (alone, straight):
+        assert first_columns(lane / "training.csv") == first_columns(other / "training.csv")
+        assert (lane / f"stage_1_{last}.pt").read_bytes() == (other / f"stage_1_{last}.pt").read_bytes()
     assert int(first_columns(lane / "training.csv")[-1][0]) == last
-    assert (lane / f"stage_1_{last}.pt").read_bytes() == (alone / f"stage_1_{last}.pt").read_bytes()
 
 
 def test_resume_leaves_stopped_seeds_and_refuses_a_missing_checkpoint(tmp_path, capsys):

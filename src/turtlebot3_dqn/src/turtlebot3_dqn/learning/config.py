@@ -47,7 +47,8 @@ class TrainConfig:
     save_dir: str = _opt("save_model", "checkpoints and training.csv go here", ros="save_dir", ros_default="")
     save_every: int = _opt(10, "checkpoint every N episodes (and after the last; 0: only after the last)",
                            ros="save_every")
-    resume: str | None = _opt(None, "checkpoint (.pt/.json/stem) to continue from: weights, epsilon, episode",
+    resume: str | None = _opt(None, "checkpoint (.pt/.json/stem) to continue from; a save dir's latest one "
+                                    "goes on as if the training had not stopped",
                               ros="resume", ros_default="")
     stop_at_success: float | None = _opt(None, "stop once goals / goal attempts over the last success_window "
                                                "episodes >= RATE", metavar="RATE", ros="stop_at_success",

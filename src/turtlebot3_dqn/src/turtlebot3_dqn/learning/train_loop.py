@@ -1,7 +1,7 @@
 """The training episode loop of the reference nodes (reference 6.3), shared by the ROS nodes and `train.py`.
 
     cfg = TrainConfig(task=load_task("stage_1"), ...)   # learning/config.py: the task resolved, the options
-    agent, start = make_agent(cfg)                 # fresh, or resumed from cfg.resume (weights, epsilon, episode)
+    agent, start = make_agent(cfg)                 # fresh, or resumed from cfg.resume (with its training state)
     result = train(env, agent, cfg, start)         # env: envs.engine.Env over any backend, on cfg.task
 
 Per episode: reset; per step: epsilon-greedy action, env.step, remember, one minibatch update, until the episode
