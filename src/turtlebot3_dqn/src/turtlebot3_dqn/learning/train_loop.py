@@ -454,24 +454,26 @@ class _Run:
                 "best_at": int(self.best_at)}
 
     def save(self, episode):
+        """`<preset>_<episode>` and `<preset>_latest`, the latter with the training state of that episode's end."""
         extra = dict(self.extra) if self.cfg.fast else None
         if extra is not None and self.stopped in ("success", "plateau"):
             extra["stopped"] = self.stopped  # a stopped training is not resumed by train_multi --resume
-        save = lambda name, state=None: save_checkpoint(  # noqa: E731
-            self.agent, checkpoint_name(self.save_dir, self.task, name), episode, self.cfg.command, extra=extra,
-            state=state)
-        save(episode)
+        self._write(episode, episode, extra)
         if self.boundary is not None and self.boundary["episode"] == episode:
             try:
-                path = save("latest", with_memory(self.boundary, self.agent.memory))
+                path = self._write("latest", episode, extra, with_memory(self.boundary, self.agent.memory))
             except CheckpointError as exc:  # the state is the big file: a file-size limit or a nearly full disk
                 self.log(f"warning: {exc}; saving it without its training state (a resume from it will not be "
                          f"the uninterrupted run)")
-                path = save("latest")
+                path = self._write("latest", episode, extra)
         else:
-            path = save("latest")
+            path = self._write("latest", episode, extra)
         self.checkpoints.append(checkpoint_name(self.save_dir, self.task, episode))
         return path
+
+    def _write(self, name, episode: int, extra, state=None) -> Path:
+        return save_checkpoint(self.agent, checkpoint_name(self.save_dir, self.task, name), episode, self.cfg.command,
+                               extra=extra, state=state)
 
     def episode(self, e: int, env, step_hook, on_episode) -> float:
         """Run episode e, then write its row, counters and checkpoint whole or not at all; the goal rate after it."""
