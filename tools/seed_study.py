@@ -6,8 +6,10 @@
 Phases, each timed (wall seconds in ROOT/study.json) and each skipped when its results are there already, so the
 command resumes where it stopped:
   train     one `train_multi` process per algorithm, side by side (one core each): the reference hyper-parameters
-            and reward, `--episodes 1500 --plateau 200 --save-every 25` (how the three-seed stage-3 models were
-            trained); ROOT/<algo>/seed_<s>/; logs in ROOT/logs/train_<algo>.log (--resume after a stop)
+            and reward, `--episodes 700 --plateau 200 --save-every 25` (the three-seed stage-3 models had a cap of
+            1500 and stopped by the plateau at 498-1008 episodes, their checkpoints chosen at 425-775; 700 keeps
+            the study within an hour on 2 cores, docs/seed000.md); ROOT/<algo>/seed_<s>/; logs in
+            ROOT/logs/train_<algo>.log (--resume after a stop)
   select    per seed the checkpoint with the best success on 40 validation goals (the stage's respawn sampler,
             seed 1; never the test goals), every 25 episodes (tools/ship_models.py's rule, runs.selection), one
             process per algorithm; shipped as SHIP/stage_N_<algo>[_s<seed>].{pt,json,csv} (seed 0 without the
@@ -72,6 +74,7 @@ def main(argv=None) -> int:
     ap.add_argument("--ship", type=Path, default=ROOT / "src" / "turtlebot3_dqn" / "save_model" / "stage_3_seeds")
     ap.add_argument("--eval", type=Path, default=ROOT / "runs" / "stage_3_seeds")
     ap.add_argument("--goals", type=Path, default=ROOT / "goals.txt")
+    ap.add_argument("--episodes", type=int, default=700, help="the trainings' last episode (default 700)")
     a = ap.parse_args(argv)
     seeds = parse_seeds(a.seeds)
     root = a.root
@@ -83,7 +86,7 @@ def main(argv=None) -> int:
         cmds = []
         for algo in a.algos:
             cmd = [PY, "-m", "turtlebot3_dqn.train_multi", "--stage", str(a.stage), "--algo", algo, "--seeds",
-                   *map(str, seeds), "--episodes", "1500", "--save-every", "25", "--plateau", "200",
+                   *map(str, seeds), "--episodes", str(a.episodes), "--save-every", "25", "--plateau", "200",
                    "--save-dir", str(root / algo), "--progress-every", "60"]
             if (root / algo).exists():
                 cmd.append("--resume")
@@ -103,7 +106,7 @@ def main(argv=None) -> int:
         for algo in a.algos:
             script = "; ".join(
                 f"ship(Path({str(root / algo / f'seed_{s}')!r}), {a.stage}, {algo!r}, every=25, val_goals=40, "
-                f"name={name(algo, s)!r}, dest=Path({str(a.ship)!r}), png=False, "
+                f"name={name(algo, s)!r}, dest=Path({str(a.ship)!r}), png=False, upto={a.episodes}, "
                 f"command='python tools/seed_study.py (select)')" for s in seeds
                 if not (a.ship / f"{name(algo, s)}.pt").exists())
             cmds.append([PY, "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'tools')!r}); from pathlib import "

@@ -18,9 +18,9 @@ import shutil
 import sys
 from pathlib import Path
 
+from turtlebot3_dqn.runs.selection import SelectionError, choose_checkpoint
 from turtlebot3_dqn.tasks.goals import format_goals, generate_goals
 from turtlebot3_dqn.tasks.preset import reference_task
-from turtlebot3_dqn.runs.selection import SelectionError, choose_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,13 +35,15 @@ def training_totals(csv_path: Path, upto: int) -> dict:
 
 
 def ship(train_dir: Path, stage: int, algo: str, every: int = 50, val_goals: int = 40, name: str = "",
-         dest: Path = SAVE_MODEL, png: bool = True, command: str = "", do_ship: bool = True, log=print) -> dict:
+         dest: Path = SAVE_MODEL, png: bool = True, command: str = "", do_ship: bool = True, log=print,
+         upto: int | None = None) -> dict:
     """Choose the checkpoint of `train_dir` on the validation goals and (do_ship) copy it to dest/<name>.*; returns
-    the chosen candidate."""
+    the chosen candidate. `upto`: as if the training had stopped at that episode (its later checkpoints are not
+    candidates, and the shipped training.csv ends there)."""
     goals = train_dir / "validation_goals.txt"
     goals.write_text(format_goals(generate_goals(val_goals, seed=1, task=reference_task(stage)),
                                   f"{val_goals} validation goals: stage-{stage} respawn sampler, seed 1"))
-    best = choose_checkpoint(train_dir, f"stage_{stage}", goals, every, log=log)["chosen"]
+    best = choose_checkpoint(train_dir, f"stage_{stage}", goals, every, log=log, upto=upto)["chosen"]
     if not do_ship:
         return best
     name = name or f"stage_{stage}_{algo}"
@@ -51,11 +53,16 @@ def ship(train_dir: Path, stage: int, algo: str, every: int = 50, val_goals: int
     meta["selection"] = {"rule": f"best validation success over checkpoints every {every} episodes",
                          "validation_goals": f"{val_goals} goals, stage-{stage} respawn sampler, seed 1",
                          "chosen": best, "command": command}
+    if upto is not None:
+        meta["selection"]["upto_episode"] = upto
     meta["training"] = training_totals(train_dir / "training.csv", best["episode"])
-    meta["training"]["episodes_run"] = training_totals(train_dir / "training.csv", 10**9)["episodes"]
+    meta["training"]["episodes_run"] = training_totals(train_dir / "training.csv", upto or 10**9)["episodes"]
     shutil.copyfile(src.with_suffix(".pt"), dest / f"{name}.pt")
     (dest / f"{name}.json").write_text(json.dumps(meta, indent=2) + "\n")
-    shutil.copyfile(train_dir / "training.csv", dest / f"{name}.csv")
+    with open(train_dir / "training.csv", newline="") as f:
+        rows = f.read().splitlines(keepends=True)
+    kept = [rows[0]] + [r for r in rows[1:] if upto is None or int(r.split(",", 1)[0]) <= upto]
+    (dest / f"{name}.csv").write_text("".join(kept))
     if png:
         from turtlebot3_dqn.learning.curves import draw_curves
         draw_curves([dest / f"{name}.csv"], dest / f"{name}.png", labels=[name])

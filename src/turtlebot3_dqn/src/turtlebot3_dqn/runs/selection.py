@@ -29,12 +29,13 @@ class SelectionError(RuntimeError):
     """No checkpoint to choose from, or a validation run that did not finish."""
 
 
-def candidates(train_dir: Path, prefix: str, every: int) -> list[tuple[int, Path]]:
-    """(episode, path) of the checkpoints every `every` episodes and the last (every <= 0: the last only)."""
+def candidates(train_dir: Path, prefix: str, every: int, upto: int | None = None) -> list[tuple[int, Path]]:
+    """(episode, path) of the checkpoints every `every` episodes and the last (every <= 0: the last only); with
+    `upto`, only those of episodes <= upto (the choice a training of `upto` episodes would have had)."""
     found = []
     for pt in Path(train_dir).glob(f"{prefix}_*.pt"):
         m = re.fullmatch(rf"{re.escape(prefix)}_(\d+)", pt.stem)
-        if m:
+        if m and (upto is None or int(m.group(1)) <= upto):
             found.append((int(m.group(1)), pt))
     found.sort()
     if not found:
@@ -62,7 +63,8 @@ def best(results: list[dict]) -> dict:
     return max(results, key=lambda r: (r["success"], -r["collisions"], -r["episode"]))
 
 
-def choose_checkpoint(train_dir: Path, prefix: str, goals: Path, every: int, log=print) -> dict:
+def choose_checkpoint(train_dir: Path, prefix: str, goals: Path, every: int, log=print,
+                      upto: int | None = None) -> dict:
     """Validate every candidate (cached), write selection.json; returns {"candidates": [...], "chosen": {...}}."""
     train_dir = Path(train_dir)
     cache_path = train_dir / CACHE_NAME
@@ -73,7 +75,7 @@ def choose_checkpoint(train_dir: Path, prefix: str, goals: Path, every: int, log
     goals_digest = hashlib.sha256(Path(goals).read_bytes()).hexdigest()
     results = []
     with tempfile.TemporaryDirectory(prefix="tb3_validation_") as work:
-        for episode, pt in candidates(train_dir, prefix, every):
+        for episode, pt in candidates(train_dir, prefix, every, upto):
             key = hashlib.sha256(pt.read_bytes()).hexdigest() + ":" + goals_digest
             r = dict(cache[key]) if key in cache else validate(pt, Path(goals), Path(work))
             cache[key] = dict(r)
