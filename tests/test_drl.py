@@ -54,6 +54,20 @@ def folder_bytes(path):
     return {p.name: p.read_bytes() for p in sorted(Path(path).glob("*.txt"))}
 
 
+def assert_same_run(ours, other):
+    """Two folders of one run (tb3_drl.py's, and evaluate's or an import of its bag): the same files, byte for
+    byte, but run.json, which differs only in the keys that say how and when a folder was made
+    (runs.format.PROVENANCE_KEYS) and has the one layout."""
+    from turtlebot3_dqn.runs.format import run_json_text, without_provenance
+    names = lambda p: sorted(f.name for f in Path(p).iterdir() if f.name != "run.bag")  # noqa: E731
+    assert names(ours) == names(other)
+    assert folder_bytes(ours) == folder_bytes(other)
+    a, b = (Path(p, "run.json").read_text() for p in (ours, other))
+    assert a == run_json_text(json.loads(a)) and b == run_json_text(json.loads(b))
+    a, b = json.loads(a), json.loads(b)
+    assert a["finished"] and b["finished"] and without_provenance(a) == without_provenance(b)
+
+
 def test_run_folder_files_columns_and_sim_time(master, sim1, tmp_path):
     goals = goals_file(tmp_path, 4)
     res = drl(master, MODEL_1, tmp_path / "run", goals)
@@ -98,7 +112,9 @@ def test_in_process_evaluation_equals_ros_run(master, sim1, tmp_path):
                           str(tmp_path / "inproc"), "--goals", str(goals), "--quiet"], capture_output=True,
                          text=True, timeout=120)
     assert res.returncode == 0, res.stderr
-    assert folder_bytes(tmp_path / "ros") == folder_bytes(tmp_path / "inproc")
+    assert_same_run(tmp_path / "ros", tmp_path / "inproc")
+    inproc = json.loads((tmp_path / "inproc" / "run.json").read_text())
+    assert inproc["world_file"]["source"] == "in process (the task's world)"
 
 
 def test_killed_run_keeps_valid_files_and_resumes_to_the_same_result(master, sim1, tmp_path):
@@ -148,13 +164,16 @@ def test_bag_opens_with_rosbags_and_holds_the_run(master, sim1, tmp_path):
         for conn, _t, _raw in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
     steps = sum(len(p.read_text().splitlines()) - 1 for p in (tmp_path / "run").glob("[0-9]*.txt"))
-    assert counts["/tb3_drl/goal"] == 2 and counts["/tb3_drl/result"] == 2 and counts["/tb3_drl/run_info"] == 1
+    # run_info at the start, and again with the finish time at the end
+    assert counts["/tb3_drl/goal"] == 2 and counts["/tb3_drl/result"] == 2 and counts["/tb3_drl/run_info"] == 2
     assert counts["/odom"] == steps and counts["/gazebo/model_states"] == steps
     env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
     res = subprocess.run([sys.executable, "-m", "tb3_eval_gui", "--import-bag", str(tmp_path / "run" / "run.bag"),
                           str(tmp_path / "imported")], env=env, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
-    assert folder_bytes(tmp_path / "imported") == folder_bytes(tmp_path / "run")
+    assert_same_run(tmp_path / "run", tmp_path / "imported")
+    imported = json.loads((tmp_path / "imported" / "run.json").read_text())
+    assert imported["finished"] == json.loads((tmp_path / "run" / "run.json").read_text())["finished"]
 
 
 @pytest.mark.parametrize("case", ["malformed_goals", "missing_model", "stage_mismatch", "preset_mismatch",

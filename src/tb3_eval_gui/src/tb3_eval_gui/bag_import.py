@@ -1,7 +1,8 @@
 """ROS 1 bag of a run -> run folder, with rosbags (no ROS needed).
 
 Topics read (as published by tb3_drl.py and the simulator):
-- `/tb3_drl/run_info` std_msgs/String: run.json as JSON (latched, at start). Optional.
+- `/tb3_drl/run_info` std_msgs/String: run.json as JSON (latched; at the start, and again with its finish time at
+  the end: the last one is used). Optional.
 - `/tb3_drl/goal` geometry_msgs/PointStamped: a new goal; the episode number is the integer at the end of
   `header.frame_id`, else `header.seq`.
 - `/tb3_drl/result` std_msgs/String: {"episode", "goal_x", "goal_y", "travel_time", "succeeded", "outcome"}; ends it.
@@ -11,9 +12,11 @@ Topics read (as published by tb3_drl.py and the simulator):
   message when odom was recorded once per step (median interval >= 0.1 s, as tb3_drl.py's own `~bag` writes it),
   else one step every `step_period` s of odom time (default 0.2 s, the scan period) plus the episode's last odom.
   Giving `step_period` always resamples.
-The first step of an episode is the first odom after its goal message. Messages are ordered by bag time.
-A bag of `rosbag record` (the simulator's topics at their own rates, recorded with wall-clock record times) is read
-by header stamps instead, because its record times are ordered only within a topic: an episode's steps are the run
+The first step of an episode is the first odom after its goal message. Messages are read in the order they were
+written (a `rosbag record` under use_sim_time records with sim time, which goes back at every reset, so bag time
+does not order such a bag); where the record time goes back it is shifted to continue from the last one ("bag time"
+below is that). A bag of `rosbag record` (the simulator's topics at their own rates) is read by header stamps
+instead, because its record times are ordered only within a topic: an episode's steps are the run
 of /scan messages (in recorded order) whose stamps go from the goal message's stamp (the sim time at its spawn) to
 that plus the result's travel time; each step takes the robot pose and the tracked obstacle points from the
 `/gazebo/markers` message of the same stamp (`robot` and label namespaces), else the robot from the /odom of that
@@ -25,8 +28,10 @@ else the stage 2/3 body `obstacle` with the cylinder offsets of the reference (o
 from __future__ import annotations
 
 import bisect
+import io
 import json
 import math
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +48,7 @@ from turtlebot3_dqn.runs.format import (
     RUN_JSON,
     default_outcome,
     episode_line,
+    run_json_text,
     step_file_name,
     step_header,
     step_line,
@@ -108,6 +114,31 @@ def _episode_number(header) -> int | None:
     return int(header.seq) if header.seq is not None else None
 
 
+def _in_written_order(reader, connections):
+    """(connection, bag time in ns, raw message) of `connections` in the order the recorder wrote them (chunk by
+    chunk, offset by offset; rosbags' messages() orders by record time). The bag time never goes back: where the
+    record time does (a sim-time recorder across a reset), it is shifted to continue from the last one."""
+    from rosbags.rosbag1.reader import Header, RecordType, read_bytes, read_uint32  # local: see _read
+    by_id = {c.id: c for c in connections}
+    entries = sorted((e.chunk_pos, e.offset, e.time) for cid in by_id for e in reader.indexes[cid])
+    current, data, last, shift = None, io.BytesIO(), None, 0
+    for pos, offset, t in entries:
+        if pos != current:
+            chunk = reader.chunks[pos]
+            reader.bio.seek(chunk.datapos)
+            data, current = io.BytesIO(chunk.decompressor(read_bytes(reader.bio, chunk.datasize))), pos
+        data.seek(offset)
+        header = Header.read(data)
+        while header.get_uint8("op") == RecordType.CONNECTION:  # a connection record written before the message
+            data.seek(read_uint32(data), os.SEEK_CUR)
+            header = Header.read(data)
+        raw = read_bytes(data, read_uint32(data))
+        if last is not None and t + shift < last:
+            shift = last - t
+        last = t + shift
+        yield by_id[header.get_uint32("conn")], last, raw
+
+
 def _read(bag: Path):
     from rosbags.rosbag1 import Reader  # local: rosbags loads only when a bag is read (see _typestore)
     data: dict[str, Any] = {"info": None, "goals": [], "results": [], "odom": [], "states": [], "scan": [],
@@ -125,7 +156,7 @@ def _read(bag: Path):
                 raise BagImportError(f"{bag}: no {need} topic (found: {', '.join(sorted(topics)) or 'none'})")
         wanted = [c for c in reader_cm.connections if c.topic in
                   (TOPIC_INFO, TOPIC_GOAL, TOPIC_RESULT, TOPIC_ODOM, TOPIC_STATES, TOPIC_SCAN, TOPIC_MARKERS)]
-        for conn, t, raw in reader_cm.messages(connections=wanted):
+        for conn, t, raw in _in_written_order(reader_cm, wanted):
             msg = store.deserialize_ros1(raw, conn.msgtype)
             if conn.topic == TOPIC_ODOM:
                 p = msg.pose.pose.position
@@ -314,7 +345,7 @@ def import_bag(bag, out, step_period: float | None = None, label: str | None = N
         (out / step_file_name(number)).write_text(header + "\n" + "".join(s + "\n" for s in lines))
         ep_lines.append(episode_line(number, gx, gy, travel, ok, outcome))
     (out / EPISODES_FILE).write_text("\n".join(ep_lines) + "\n")
-    (out / RUN_JSON).write_text(json.dumps(info, indent=1) + "\n")
+    (out / RUN_JSON).write_text(run_json_text(info))
     return out
 
 

@@ -20,6 +20,15 @@ def ticks_to_stamp(ticks):
     return secs, int(round(rem * _NSEC_PER_TICK))
 
 
+def clock_ticks(ticks):
+    """The tick count that /clock shows when the simulator stands at `ticks`: never 0, as in Gazebo. Its
+    World::Reset sets the time to 0 and the next World::Step adds one physics step before the world-update callbacks
+    in which gazebo_ros publishes /clock, so the first /clock after a reset (or at the start) reads one step. A
+    `rosbag record` under use_sim_time stamps each message with the last /clock: at 0 it dies ("Tried to insert a
+    message with time less than ros::TIME_MIN"). The reset's own state (odom, tf, the lockstep scan) keeps stamp 0."""
+    return max(int(ticks), 1)
+
+
 def seconds_to_ticks(seconds, what="duration"):
     """Whole number of ticks in `seconds`; ValueError if it is not a positive multiple of TICK."""
     n = round(seconds * TICK_RATE)

@@ -5,7 +5,9 @@ publishes /clock, /odom, /tf, /gazebo/model_states every tick and /scan every 6t
 message advances exactly one scan period (6 ticks, published as above but /clock only at the period's end) in the
 subscriber's thread and ends with the scan; a reset publishes a scan at once. Nothing is published when nobody
 listens, but the scan noise is drawn at every scan time all the same, so the noise sequence never depends on who is
-connected.
+connected. /clock never reads 0 (clock.clock_ticks: one tick at the start and after a reset, as Gazebo's first
+step), and a new /clock subscriber is sent the current time at once, so that a use_sim_time node (a `rosbag
+record`) starts without waiting for the next command of a lockstep client.
 """
 import math
 import socket
@@ -39,7 +41,7 @@ from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Empty, EmptyResponse
 from tf2_msgs.msg import TFMessage
 
-from .clock import LOCKSTEP_TICKS, SCAN_PERIOD_TICKS, TICK, ticks_to_stamp
+from .clock import LOCKSTEP_TICKS, SCAN_PERIOD_TICKS, TICK, clock_ticks, ticks_to_stamp
 from .errors import SimError
 from .ros_extras import Announcer
 from .world import load_world
@@ -196,6 +198,22 @@ class _FastOdometry(Odometry):
         buff.write(self._tcov)
 
 
+class _ClockToNewcomers(rospy.SubscribeListener):
+    """Sends a new /clock subscriber the current time at once. In lockstep /clock is published only when a command
+    advances the simulator, and a roscpp node under use_sim_time (`rosbag record`) waits for its first /clock
+    before it does anything (rosbag: "Still waiting for valid time...")."""
+
+    def __init__(self, node):
+        super().__init__()
+        self.node = node
+
+    def peer_subscribe(self, topic_name, topic_publish, peer_publish):
+        try:
+            self.node.send_clock(peer_publish)
+        except Exception as e:  # noqa: BLE001 - a failed courtesy message must not break the connection
+            rospy.logdebug(f"gazebo_sim: /clock to a new subscriber: {type(e).__name__}: {e}")
+
+
 class _FairLock:
     """A lock whose holder can see that others are waiting (the free-running loop then yields to them)."""
 
@@ -236,7 +254,7 @@ class GazeboNode:
         """The published messages, built once and refilled (publish serialises synchronously, so reuse is safe)."""
         sim = self.sim
         self._stamp = rospy.Time(0, 0)
-        self._clock = Clock(clock=self._stamp)
+        self._clock = Clock(clock=rospy.Time(*ticks_to_stamp(clock_ticks(0))))  # /clock: never 0 (clock_ticks)
         odom = _FastOdometry()
         odom.header.frame_id, odom.child_frame_id = "odom", "base_footprint"
         odom.header.stamp = self._stamp
@@ -275,7 +293,8 @@ class GazeboNode:
         with warnings.catch_warnings():
             # queue_size=None: synchronous writes from the simulating thread, the lowest latency for lockstep
             warnings.simplefilter("ignore")
-            self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=None)
+            self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=None,
+                                             subscriber_listener=_ClockToNewcomers(self))
             self.pub_odom = rospy.Publisher("odom", Odometry, queue_size=None)
             self.pub_scan = rospy.Publisher("scan", LaserScan, queue_size=None)
             self.pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=None)
@@ -334,11 +353,19 @@ class GazeboNode:
 
     def _set_ros_time(self):
         if self._set_time:
-            rospy.rostime._set_rostime(rospy.Time(self._stamp.secs, self._stamp.nsecs))
+            c = self._clock.clock
+            rospy.rostime._set_rostime(rospy.Time(c.secs, c.nsecs))
+
+    def send_clock(self, peer_publish):
+        """Send the current /clock to one new subscriber (see _ClockToNewcomers)."""
+        with self._lock:
+            peer_publish(Clock(clock=rospy.Time(*ticks_to_stamp(clock_ticks(self.sim.ticks)))))
 
     def _publish_tick(self, listeners=None):
-        st = self._stamp
-        st.secs, st.nsecs = ticks_to_stamp(self.sim.ticks)
+        st, ticks = self._stamp, self.sim.ticks
+        st.secs, st.nsecs = ticks_to_stamp(ticks)
+        c = self._clock.clock
+        c.secs, c.nsecs = ticks_to_stamp(clock_ticks(ticks))
         if listeners is None:
             listeners = self._listeners()
             self._set_ros_time()

@@ -47,15 +47,21 @@ def _stamp(msg) -> float:
     return msg.header.stamp.to_sec()
 
 
-def _node_alive(master, name: str, timeout: float = 2.0) -> bool:
-    """Whether a node the master lists answers (a node killed with SIGKILL stays registered until replaced)."""
-    class Transport(xmlrpc.client.Transport):  # a timeout for this call only (not the process-wide default)
+def node_proxy(uri: str, timeout: float) -> xmlrpc.client.ServerProxy:
+    """An XML-RPC proxy of a node's slave API whose calls give up after `timeout` s (a dead node's port may accept
+    nothing, or never answer); the timeout is this proxy's, not the process-wide socket default."""
+    class Transport(xmlrpc.client.Transport):
         def make_connection(self, host):
             conn = super().make_connection(host)
             conn.timeout = timeout
             return conn
+    return xmlrpc.client.ServerProxy(uri, transport=Transport())
+
+
+def _node_alive(master, name: str, timeout: float = 2.0) -> bool:
+    """Whether a node the master lists answers (a node killed with SIGKILL stays registered until replaced)."""
     try:
-        xmlrpc.client.ServerProxy(master.lookupNode(name), transport=Transport()).getPid("/tb3_check")
+        node_proxy(master.lookupNode(name), timeout).getPid("/tb3_check")
         return True
     except Exception:  # noqa: BLE001 - unreachable, refused, unknown: not a live publisher
         return False

@@ -8,7 +8,6 @@ import time
 from io import BytesIO
 from pathlib import Path
 
-import rosgraph
 import rospy
 from gazebo_msgs.msg import ModelStates
 from gazebo_msgs.srv import GetModelState
@@ -20,6 +19,7 @@ from tb3_sim_bullet.world import WorldError, load_world
 from turtlebot3_dqn.envs.goal_marker import Respawn, RespawnError
 from turtlebot3_dqn.envs.ros_backend import RosBackend, SimulatorTimeout
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, read_checkpoint
+from turtlebot3_dqn.ros.recorders import wait_for_recorders
 from turtlebot3_dqn.runs.folder import BAG_NAME
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, summarize, tracked_positions
 from turtlebot3_dqn.runs.options import RunOptions
@@ -158,35 +158,6 @@ def simulator_settings() -> dict:
             "noise_seeding": str(rospy.get_param("/gazebo/noise_seeding", "fixed"))}  # kept for wander runs only
 
 
-RECORDER_PREFIX = "/record"  # `rosbag record` names itself /record_<pid>_<time>
-
-
-def wait_for_recorders(pubs: dict, timeout: float, log=print, poll: float = 0.05) -> None:
-    """Give every running `rosbag record` time to subscribe to (and connect to) our topics before the first goal:
-    `rosbag record -a` finds new topics by polling the master about once a second, and in lockstep the first
-    episodes would be over by then. Waits at most `timeout` s, then says which recorder was not connected."""
-    master = rosgraph.Master(rospy.get_name())
-
-    def missing():
-        _pubs, subs, _srvs = master.getSystemState()
-        subscribers = {topic: set(nodes) for topic, nodes in subs}
-        recorders = {n for nodes in subscribers.values() for n in nodes if n.startswith(RECORDER_PREFIX)}
-        out = []
-        for topic, pub in pubs.items():
-            for rec in recorders - subscribers.get(topic, set()):
-                out.append(f"{rec} to subscribe to {topic}")
-            if pub.get_num_connections() < len(recorders):
-                out.append(f"a recorder to connect to {topic}")
-        return out
-    deadline = time.monotonic() + timeout
-    left = missing()
-    while left and time.monotonic() < deadline and not rospy.is_shutdown():
-        time.sleep(poll)
-        left = missing()
-    if left:
-        log(f"warning: after {timeout:.0f} s still waiting for {', '.join(left)}; a bag may miss the first episodes")
-
-
 def announced_world(timeout: float):
     """The simulator's latched /gazebo/world (dict), or None when it announces none within `timeout` s."""
     try:
@@ -237,10 +208,14 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
         return 0
     prep.folder.write_meta()
     topics = RunTopics(prep.folder.meta)
-    wait_for_recorders({GOAL_TOPIC: topics.goal, RESULT_TOPIC: topics.result}, min(timeout, 10.0), log)
+    link = _connect(timeout)
+    wait_for_recorders((GOAL_TOPIC, RESULT_TOPIC), min(timeout, 10.0), log, tick=_clock_ticker(settings, link))
     topics.bag = _open_bag(plan, topics.info, len(prep.folder.done), log)
     try:
-        _drive(prep, opts, timeout, intr, log, topics)
+        _drive(prep, opts, timeout, intr, log, topics, link)
+        if len(prep.folder.done) == len(prep.goals):
+            prep.folder.mark_finished()
+            topics.publish_info(prep.folder.meta)  # the bag's run.json ends with the finish time, as the folder's
     finally:
         if topics.bag is not None:
             topics.bag.close()
@@ -278,11 +253,12 @@ def _warn_about_run(prep, settings, log) -> None:
 
 
 class RunTopics:
-    """The run's /tb3_drl/* publishers (run_info latched, published at once); with `bag` set, every goal and result
-    message is written to it too."""
+    """The run's /tb3_drl/* publishers (run_info latched, published at once and again with the finish time at the
+    end; the goal latched, so that a subscriber that connects late still gets the goal being driven to); with `bag`
+    set, every goal and result message, and the final run_info, is written to it too."""
 
     def __init__(self, meta: dict):
-        self.goal = rospy.Publisher(GOAL_TOPIC, PointStamped, queue_size=10)
+        self.goal = rospy.Publisher(GOAL_TOPIC, PointStamped, queue_size=10, latch=True)
         self.result = rospy.Publisher(RESULT_TOPIC, String, queue_size=10)
         self._info = rospy.Publisher(INFO_TOPIC, String, queue_size=1, latch=True)
         self.info = String(data=json.dumps(meta, sort_keys=True))
@@ -297,6 +273,12 @@ class RunTopics:
         self.goal.publish(msg)
         if self.bag is not None:
             self.bag.write(GOAL_TOPIC, msg)
+
+    def publish_info(self, meta: dict) -> None:
+        self.info = String(data=json.dumps(meta, sort_keys=True))
+        self._info.publish(self.info)
+        if self.bag is not None:
+            self.bag.write(INFO_TOPIC, self.info)
 
     def on_result(self, r) -> None:
         msg = String(data=json.dumps({"episode": r.episode, "goal_x": r.goal_x, "goal_y": r.goal_y,
@@ -320,14 +302,42 @@ def _open_bag(plan, info, done: int, log):
     return bag
 
 
-def _drive(prep, opts, timeout, intr, log, topics: RunTopics) -> None:
-    """Connect to the simulator and run the episodes not done yet; a lost simulator is a RunSetupError."""
+class SimulatorLink:
+    """The node's connections to the simulator: the ROS backend (with the goal marker) and the model poses."""
+
+    def __init__(self, timeout: float):
+        self.backend = RosBackend(scan_timeout=timeout, service_timeout=timeout,
+                                  respawn=Respawn(timeout=timeout, quiet_period=0.02))
+        self.poses = RosModelPoses(timeout)
+
+
+def _connect(timeout: float) -> SimulatorLink:
+    """Connect to the simulator; one that does not answer is a RunSetupError."""
     try:
-        respawn = Respawn(timeout=timeout, quiet_period=0.02)
-        backend = RosBackend(scan_timeout=timeout, service_timeout=timeout, respawn=respawn)
-        poses = RosModelPoses(timeout)
+        return SimulatorLink(timeout)
     except (RespawnError, SimulatorTimeout, rospy.ROSException) as e:
         raise RunSetupError(f"simulator not answering: {e}") from None
+
+
+def _clock_ticker(settings: dict, link: SimulatorLink):
+    """What advances the ROS clock while recorders are waited for: under use_sim_time a lockstep simulator's clock
+    moves only with a command, so one zero command (0.2 s); None when the clock runs by itself. The run begins
+    with a reset, so this does not change its episodes."""
+    if not settings["lockstep"] or not rospy.get_param("/use_sim_time", False):
+        return None
+
+    def tick():
+        try:
+            link.backend.send_cmd(0.0, 0.0)
+            link.backend.wait_observation()
+        except SimulatorTimeout as e:
+            raise RunSetupError(f"simulator not answering: {e}") from None
+    return tick
+
+
+def _drive(prep, opts, timeout, intr, log, topics: RunTopics, link: SimulatorLink) -> None:
+    """Run the episodes not done yet; a lost simulator is a RunSetupError."""
+    backend, poses = link.backend, link.poses
     obstacles = lambda _pose, _t: tracked_positions(prep.tracked, poses.pose)  # noqa: E731
     if topics.bag is not None:
         obstacles = _recording(obstacles, poses, topics.bag)

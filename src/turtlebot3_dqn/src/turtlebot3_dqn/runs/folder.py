@@ -34,6 +34,7 @@ from turtlebot3_dqn.runs.format import (
     numbered_episodes,
     parse_episode_line,
     read_text,
+    run_json_text,
     step_file_episode,
     step_file_name,
     step_header,
@@ -204,7 +205,7 @@ class RunFolder:
         self._write_meta()
 
     def _write_meta(self) -> None:
-        atomic_write(self.path / RUN_JSON, json.dumps(self.meta, indent=2, sort_keys=True) + "\n", fsync=False)
+        atomic_write(self.path / RUN_JSON, run_json_text(self.meta), fsync=False)
 
     def steps(self, episode: int) -> StepWriter:
         return StepWriter(self.path, episode, self.meta.get("obstacles", []))
@@ -217,12 +218,18 @@ class RunFolder:
         os.fsync(self._episodes.fileno())
         self.done.append(result)
 
+    def mark_finished(self) -> None:
+        """Record the finish time in run.json now (tb3_drl.py then publishes it and writes it into its bag before
+        the folder is closed); close(finished=True) keeps it."""
+        self.meta["finished"] = now_iso()
+        self._write_meta()
+
     def close(self, finished: bool) -> None:
         try:
             if self._episodes is not None:
                 self._episodes.close()
             if finished:
-                self.meta["finished"] = now_iso()
+                self.meta["finished"] = self.meta.get("finished") or now_iso()
                 self._write_meta()
         finally:
             self.lock.release()

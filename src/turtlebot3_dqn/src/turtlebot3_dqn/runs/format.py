@@ -10,6 +10,8 @@ tb3_eval_gui.run_reader (and by run_folder on resume). See docs/design.md, "Run 
 - `run.json`: `format` (FORMAT), label, model, stage, settings, `obstacles` (labels in step-file order), `world`
   (geometry for drawing), `task` (the resolved task: `run_objective` reads its `objective`, "goal" or "wander"),
   `settings.robot` (`run_robot`); IDENTITY_KEYS must match for a run to resume in an existing folder.
+  `run_json_text` is the file's one layout; PROVENANCE_KEYS say how and when a folder was made (tb3_drl.py,
+  evaluate in process, an import of a bag): two folders of the same run differ only there (`without_provenance`).
 `#` lines and blank lines are skipped anywhere; a missing trailing newline is fine. Every problem raises
 RunFormatError naming the file and, where there is one, the line.
 """
@@ -36,6 +38,10 @@ EPISODE_COLUMNS = ("episode", "goal_x", "goal_y", "travel_time", "succeeded", "o
 EPISODES_HEADER = "# " + " ".join(EPISODE_COLUMNS)
 # run.json keys (dotted paths) that must match for a resume to continue an existing run
 IDENTITY_KEYS = ("stage", "model.sha256", "goals.sha256", "settings")
+# run.json keys (dotted paths) that say how and when a folder was made: tb3_drl.py's run, the in-process evaluate of
+# the same run and an import of its bag differ only in these (docs/file-formats.md)
+PROVENANCE_KEYS = ("command", "started", "finished", "resumed", "bag", "imported_from", "settings.mode",
+                   "settings.real_time_factor", "world_file.source")
 _BOOLS = {"true": True, "false": False, "1": True, "0": False}
 
 
@@ -74,6 +80,24 @@ def get_key(info: dict, dotted: str):
     for part in dotted.split("."):
         info = info.get(part, {}) if isinstance(info, dict) else {}
     return info
+
+
+def run_json_text(info: dict) -> str:
+    """run.json's text: sorted keys, two-space indents, a final newline (every writer's layout)."""
+    return json.dumps(info, indent=2, sort_keys=True) + "\n"
+
+
+def without_provenance(info: dict) -> dict:
+    """A copy of a run.json's content without PROVENANCE_KEYS: what two folders of the same run share."""
+    out = json.loads(json.dumps(info))
+    for dotted in PROVENANCE_KEYS:
+        *parents, last = dotted.split(".")
+        d = out
+        for part in parents:
+            d = d.get(part) if isinstance(d, dict) else None
+        if isinstance(d, dict):
+            d.pop(last, None)
+    return out
 
 
 def identity_diffs(old: dict, new: dict) -> list[tuple[str, object, object]]:

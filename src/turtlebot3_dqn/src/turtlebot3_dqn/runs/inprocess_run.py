@@ -34,7 +34,7 @@ def run(opts, seed: int = 0, log=print, command: str = "") -> int:
         raise RunSetupError(str(e)) from None
     # noise_seeding is recorded (and used) for wander runs only: their episodes all start at the spawn pose
     prep = prepare_run(opts, {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed,
-                              "noise_seeding": "per_reset"}, command)
+                              "noise_seeding": "per_reset"}, command, world_source="in process (the task's world)")
     backend = None
 
     def body(intr):

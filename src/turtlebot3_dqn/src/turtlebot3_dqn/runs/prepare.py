@@ -141,10 +141,11 @@ def check_world(task: Task, stage_world, announced: dict | None, allow_mismatch:
 
 
 def prepare_run(opts: RunOptions, settings: dict, command: str = "",
-                announced_world: dict | None = None) -> PreparedRun:
+                announced_world: dict | None = None, world_source: str | None = None) -> PreparedRun:
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
-    obstacles tracked are that world's."""
+    obstacles tracked are that world's. Without it, `world_source` (the in-process run's) records the task's world
+    file the same way."""
     try:
         opts.check()
     except OptionError as e:
@@ -200,6 +201,10 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
         run_meta["world_file"] = {"name": announced_world.get("name"), "sha256": announced_world.get("sha256"),
                                   "path": recorded_path(announced_world["path"]) if announced_world.get("path")
                                   else None, "source": "simulator (/gazebo/world)"}
+    elif world_source:
+        is_file = Path(world.path).is_file()
+        run_meta["world_file"] = {"name": world.name, "sha256": sha256_of(world.path) if is_file else "",
+                                  "path": recorded_path(world.path) if is_file else None, "source": world_source}
     try:
         folder = RunFolder(Path(opts.out).expanduser(), run_meta, overwrite=opts.overwrite,
                            keep=(goals_path or "", pt, pt.with_suffix(".json")))
