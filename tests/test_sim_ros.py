@@ -145,6 +145,11 @@ class TestLockstep:
     def test_one_scan_period_per_cmd_vel(self):
         first = self.reset_and_first_scan()
         assert stamp(first) == 0.0 and first.header.frame_id == "base_scan" and len(first.ranges) == 24
+        # the reset's /clock reads one tick, never 0: Gazebo's World::Reset sets the time to 0, and its next step
+        # adds one physics step before gazebo_ros publishes /clock (a sim-time rosbag record dies on a time of 0)
+        clocks = self.clock.wait_for(lambda m: any(abs(stamp(c) - 1 / 30) < 1e-9 for c in m), "the reset's /clock")
+        assert all(stamp(c) > 0 for c in clocks)
+        self.clock.clear()
         assert first.angle_max == pytest.approx(6.28319) and first.angle_increment == pytest.approx(6.28319 / 23)
         for k in (1, 2, 3):
             self.scan.clear()
@@ -159,8 +164,10 @@ class TestLockstep:
             assert stamp(odoms[-1]) == stamp(scans[0])  # clients match scan and odom by stamp
             clocks = self.clock.wait_for(lambda m: any(abs(stamp(c) - 0.2 * k) < 1e-9 for c in m),
                                          f"/clock at the end of period {k}")
-            # lockstep publishes /clock once per period, at its end (not at the five inner ticks)
-            assert not [c for c in clocks if 0.2 * (k - 1) + 1e-9 < stamp(c) < 0.2 * k - 1e-9]
+            # lockstep publishes /clock once per period, at its end (not at the five inner ticks); one tick is the
+            # reset's (and what a subscriber connecting before the first command is sent)
+            assert not [c for c in clocks if 0.2 * (k - 1) + 1e-9 < stamp(c) < 0.2 * k - 1e-9
+                        and abs(stamp(c) - 1 / 30) > 1e-9]
         time.sleep(0.5)
         assert len(self.scan.msgs) == 1  # lockstep: nothing more until the next command
         o = self.odom.msgs[-1]
@@ -168,6 +175,18 @@ class TestLockstep:
         assert o.pose.pose.position.x == pytest.approx(-0.7 + 0.1 * 0.6) and o.twist.twist.linear.x == 0.1
         assert o.pose.covariance[0] == 1e-5 and o.pose.covariance[35] == 1e-3 and o.pose.covariance[14] == 1e12
         assert stamp(self.clock.msgs[-1]) == pytest.approx(0.6)
+
+    def test_a_new_clock_subscriber_gets_the_time_at_once(self, ros_master):
+        """In lockstep /clock moves only with a command; a node that starts meanwhile (a use_sim_time rosbag record
+        waits for its first /clock) is sent the current time when it connects."""
+        self.reset_and_first_scan()
+        for k in range(2):
+            self.send(0.0)
+            self.scan.wait_for(lambda m, t=0.2 * (k + 1): any(abs(stamp(s) - t) < 1e-9 for s in m),
+                               f"the scan of period {k + 1}")
+        r = run_cli(["rostopic", "echo", "-n", "1", "/clock"], ros_master.env, timeout=60)
+        assert r.returncode == 0, r.stderr
+        assert yaml.safe_load(r.stdout.split("---")[0])["clock"] == {"secs": 0, "nsecs": 400_000_000}
 
     def test_reset_semantics_and_reproducible_scans(self):
         first = self.reset_and_first_scan()
