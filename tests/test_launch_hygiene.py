@@ -1,7 +1,11 @@
-"""The workspace's infer launch files as a user runs them: a clean finish ends the launch without roslaunch's red
+"""The workspace's launch files as a user runs them: a clean finish ends the launch without roslaunch's red
 "REQUIRED process ... has died" line; next to a running simulator a second one refuses to start (the first keeps
-running), and `simulator:=false` reuses the running one."""
+running), and `simulator:=false` reuses the running one. One name per argument: the robot is `model:=` everywhere
+(as in TurtleBot3's launch files), the timing `lockstep:=`, the infer files' trained model `checkpoint:=`; the old
+spellings (`robot:=`, `real_time:=`, a path in `model:=`) still work and print one line naming the new one."""
 import subprocess
+
+import yaml
 
 from tb3_sim_bullet.harness import WORKSPACE, RosMaster, start_simulator, stop_process
 
@@ -13,7 +17,8 @@ def infer(master, tmp_path, *extra, timeout=300):
     tmp_path.mkdir(parents=True, exist_ok=True)
     goals = tmp_path / "goals.txt"
     goals.write_text("0.5 0.5\n-1.0 1.0\n")
-    return subprocess.run(["roslaunch", "--wait", str(LAUNCH), f"model:={MODEL}", f"out:={tmp_path / 'run'}",
+    model = [] if any(e.startswith("model:=") for e in extra) else [f"checkpoint:={MODEL}"]
+    return subprocess.run(["roslaunch", "--wait", str(LAUNCH), *model, f"out:={tmp_path / 'run'}",
                            f"goals:={goals}", *extra], env=master.env, capture_output=True, text=True,
                           timeout=timeout)
 
@@ -45,12 +50,61 @@ def test_a_second_simulator_refuses_and_a_running_one_is_reused(tmp_path):
         assert "a simulator node /gazebo is already running on this master" in out, out[-3000:]
         assert "simulator:=false" in out
         assert sim.poll() is None and ping(master, "/gazebo"), "the running simulator was replaced"
-        res = infer(master, tmp_path / "b", "simulator:=false")
+        # the old spellings of the arguments still work, each with one line naming the new one
+        res = infer(master, tmp_path / "b", "simulator:=false", f"model:={MODEL}", "robot:=burger", "real_time:=false")
         out = res.stdout + res.stderr
         assert res.returncode == 0, out[-3000:]
+        assert f"launch: model:={MODEL} is deprecated for the trained model: use checkpoint:={MODEL}" in out, out
+        assert "launch: robot:=burger is deprecated: use model:=burger" in out
+        assert "launch: real_time:=false is deprecated: use lockstep:=true" in out
         assert len((tmp_path / "b" / "run" / "episodes.txt").read_text().splitlines()) == 3, out[-3000:]
         assert "has died" not in out, out[-3000:]
         assert sim.poll() is None and ping(master, "/gazebo")
     finally:
         stop_process(sim)
         master.stop()
+
+
+def launch_params(master, launch, *args):
+    r = subprocess.run(["roslaunch", "--dump-params", str(launch), *args], env=master.env, capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    return yaml.safe_load(r.stdout)
+
+
+def launch_nodes(master, launch, *args):
+    r = subprocess.run(["roslaunch", "--nodes", str(launch), *args], env=master.env, capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    return r.stdout.split()
+
+
+def test_one_name_per_argument_and_the_old_names(tmp_path):
+    master = RosMaster().start()
+    try:
+        train = WORKSPACE / "launch" / "train_stage_3.launch"
+        p = launch_params(master, train)  # lockstep and the Burger by default, as the README says
+        assert (p["/gazebo/lockstep"], p["/gazebo/model"], p["/gazebo/scripted_motion"]) == (True, "burger", True)
+        assert "/moving_obstacle" not in launch_nodes(master, train)
+        new, old = ["model:=waffle_pi", "lockstep:=false"], ["robot:=waffle_pi", "real_time:=true"]
+        p = launch_params(master, train, *new)
+        assert p == launch_params(master, train, *old)
+        assert (p["/gazebo/lockstep"], p["/gazebo/model"], p["/gazebo/scripted_motion"]) == \
+            (False, "waffle_pi", False)  # real time: the reference movers drive the obstacles
+        assert "/moving_obstacle" in launch_nodes(master, train, *new)
+        assert not [n for n in launch_nodes(master, train, *new) if n.startswith("/deprecated")]
+        assert {"/deprecated_robot_arg", "/deprecated_real_time_arg"} <= set(launch_nodes(master, train, *old))
+        out = ["out:=" + str(tmp_path / "o")]
+        new = launch_params(master, LAUNCH, f"checkpoint:={MODEL}", "model:=burger", *out)
+        assert new == launch_params(master, LAUNCH, f"model:={MODEL}", *out)
+        assert new["/tb3_drl/model"] == str(MODEL) and new["/gazebo/model"] == "burger"
+        assert "/deprecated_model_arg" in launch_nodes(master, LAUNCH, f"model:={MODEL}", *out)
+        assert "/no_checkpoint" in launch_nodes(master, LAUNCH, *out)
+    finally:
+        master.stop()
+
+
+def test_launch_note_prints_one_line():
+    r = subprocess.run(["rosrun", "tb3_sim_bullet", "launch_note", "robot:=x", "is", "deprecated", "__name:=n",
+                        "__log:=/tmp/x.log"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout == "launch: robot:=x is deprecated\n", r.stdout + r.stderr

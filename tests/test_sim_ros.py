@@ -188,6 +188,41 @@ class TestLockstep:
         assert r.returncode == 0, r.stderr
         assert yaml.safe_load(r.stdout.split("---")[0])["clock"] == {"secs": 0, "nsecs": 400_000_000}
 
+    def test_world_and_model_properties(self):
+        """/gazebo/get_world_properties and /gazebo/get_model_properties, with Gazebo's service types (md5sums in
+        test_workspace.py) and answers."""
+        from gazebo_msgs.srv import GetModelProperties, GetWorldProperties
+        from tb3_sim_bullet.simulator import Simulator
+        world = self.rospy.ServiceProxy("/gazebo/get_world_properties", GetWorldProperties)
+        model = self.rospy.ServiceProxy("/gazebo/get_model_properties", GetModelProperties)
+        self.reset_and_first_scan()
+        w = world()
+        assert w.success and w.rendering_enabled and w.sim_time == 0.0  # the state's time: 0 after a reset
+        with Simulator("stage_4") as core:
+            assert w.model_names == core.model_names()  # load order, the robot last, as /gazebo/model_states
+        self.send(0.0)
+        self.scan.wait_for(lambda m: any(abs(stamp(s) - 0.2) < 1e-9 for s in m), "the scan of period 1")
+        assert world().sim_time == pytest.approx(0.2)
+        r = model("turtlebot3_burger")
+        assert r.success and r.status_message == "GetModelProperties: got properties" and not r.is_static
+        # the URDF as Gazebo makes a model of it: links fixed to their parent are merged into it
+        assert r.body_names == ["base_footprint", "wheel_left_link", "wheel_right_link"]
+        assert r.joint_names == ["wheel_left_joint", "wheel_right_joint"] and "base_link" in r.geom_names
+        r = model("obstacle_1")
+        assert r.success and not r.is_static and r.body_names == ["link"] and r.geom_names == ["cylinder"]
+        r = model("turtlebot3_plaza")
+        assert r.success and r.is_static and "Wall_0" in r.geom_names and r.joint_names == []
+        assert r.parent_model_name == "" and r.child_model_names == [] and r.canonical_body_name == ""
+        r = model("nope")
+        assert not r.success and r.status_message == "GetModelProperties: model does not exist"
+        assert self.srv["spawn"]("goal", GOAL_SDF, "", pose_msg(0.6, 0.0), "world").success
+        try:
+            assert world().model_names[-1] == "goal"  # spawn order
+            r = model("goal")
+            assert r.success and r.is_static and r.geom_names == []  # the marker has no collision
+        finally:
+            self.srv["delete"]("goal")
+
     def test_reset_semantics_and_reproducible_scans(self):
         first = self.reset_and_first_scan()
         r = self.srv["spawn"]("goal", GOAL_SDF, "robotos_name_space", pose_msg(0.6, 0.0), "world")
@@ -399,6 +434,11 @@ def test_stage_launch_file(fresh_master):
         r = run_cli(["rosservice", "call", "/gazebo/get_model_state", "{model_name: turtlebot3_burger}"],
                     fresh_master.env)
         assert "success: True" in r.stdout and "x: -0.7" in r.stdout, r.stdout + r.stderr
+        deadline = time.monotonic() + 30  # one line at the start says how time runs and how to change it
+        while "lockstep:=false (launch files)" not in node_output(proc):
+            assert time.monotonic() < deadline, node_output(proc)[-2000:]
+            time.sleep(0.1)
+        assert "each /cmd_vel message advances the simulation by one 0.2 s scan period" in node_output(proc)
     finally:
         stop_process(proc)
 
@@ -410,5 +450,15 @@ def test_launch_file_parameters(ros_master, stage, x):
     assert r.returncode == 0, r.stderr
     params = yaml.safe_load(r.stdout)
     assert params["/use_sim_time"] is True and params["/gazebo/world"] == f"stage_{stage}"
-    assert params["/gazebo/x_pos"] == x and params["/gazebo/y_pos"] == 0.0 and params["/gazebo/lockstep"] is False
+    # lockstep by default (as the README says), real time with lockstep:=false
+    assert params["/gazebo/x_pos"] == x and params["/gazebo/y_pos"] == 0.0 and params["/gazebo/lockstep"] is True
     assert params["/gazebo/real_time_factor"] == 10.0 and params["/gazebo/scripted_motion"] is True
+    # the robot's URDF is loaded (as ROBOTIS' launch files do) and robot_state_publisher publishes base_scan's tf
+    assert "turtlebot3_burger" in params["/robot_description"] and params["/gazebo/publish_scan_tf"] is False
+    r = run_cli(["roslaunch", "--dump-params", "tb3_sim_bullet", f"turtlebot3_stage_{stage}.launch", "lockstep:=false",
+                 "robot_description:=false"], ros_master.env)
+    params = yaml.safe_load(r.stdout)
+    assert params["/gazebo/lockstep"] is False and "/robot_description" not in params
+    assert params["/gazebo/publish_scan_tf"] is True  # then the simulator publishes base_footprint -> base_scan
+    r = run_cli(["roslaunch", "--nodes", "tb3_sim_bullet", f"turtlebot3_stage_{stage}.launch"], ros_master.env)
+    assert r.stdout.split() == ["/gazebo", "/robot_state_publisher"], r.stdout + r.stderr

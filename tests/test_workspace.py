@@ -15,6 +15,8 @@ EXPECTED_MD5 = {
     "gazebo_msgs.srv.DeleteModel": "9ce56b4e9e54616de25d796dc972a262",
     "gazebo_msgs.srv.SetModelState": "5b3ab0281d4f5445def017e3a2e4a07b",
     "gazebo_msgs.srv.GetModelState": "4c515e936d3319c9610c559c60bfc3d4",
+    "gazebo_msgs.srv.GetWorldProperties": "36bb0f2eccf4d8be971410c22818ba3f",
+    "gazebo_msgs.srv.GetModelProperties": "5717f7bd34ed990fa80e28b3015027a3",
 }
 
 

@@ -4,7 +4,7 @@
   <arg name="x_pos" default="-0.7"/>
   <arg name="y_pos" default="0.0"/>
   <arg name="z_pos" default="0.0" doc="accepted for compatibility; the robot stays on the ground"/>
-  <arg name="lockstep" default="false" doc="true: each /cmd_vel advances exactly one scan period (0.2 s)"/>
+  <arg name="lockstep" default="true" doc="true (default): each /cmd_vel advances exactly one scan period (0.2 s) and the simulation stands still in between; false: real time at real_time_factor, as Gazebo"/>
   <arg name="real_time_factor" default="1.0" doc="without lockstep: 1 = real time, N = N times faster, 0 = as fast as possible"/>
   <arg name="seed" default="0" doc="seed of the lidar noise"/>
   <arg name="noise_seeding" default="fixed" doc="fixed: every reset reseeds the noise from seed (runs repeat whatever ran before); per_reset: reset k reseeds from (seed, k), varied noise for training"/>
@@ -15,7 +15,8 @@
 
   <arg name="rviz" default="false" doc="true: also start rviz with the shipped config (implies robot_description)"/>
   <arg name="rviz_config" default="$(find tb3_sim_bullet)/rviz/turtlebot3_stage.rviz"/>
-  <arg name="robot_description" default="$(arg rviz)" doc="true: load the robot's URDF as robot_description and run robot_state_publisher (tf base_footprint -> base_link -> wheels, base_scan)"/>
+  <arg name="robot_description" default="true" doc="true (default, as ROBOTIS' launch files): load the robot's URDF as robot_description and run robot_state_publisher (tf base_footprint -> base_link -> wheels, base_scan); false: neither, and the simulator publishes base_footprint -> base_scan itself (rviz:=true loads them anyway)"/>
+  <arg name="load_urdf" value="$(eval robot_description or rviz)"/>
 
   <param name="/use_sim_time" value="true"/>
   <node pkg="tb3_sim_bullet" type="gazebo_sim" name="gazebo" output="screen" required="true">
@@ -31,9 +32,9 @@
     <param name="scripted_motion" value="$(arg scripted_motion)"/>
     <param name="lidar_beams" value="$(arg lidar_beams)"/>
     <!-- robot_state_publisher publishes base_link -> base_scan from the URDF: the simulator then leaves it out -->
-    <param name="publish_scan_tf" value="$(eval not robot_description)"/>
+    <param name="publish_scan_tf" value="$(eval not load_urdf)"/>
   </node>
-  <group if="$(arg robot_description)">
+  <group if="$(arg load_urdf)">
     <!-- the URDF of the robot the node runs (urdf/turtlebot3_<model>.urdf; the world's robot when model is empty) -->
     <param name="robot_description" command="$(find tb3_sim_bullet)/nodes/robot_urdf --world '$(arg world)' --model '$(arg model)'"/>
     <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>

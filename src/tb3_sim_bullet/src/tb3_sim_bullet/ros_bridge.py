@@ -27,8 +27,12 @@ from gazebo_msgs.msg import ModelState, ModelStates
 from gazebo_msgs.srv import (
     DeleteModel,
     DeleteModelResponse,
+    GetModelProperties,
+    GetModelPropertiesResponse,
     GetModelState,
     GetModelStateResponse,
+    GetWorldProperties,
+    GetWorldPropertiesResponse,
     SetModelState,
     SetModelStateResponse,
     SpawnModel,
@@ -99,6 +103,15 @@ def running_simulator(argv=None, timeout=3.0):
         return ""
     finally:
         socket.setdefaulttimeout(old)
+
+
+def timing_line(lockstep):
+    """The one line that says at the start how time runs and which argument changes it."""
+    if lockstep:
+        return ("lockstep: each /cmd_vel message advances the simulation by one 0.2 s scan period, and it stands "
+                "still in between; lockstep:=false (launch files) or _lockstep:=false (rosrun) runs it in real time")
+    return ("real time: the simulation runs by itself at real_time_factor, as Gazebo; lockstep:=true (launch "
+            "files) or _lockstep:=true (rosrun) advances it by one 0.2 s scan period per /cmd_vel message instead")
 
 
 def _param(name, typ, default):
@@ -314,6 +327,8 @@ class GazeboNode:
             rospy.Service("~spawn_sdf_model", SpawnModel, self._spawn),
             rospy.Service("~delete_model", DeleteModel, self._delete),
             rospy.Service("~set_model_state", SetModelState, self._set_state),
+            rospy.Service("~get_world_properties", GetWorldProperties, self._world_properties),
+            rospy.Service("~get_model_properties", GetModelProperties, self._model_properties),
             rospy.Service("~get_model_state", GetModelState, self._get_state),
         ]
 
@@ -343,6 +358,7 @@ class GazeboNode:
                       f"({sim.robot_model.name}), {mode}, seed {sim.seed}, "
                       f"{sim.lidar.samples} beams, scripted motion {'on' if sim.scripted_motion else 'off'}, "
                       f"lidar noise reseeded {sim.noise_seeding.replace('_', ' ')}")
+        rospy.loginfo("gazebo_sim: " + timing_line(node.lockstep))
         return node
 
     # -- publishing (called with the lock held) --------------------------------------------------------------------
@@ -518,6 +534,27 @@ class GazeboNode:
     def _set_state(self, req):
         ok, why = self._apply_model_state(req.model_state)
         return SetModelStateResponse(ok, why)
+
+    def _world_properties(self, req):
+        """As gazebo_ros: the sim time of the state (0 right after a reset, before the first step), every model by
+        name, and rendering_enabled true (gazebo_ros always says so)."""
+        with self._lock:
+            sim_time, names = self.sim.time, self.sim.model_names()
+        return GetWorldPropertiesResponse(sim_time=sim_time, model_names=names, rendering_enabled=True, success=True,
+                                          status_message="GetWorldProperties: got properties")
+
+    def _model_properties(self, req):
+        """As gazebo_ros (properties.py says what the bodies, collisions and joints of a model are here); no model
+        has a parent, a child model or a canonical body name."""
+        try:
+            with self._lock:
+                props = self.sim.model_properties(req.model_name)
+        except SimError:
+            return GetModelPropertiesResponse(success=False,
+                                              status_message="GetModelProperties: model does not exist")
+        return GetModelPropertiesResponse(body_names=list(props.body_names), geom_names=list(props.geom_names),
+                                          joint_names=list(props.joint_names), is_static=props.is_static,
+                                          success=True, status_message="GetModelProperties: got properties")
 
     def _get_state(self, req):
         resp = GetModelStateResponse()

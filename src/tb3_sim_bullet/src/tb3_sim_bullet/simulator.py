@@ -18,6 +18,7 @@ from .entity import ZERO_TWIST as _ZERO_TWIST
 from .entity import Entity
 from .errors import RobotError, SimError
 from .lidar import Lidar
+from .properties import model_properties, robot_properties
 from .robot import ROBOT_MODELS
 from .sdf import parse_sdf
 from .shapes import ModelSpec
@@ -243,6 +244,16 @@ class Simulator:
             else:
                 out.append((m.name,) + self._model_state(m))
         return out
+
+    def model_properties(self, name):
+        """A model's properties.ModelProperties (static, bodies, collisions, joints), as Gazebo's
+        get_model_properties lists them."""
+        if name == self.robot_name:
+            return robot_properties(self._robot_model)
+        m = self._by_name.get(name)
+        if m is None:
+            raise SimError(f"get_model_properties: no model named {name!r}")
+        return model_properties(m.spec)
 
     def has_model(self, name):
         return name == self.robot_name or name in self._by_name
