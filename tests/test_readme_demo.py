@@ -76,7 +76,12 @@ def check(cmd):
     elif words[0].startswith(("src/", "tools/")):
         assert (WORKSPACE / words[0]).is_file(), f"`{cmd}`: no file {words[0]}"
     elif words[0] == "source":
-        check(cmd.split("&&", 1)[1].strip())
+        if "&&" in cmd:
+            check(cmd.split("&&", 1)[1].strip())
+        else:  # the shell set-up line itself
+            assert words[1:] == ["devel/setup.bash"], f"`{cmd}`: only devel/setup.bash (made by make build) is sourced"
+    elif words[0] == ".":
+        assert words[1:] == [".venv/bin/activate"], f"`{cmd}`: only .venv/bin/activate (made by make setup) is sourced"
     elif (words[0] == "python" or words[0].endswith("bin/python")) and not words[1].startswith("-") \
             and "..." not in words[1]:
         assert (WORKSPACE / words[1]).is_file(), f"`{cmd}`: no script {words[1]}"
