@@ -62,7 +62,7 @@ def test_packages_found_by_rospack():
     assert {"gazebo_msgs", "tb3_sim_bullet", "turtlebot3_dqn", "tb3_eval_gui"} <= names
 
 
-NOT_NODES = {"robot_urdf"}  # tb3_sim_bullet's launch-file helper: prints a URDF, talks to no master
+NOT_NODES = {"robot_urdf", "launch_note"}  # tb3_sim_bullet's launch-file helpers: print a URDF or a line, no master
 NODES = sorted(
     (p.parent.parent.name, p.name) for p in (WORKSPACE / "src").glob("*/nodes/*")
     if p.is_file() and p.stat().st_mode & 0o111 and p.parent.parent.name != "tb3_eval_gui" and p.name not in NOT_NODES)
