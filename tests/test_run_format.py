@@ -184,3 +184,17 @@ def test_reader_and_format_import_without_ros_torch_or_qt():
     out = json.loads(res.stdout)
     assert out["loaded"] == [] and out["same"] is True
     assert Path(out["file"]) == WORKSPACE / "src" / "turtlebot3_dqn" / "src" / "turtlebot3_dqn" / "runs" / "format.py"
+
+
+def test_run_json_layout_and_provenance():
+    from turtlebot3_dqn.runs.format import PROVENANCE_KEYS, run_json_text, without_provenance
+    info = {"label": "d3qn", "started": "t0", "finished": "t1", "command": "tb3_drl.py ...", "imported_from": {"bag": "b"},
+            "settings": {"mode": "ros-lockstep", "real_time_factor": 1.0, "seed": 0},
+            "world_file": {"name": "stage_1", "source": "simulator (/gazebo/world)"}}
+    assert run_json_text(info).startswith('{\n  "command": ') and run_json_text(info).endswith("}\n")
+    same = without_provenance(info)
+    assert same == {"label": "d3qn", "settings": {"seed": 0}, "world_file": {"name": "stage_1"}}
+    assert info["settings"]["mode"] == "ros-lockstep"  # a copy: the content itself is left as it was
+    other = dict(info, started="t9", settings={"mode": "in-process", "real_time_factor": 0.0, "seed": 0})
+    assert without_provenance(other) == same and "settings.seed" not in PROVENANCE_KEYS
+    assert without_provenance(dict(info, label="x")) != same
