@@ -15,6 +15,8 @@ EXPECTED_MD5 = {
     "gazebo_msgs.srv.DeleteModel": "9ce56b4e9e54616de25d796dc972a262",
     "gazebo_msgs.srv.SetModelState": "5b3ab0281d4f5445def017e3a2e4a07b",
     "gazebo_msgs.srv.GetModelState": "4c515e936d3319c9610c559c60bfc3d4",
+    "gazebo_msgs.srv.GetWorldProperties": "36bb0f2eccf4d8be971410c22818ba3f",
+    "gazebo_msgs.srv.GetModelProperties": "5717f7bd34ed990fa80e28b3015027a3",
 }
 
 
@@ -60,7 +62,7 @@ def test_packages_found_by_rospack():
     assert {"gazebo_msgs", "tb3_sim_bullet", "turtlebot3_dqn", "tb3_eval_gui"} <= names
 
 
-NOT_NODES = {"robot_urdf"}  # tb3_sim_bullet's launch-file helper: prints a URDF, talks to no master
+NOT_NODES = {"robot_urdf", "launch_note"}  # tb3_sim_bullet's launch-file helpers: print a URDF or a line, no master
 NODES = sorted(
     (p.parent.parent.name, p.name) for p in (WORKSPACE / "src").glob("*/nodes/*")
     if p.is_file() and p.stat().st_mode & 0o111 and p.parent.parent.name != "tb3_eval_gui" and p.name not in NOT_NODES)

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from turtlebot3_dqn.runs.goal_runner import RunSteps, Summary
 from turtlebot3_dqn.runs.inprocess_run import (
+    IN_PROCESS_WORLD,
     add_run_flags,
     flag_log,
     in_process_runner,
@@ -92,7 +93,7 @@ def prepare_all(runs: Sequence[tuple[str, RunOptions]], seed: int, command: str)
     plans, errors = [], []
     for label, opts in runs:
         try:
-            plans.append((label, plan_run(opts, in_process_settings(seed), command)))
+            plans.append((label, plan_run(opts, in_process_settings(seed), command, world_source=IN_PROCESS_WORLD)))
         except RunSetupError as e:
             errors.append(f"{label}: {e}" if opts.model in str(e) else f"{label} ({opts.model}): {e}")
     if errors:

@@ -45,6 +45,9 @@ def run_options(opts) -> RunOptions:
         raise RunSetupError(str(e)) from None
 
 
+IN_PROCESS_WORLD = "in process (the task's world)"  # run.json's world_file.source of an in-process run
+
+
 def in_process_settings(seed: int) -> dict:
     """The settings an in-process run records in run.json. noise_seeding is recorded (and used) for wander runs
     only: their episodes all start at the spawn pose."""
@@ -75,7 +78,7 @@ def run(opts, seed: int = 0, log=print, command: str = "") -> int:
     """The run (`opts`: RunOptions or a dict of them); returns the exit code (0 done, 130 / 143 stopped by SIGINT /
     SIGTERM); RunSetupError otherwise."""
     opts = run_options(opts)
-    prep = prepare_run(opts, in_process_settings(seed), command)
+    prep = prepare_run(opts, in_process_settings(seed), command, world_source=IN_PROCESS_WORLD)
     return drive(prep, prep.agent.greedy_action, seed, log)
 
 
@@ -88,7 +91,7 @@ def run_policy(opts, task: Task, policy, model_record: dict, seed: int = 0, log=
     opts = run_options(opts)
     check_options(opts)
     prep = open_run(plan_model_run(opts, run_task(opts, task, None), policy, dict(model_record), model_record,
-                                   in_process_settings(seed), command, keep=keep))
+                                   in_process_settings(seed), command, keep=keep, world_source=IN_PROCESS_WORLD))
     return drive(prep, policy, seed, log)
 
 

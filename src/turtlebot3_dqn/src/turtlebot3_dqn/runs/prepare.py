@@ -156,14 +156,16 @@ def check_world(task: Task, stage_world, announced: dict | None, allow_mismatch:
 
 
 def prepare_run(opts: RunOptions, settings: dict, command: str = "",
-                announced_world: dict | None = None) -> PreparedRun:
+                announced_world: dict | None = None, world_source: str | None = None) -> PreparedRun:
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
-    obstacles tracked are that world's."""
-    return open_run(plan_run(opts, settings, command, announced_world))
+    obstacles tracked are that world's. Without it, `world_source` (the in-process run's) records the task's world
+    file the same way."""
+    return open_run(plan_run(opts, settings, command, announced_world, world_source))
 
 
-def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None) -> PlannedRun:
+def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None,
+             world_source: str | None = None) -> PlannedRun:
     """prepare_run's checks and loading, without touching the run folder (so that several runs can all be checked
     before any folder is written)."""
     check_options(opts)
@@ -179,7 +181,7 @@ def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_worl
               "trained_preset": agent.task.name, "trained_stage": agent.task.stage,
               "episode": meta.get("episode"), "seed": meta.get("seed")}
     return plan_model_run(opts, task, agent, meta, record, settings, command, announced_world,
-                          keep=(pt, pt.with_suffix(".json")))
+                          keep=(pt, pt.with_suffix(".json")), world_source=world_source)
 
 
 def check_options(opts: RunOptions) -> None:
@@ -195,7 +197,8 @@ def check_options(opts: RunOptions) -> None:
 
 
 def plan_model_run(opts: RunOptions, task: Task, agent, model_meta: dict, model_record: dict, settings: dict,
-                   command: str = "", announced_world: dict | None = None, keep=()) -> PlannedRun:
+                   command: str = "", announced_world: dict | None = None, keep=(),
+                   world_source: str | None = None) -> PlannedRun:
     """The goals and world of `task` and the run.json of a model (`model_record`: run.json's `model`, with its
     `algorithm`), nothing written yet; `keep`: the model's files, which overwrite never deletes. plan_run's second
     half, and the way in for a policy that is not one of our checkpoints (an SB3 model: inprocess_run.run_policy)."""
@@ -236,6 +239,10 @@ def plan_model_run(opts: RunOptions, task: Task, agent, model_meta: dict, model_
         run_meta["world_file"] = {"name": announced_world.get("name"), "sha256": announced_world.get("sha256"),
                                   "path": recorded_path(announced_world["path"]) if announced_world.get("path")
                                   else None, "source": "simulator (/gazebo/world)"}
+    elif world_source:
+        is_file = Path(world.path).is_file()
+        run_meta["world_file"] = {"name": world.name, "sha256": sha256_of(world.path) if is_file else "",
+                                  "path": recorded_path(world.path) if is_file else None, "source": world_source}
     return PlannedRun(agent, model_meta, task, goals, tracked, world, opts, run_meta,
                       keep=(goals_path or "", *keep))
 
