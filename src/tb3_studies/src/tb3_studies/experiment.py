@@ -22,18 +22,22 @@ comparison of the evaluation package (paired by goal and seed, Holm-adjusted) an
 """
 from __future__ import annotations
 
-import argparse
 import sys
-from dataclasses import dataclass
-from pathlib import Path
 
-from tb3_studies.progress import Progress
-from tb3_studies.sweep import checked_spec, failures, plan_trials, run_sweep
-from tb3_studies.sweep_report import FLATTEN_SHARE, FLATTEN_WINDOW, body, collect
-from tb3_studies.trial import Config
-from tb3_studies.trial_runners import LocalRunner
-from turtlebot3_dqn.runs.prepare import WORKSPACE
-from turtlebot3_dqn.tasks.preset import load_task, read_yaml_mapping
+from turtlebot3_dqn.guard import ctrl_c_exits_130
+
+with ctrl_c_exits_130("experiment", __name__):  # Ctrl-C during torch's and scipy's imports: one line, exit 130
+    import argparse
+    from dataclasses import dataclass
+    from pathlib import Path
+
+    from tb3_studies.progress import Progress
+    from tb3_studies.sweep import checked_spec, failures, plan_trials, run_sweep
+    from tb3_studies.sweep_report import FLATTEN_SHARE, FLATTEN_WINDOW, body, collect
+    from tb3_studies.trial import Config
+    from tb3_studies.trial_runners import LocalRunner
+    from turtlebot3_dqn.runs.prepare import WORKSPACE
+    from turtlebot3_dqn.tasks.preset import load_task, read_yaml_mapping
 
 EXPERIMENT_DIR = Path(__file__).resolve().parents[2] / "experiments"
 SAVE_EVERY = 50  # checkpoint interval of an experiment's trainings
@@ -80,8 +84,13 @@ def load_spec(name_or_path) -> Spec:
             continue
         if not isinstance(data.get(k), typ) or isinstance(data.get(k), bool):
             raise ExperimentError(f"{path}: {k}: must be {typ.__name__}, got {data.get(k)!r}")
-    if data["episodes"] < 1 or not data["seeds"] or not all(isinstance(s, int) for s in data["seeds"]):
-        raise ExperimentError(f"{path}: episodes must be >= 1 and seeds a list of integers")
+    if data["episodes"] < 1:
+        raise ExperimentError(f"{path}: episodes: must be >= 1, got {data['episodes']!r}")
+    if not data["seeds"]:
+        raise ExperimentError(f"{path}: seeds: must be a non-empty list of integers >= 0")
+    for i, seed in enumerate(data["seeds"]):
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise ExperimentError(f"{path}: seeds[{i}]: must be an integer >= 0, got {seed!r}")
     configs = []
     for i, c in enumerate(data["configs"]):
         if not isinstance(c, dict) or set(c) != {"label", "preset", "algorithm"}:
@@ -223,4 +232,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    with ctrl_c_exits_130("experiment", __name__):
+        sys.exit(main())

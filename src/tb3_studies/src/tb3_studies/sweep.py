@@ -15,19 +15,23 @@ configurations; `tensorboard --logdir OUT` shows every trial's training curves s
 """
 from __future__ import annotations
 
-import argparse
-import shlex
 import sys
-import time
-from collections.abc import Hashable
-from dataclasses import replace
-from pathlib import Path
 
-from tb3_studies.progress import Progress, minutes
-from tb3_studies.sweep_report import body, collect
-from tb3_studies.sweep_spec import SpecError, load_sweep_spec
-from tb3_studies.trial import Trial, finished_result
-from tb3_studies.trial_runners import LocalRunner, RayRunner, RunnerError
+from turtlebot3_dqn.guard import ctrl_c_exits_130
+
+with ctrl_c_exits_130("sweep", __name__):  # Ctrl-C during torch's and scipy's imports: one line, exit 130
+    import argparse
+    import shlex
+    import time
+    from collections.abc import Hashable
+    from dataclasses import replace
+    from pathlib import Path
+
+    from tb3_studies.progress import Progress, minutes
+    from tb3_studies.sweep_report import body, collect
+    from tb3_studies.sweep_spec import SpecError, load_sweep_spec
+    from tb3_studies.trial import Trial, finished_result
+    from tb3_studies.trial_runners import LocalRunner, RayRunner, RunnerError
 
 POLL = 5.0  # seconds per wait for a trial to finish (then the progress line is redrawn and timeouts checked)
 
@@ -219,4 +223,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    with ctrl_c_exits_130("sweep", __name__):
+        sys.exit(main())

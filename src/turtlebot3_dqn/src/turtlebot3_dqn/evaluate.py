@@ -3,7 +3,11 @@
 The code is in `turtlebot3_dqn.runs.inprocess_run`."""
 import sys
 
-from turtlebot3_dqn.runs.inprocess_run import main
+from turtlebot3_dqn.guard import ctrl_c_exits_130
+
+with ctrl_c_exits_130("evaluate", __name__):  # Ctrl-C during torch's import: one line, exit 130
+    from turtlebot3_dqn.runs.inprocess_run import main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    with ctrl_c_exits_130("evaluate", __name__):
+        sys.exit(main())

@@ -10,6 +10,9 @@ Shared by tb3_drl.py, `evaluate` (run folders) and the training loop (save dirs)
 - `Interrupts`: SIGINT / SIGTERM raise `Interrupted` (a KeyboardInterrupt) in the main thread, except inside
   `deferred()` blocks (bookkeeping that must not be torn), where the signal is acted on at the block's end.
   `exit_code` is 130 / 143, as a shell reports a process killed by that signal.
+- `ctrl_c_exits_130(prog, __name__)`: around an entry point's imports and its main(): a Ctrl-C before the entry
+  point's loop takes the signals over (torch's import alone takes seconds) is one line and exit 130, not a
+  KeyboardInterrupt traceback.
 """
 from __future__ import annotations
 
@@ -94,6 +97,34 @@ def remove_owned(folder: str | Path, owns, keep=()) -> list[str]:
 def describe(names: list[str], limit: int = 3) -> str:
     shown = ", ".join(names[:limit])
     return shown + (f" and {len(names) - limit} more" if len(names) > limit else "")
+
+
+@contextlib.contextmanager
+def ctrl_c_exits_130(prog: str, module_name: str):
+    """The block's KeyboardInterrupt (or an error raised while one unwound) becomes `prog: interrupted` on stderr and
+    SystemExit(130), when the module runs as the program (`module_name == "__main__"`); imported by another module
+    (a test, a trial) it is left alone. Wrap the entry module's imports and its main() call in it."""
+    try:
+        yield
+    except SystemExit:
+        raise
+    except BaseException as exc:
+        if module_name != "__main__" or not _interrupt_in(exc):
+            raise
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not turn this line into a traceback
+        print(f"{prog}: interrupted", file=sys.stderr, flush=True)
+        raise SystemExit(130) from None
+
+
+def _interrupt_in(exc: BaseException | None) -> bool:
+    """Whether `exc` is a KeyboardInterrupt or was raised while one unwound (its cause or context chain)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 class Interrupted(KeyboardInterrupt):
