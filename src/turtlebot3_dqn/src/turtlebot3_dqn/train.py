@@ -11,20 +11,26 @@ in src/turtlebot3_dqn/presets/ (`--list-presets`).
 """
 from __future__ import annotations
 
-import argparse
-import shlex
 import sys
 
-from turtlebot3_dqn.learning.checkpoint import CheckpointError
-from turtlebot3_dqn.learning.config import (
-    TRAIN_OPTIONS,
-    add_arguments,
-    add_task_arguments,
-    config_of_args,
-    task_of_args,
-)
-from turtlebot3_dqn.learning.train_loop import TrainingFault, check_config, checkpoint_name, make_agent, train
-from turtlebot3_dqn.tasks.preset import TaskError, load_task, preset_names
+from turtlebot3_dqn.guard import ctrl_c_exits_130
+
+with ctrl_c_exits_130("train", __name__):  # Ctrl-C during torch's import: one line, exit 130
+    import argparse
+    import shlex
+
+    from tb3_sim_bullet.errors import SimError, WorldError
+    from turtlebot3_dqn.learning.checkpoint import CheckpointError
+    from turtlebot3_dqn.learning.config import (
+        TRAIN_OPTIONS,
+        add_arguments,
+        add_task_arguments,
+        config_of_args,
+        task_of_args,
+        world_source,
+    )
+    from turtlebot3_dqn.learning.train_loop import TrainingFault, check_config, checkpoint_name, make_agent, train
+    from turtlebot3_dqn.tasks.preset import TaskError, load_task, preset_names
 
 
 def parse_args(argv=None):
@@ -66,7 +72,11 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     from turtlebot3_dqn.envs.inprocess import make_env  # here, not at the top: imports pybullet; after the checks
-    env = make_env(task, seed=cfg.seed, noise_seeding=cfg.noise_seeding, world=cfg.world or None)
+    try:
+        env = make_env(task, seed=cfg.seed, noise_seeding=cfg.noise_seeding, world=cfg.world or None)
+    except (WorldError, SimError) as exc:  # a missing world or variant, an obstacle on the spawn pose
+        print(f"error: {world_source(cfg)}: {exc}", file=sys.stderr)
+        return 2
     log = (lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
     try:
         result = train(env, agent, cfg, first, log=log)
@@ -88,4 +98,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    with ctrl_c_exits_130("train", __name__):
+        sys.exit(main())

@@ -10,6 +10,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -159,7 +160,7 @@ def read_checkpoint(path, task: Task | None = None, algorithm: str | None = None
     try:
         state_dict = torch.load(pt, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for truncated / foreign files
-        raise CheckpointError(f"corrupt checkpoint weights {pt}: {exc}") from None
+        raise CheckpointError(torch_load_error(pt, exc)) from None
     if not isinstance(state_dict, dict):
         raise CheckpointError(f"corrupt checkpoint weights {pt}: not a state_dict")
     net = build_network(meta["algorithm"], own.state_size, own.action_size, own.network)
@@ -169,6 +170,19 @@ def read_checkpoint(path, task: Task | None = None, algorithm: str | None = None
         raise CheckpointError(f"{pt} does not fit the {meta['algorithm']} network of task {own.name}: "
                               f"{' '.join(str(exc).split())}") from None
     return meta, state_dict, own
+
+
+def torch_load_error(pt: Path, exc: Exception) -> str:
+    """torch.load's error as one line. A file the safe loader refuses (it holds code or objects other than tensors):
+    torch's reason, without its advice to load with weights_only=False (which would run whatever the file holds;
+    this project never does) and without its pointer to the documentation."""
+    text = str(exc)
+    if "Weights only load failed" not in text:
+        return f"corrupt checkpoint weights {pt}: {' '.join(text.split())}"
+    kept = [p for p in re.split(r"\n\s*\n", text) if p.strip() and "weights_only" not in p
+            and "Weights only load failed" not in p and "Check the documentation of torch.load" not in p]
+    reason = " ".join(" ".join(kept).split()).rstrip(".") or "it holds objects other than tensors"
+    return f"checkpoint weights {pt} refused: {reason} (a checkpoint holds tensors only; this one was not written here)"
 
 
 def load_checkpoint(path, task: Task | None = None, algorithm: str | None = None, seed: int | None = None):

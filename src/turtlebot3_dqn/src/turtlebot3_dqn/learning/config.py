@@ -157,6 +157,11 @@ def config_of_args(args, task: Task, names, command: str = "", **values) -> Trai
     return TrainConfig(task=task, command=command, **{name: getattr(args, name) for name in names}, **values)
 
 
+def world_source(cfg: TrainConfig) -> str:
+    """How an error about the world a training drives names it: `--world X`, or the task's own world."""
+    return f"--world {cfg.world}" if cfg.world else f"task {cfg.task.name}'s world {cfg.task.world}"
+
+
 def ros_params(task_default: str) -> list[tuple[str, str, type, object]]:
     """[(field, private param name, type, default)] of the ROS training node, in field order (the order in which
     the node records them in its command line)."""

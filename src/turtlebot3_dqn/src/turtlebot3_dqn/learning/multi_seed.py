@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from tb3_sim_bullet.errors import SimError, WorldError
 from turtlebot3_dqn.guard import Interrupts, raised_by_interrupt
 
 if TYPE_CHECKING:
@@ -47,6 +48,7 @@ from turtlebot3_dqn.learning.config import (
     add_task_arguments,
     config_of_args,
     task_of_args,
+    world_source,
 )
 from turtlebot3_dqn.learning.fast_agent import FastAgent
 from turtlebot3_dqn.learning.train_loop import (
@@ -323,7 +325,10 @@ def build_cohorts(configs: list, log, signals, make_env) -> tuple[list, list]:
             cohort_lanes = []
             for cfg, agent, first in made:
                 check_config(cfg, first)
-                env = make_env(cfg.task, seed=cfg.seed, noise_seeding=cfg.noise_seeding, world=cfg.world or None)
+                try:  # the first env fails before any save dir is opened: every lane drives the same world
+                    env = make_env(cfg.task, seed=cfg.seed, noise_seeding=cfg.noise_seeding, world=cfg.world or None)
+                except (WorldError, SimError) as exc:  # a missing world or variant, an obstacle on the spawn pose
+                    raise ValueError(f"{world_source(cfg)}: {exc}") from None
                 try:
                     lane = Lane(cfg, agent, env, first, log, signals)
                 except BaseException:

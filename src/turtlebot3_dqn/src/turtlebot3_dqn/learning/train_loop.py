@@ -131,6 +131,8 @@ def check_config(cfg: TrainConfig, first_episode: int = 1) -> None:
         raise ValueError(f"--episodes {cfg.episodes}: nothing to train" + (
             f" (the checkpoint is at episode {first_episode - 1}; --episodes is the number of the last episode)"
             if first_episode > 1 else "; it must be >= 1 (the number of the last episode)"))
+    if cfg.seed < 0:
+        raise ValueError(f"--seed {cfg.seed} must be >= 0 (it seeds the agent, the goal sampler and the lidar noise)")
     if cfg.save_every < 0:
         raise ValueError(f"--save-every {cfg.save_every} must be >= 0 (0: only after the last episode)")
     if cfg.success_window < 1:
@@ -404,7 +406,12 @@ class _Run:
         except OSError as exc:
             raise CheckpointError(f"cannot write {self.csv_path}: {exc.strerror or exc}") from None
         self.window: deque[tuple[int, int]] = deque(maxlen=cfg.success_window)  # success_rate's records
-        self.checkpoints: list[Path] = []
+        self.checkpoints: list[Path] = []  # those written whole, `<prefix>_<episode>` and `latest` both
+        # the last whole checkpoint on disk (its numbered file; `latest` may have failed after it), as (episode,
+        # stem): what a fault's message names; at first the checkpoint this run resumed from
+        self.on_disk: tuple[int, Path] | None = None
+        if cfg.resume:
+            self.on_disk = first_episode - 1, checkpoint_paths(cfg.resume)[0].with_suffix("")
         self.stopped, self.episode_done = "done", first_episode - 1
         self.env_steps = 0
         self.best_rate, self.best_at = -1.0, first_episode
@@ -419,6 +426,8 @@ class _Run:
         for name in (episode, "latest"):
             path = save_checkpoint(self.agent, checkpoint_name(self.save_dir, self.task, name), episode,
                                    self.cfg.command, extra=extra)
+            if name == episode:
+                self.on_disk = episode, checkpoint_name(self.save_dir, self.task, episode)
         self.checkpoints.append(checkpoint_name(self.save_dir, self.task, episode))
         return path
 
@@ -496,13 +505,10 @@ class _Run:
         """TrainingFault naming the fault and the last complete state on disk, when the run failed."""
         if self.fault is None:
             return
-        checkpoints, csv_path = self.checkpoints, self.csv_path
-        kept = (f"the last complete state is episode {_episode_of(checkpoints[-1])} ({checkpoints[-1]}.pt; "
-                f"resuming from it drops the later rows of {csv_path})" if checkpoints else
+        on_disk, csv_path = self.on_disk, self.csv_path
+        kept = (f"the last complete state is episode {on_disk[0]} ({on_disk[1]}.pt; resuming from it drops the "
+                f"later rows of {csv_path})" if on_disk else
                 f"no checkpoint could be written; {csv_path} holds the finished episodes")
         raise TrainingFault(f"{' '.join(str(self.fault).split())}; stopped after episode {self.episode_done}; "
                             f"{kept}") from None
 
-
-def _episode_of(stem) -> str:
-    return str(stem).rsplit("_", 1)[-1]
