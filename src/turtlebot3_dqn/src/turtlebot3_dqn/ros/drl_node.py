@@ -20,7 +20,8 @@ from tb3_sim_bullet.world import WorldError, load_world
 from turtlebot3_dqn.envs.goal_marker import Respawn, RespawnError
 from turtlebot3_dqn.envs.ros_backend import RosBackend, SimulatorTimeout
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, read_checkpoint
-from turtlebot3_dqn.runs.folder import BAG_NAME
+from turtlebot3_dqn.runs.folder import BAG_NAME, RunFolderError, read_episodes
+from turtlebot3_dqn.runs.format import EPISODES_FILE, RUN_JSON, identity_diffs
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, summarize, tracked_positions
 from turtlebot3_dqn.runs.options import RunOptions
 from turtlebot3_dqn.runs.prepare import (
@@ -89,29 +90,66 @@ class BagRecorder:
         os.replace(self.tmp, self.path)
 
 
-def bag_plan(bag_opt, folder, total: int, log):
-    """(path, append) of the bag to write, or None; refuses (RunSetupError) a path that holds another file, a
-    missing directory, and a bag that would hold no episode. Records which episodes the bag holds in run.json."""
+def _bag_target(bag_opt, out: Path, recorded: dict) -> Path | None:
+    """The bag path `bag_opt` asks for (None: no bag); RunSetupError for a missing directory, or a path that holds
+    a file other than this run's bag (`recorded`: run.json's "bag")."""
     text = str(bag_opt or "").strip()
     if text.lower() in ("", "false", "0", "no", "off"):
         return None
-    own = folder.path / BAG_NAME
+    own = out / BAG_NAME
     path = own if text.lower() in ("true", "1", "yes", "on") else Path(text).expanduser()
-    recorded = folder.meta.get("bag") or {}
     is_own = path.resolve() in (own.resolve(), Path(recorded.get("path", own)).resolve())
     if not path.parent.is_dir():
         raise RunSetupError(f"bag {path}: directory {path.parent} does not exist; nothing was recorded")
     if path.exists() and not is_own:
         raise RunSetupError(f"bag {path} already exists and is not this run's bag; nothing was changed: give a "
                             f"path that does not exist yet (or {own})")
+    return path
+
+
+def _no_bag_for_a_complete_run(out: Path, total: int) -> RunSetupError:
+    return RunSetupError(f"{out} holds a complete run ({total} episodes) recorded without a bag; a bag now would "
+                         f"hold no episode. Nothing was changed: run with overwrite to record the run again with a "
+                         f"bag, or use a new out folder")
+
+
+def check_bag(bag_opt, out, overwrite: bool, run_meta: dict) -> None:
+    """bag_plan's refusals, made before the run folder is opened (prepare_run's before_folder), so that a refused
+    bag leaves the out folder as it was (or not there): a path that holds another file, a missing directory, and a
+    complete run recorded without a bag. The run the folder holds is read from its run.json and episodes.txt."""
+    out = Path(out).expanduser()
+    old = {}
+    if not overwrite and (out / RUN_JSON).is_file():
+        try:
+            old = json.loads((out / RUN_JSON).read_text())
+        except (OSError, ValueError):
+            old = {}  # RunFolder reports it
+    old = old if isinstance(old, dict) else {}
+    path = _bag_target(bag_opt, out, old.get("bag") or {})
+    if path is None or not old or identity_diffs(old, run_meta) or path.exists():
+        return
+    try:
+        done = len(read_episodes(out / EPISODES_FILE)) if (out / EPISODES_FILE).exists() else 0
+    except RunFolderError:
+        return  # RunFolder reports it
+    if done >= run_meta["goals"]["count"]:
+        raise _no_bag_for_a_complete_run(out, run_meta["goals"]["count"])
+
+
+def bag_plan(bag_opt, folder, total: int, log):
+    """(path, append) of the bag to write, or None; refuses (RunSetupError) a path that holds another file, a
+    missing directory, and a bag that would hold no episode (check_bag made the same checks before the folder was
+    opened). Records which episodes the bag holds in run.json."""
+    recorded = folder.meta.get("bag") or {}
+    path = _bag_target(bag_opt, folder.path, recorded)
+    if path is None:
+        return None
     done = len(folder.done)
     if done >= total:
         if path.exists():
             log(f"bag: the run is complete; its bag {path} is kept as it is")
             return None
-        raise RunSetupError(f"{folder.path} holds a complete run ({total} episodes) recorded without a bag; a bag "
-                            f"now would hold no episode. Nothing was changed: run with overwrite to record the run "
-                            f"again with a bag, or use a new out folder")
+        raise _no_bag_for_a_complete_run(folder.path, total)
     append = path.exists() and done > 0
     if append:
         first = int(recorded.get("first_episode", 0))
@@ -221,7 +259,8 @@ def run_on_ros(opts: RunOptions, log=print, command: str = "") -> int:
     settings = simulator_settings()
     announced = announced_world(min(timeout, 5.0))
     _check_task_world(opts, announced, log)
-    prep = prepare_run(opts, settings, command, announced_world=announced)
+    prep = prepare_run(opts, settings, command, announced_world=announced,
+                       before_folder=lambda _task, meta: check_bag(opts.bag, opts.out, opts.overwrite, meta))
     reason: list[str] = []  # why ROS shut the node down
     rospy.core.add_preshutdown_hook(reason.append)
     return run_guarded(prep, "tb3_drl.py", log, lambda intr: _run(prep, opts, settings, timeout, intr, log, reason))

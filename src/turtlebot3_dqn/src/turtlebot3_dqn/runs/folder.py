@@ -123,13 +123,16 @@ class StepWriter:
 class RunFolder:
     """A run folder opened for writing; `done` holds the episodes already finished (for resume)."""
 
-    def __init__(self, path: str | Path, meta: dict, overwrite: bool = False, keep=()):
+    def __init__(self, path: str | Path, meta: dict, overwrite: bool = False, keep=(),
+                 overwrite_flag: str = "_overwrite:=true / --overwrite"):
         """Open `path` for this run: resume it if it holds the same run, start it if it is empty or new.
 
         Refused (RunFolderError, nothing touched): a folder another process writes (lock), a run with other
         settings, files but no run.json. `overwrite` deletes only the run format's files (owns_run_file), never
-        the paths in `keep` (the goals file and model in use) nor anything else."""
+        the paths in `keep` (the goals file and model in use) nor anything else. `overwrite_flag`: how the
+        refusals spell the overwrite option of the front end (tb3_drl.py's param or flag, evaluate's flag)."""
         self.path = Path(path)
+        self.overwrite_flag = overwrite_flag
         self.meta: dict[str, Any] = dict(meta, format=FORMAT)
         self.removed: list[str] = []
         self._episodes: TextIO | None = None
@@ -170,7 +173,7 @@ class RunFolder:
                 what = (f"run files ({describe(ours)}) but no run.json, so they cannot be checked or resumed"
                         if ours else f"files that are not a run ({describe(present)})")
                 raise RunFolderError(f"{self.path} holds {what}; nothing was changed: use a new or empty out "
-                                     f"folder, or overwrite (~overwrite:=true / --overwrite), which deletes only "
+                                     f"folder, or overwrite ({self.overwrite_flag}), which deletes only "
                                      f"the run's own files (episodes.txt, <n>.txt, run.json, run.bag)")
         try:
             for part in self.path.glob(f"*{STEP_SUFFIX}.part"):
@@ -198,7 +201,7 @@ class RunFolder:
         if diffs:
             details = "; ".join(f"{k}: existing {old!r} vs now {new!r}" for k, old, new in diffs)
             raise RunFolderError(f"{self.path} holds a run with different settings ({details}); "
-                                 f"use another out folder or set overwrite (~overwrite:=true / --overwrite)")
+                                 f"use another out folder or set overwrite ({self.overwrite_flag})")
 
     def write_meta(self) -> None:
         self._write_meta()

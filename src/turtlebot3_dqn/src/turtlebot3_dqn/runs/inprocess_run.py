@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from tb3_sim_bullet.errors import RobotError, SimError, WorldError
 from turtlebot3_dqn.envs.inprocess import InProcessBackend
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, tracked_positions
 from turtlebot3_dqn.runs.options import OptionError, RunOptions
@@ -27,29 +28,39 @@ def in_process_obstacles(sim, tracked):
 
 def run(opts, seed: int = 0, log=print, command: str = "") -> int:
     """The run (`opts`: RunOptions or a dict of them); returns the exit code (0 done, 130 / 143 stopped by SIGINT /
-    SIGTERM); RunSetupError otherwise."""
+    SIGTERM); RunSetupError otherwise, with nothing written (the simulator is built before the run folder, so a world
+    it cannot load, e.g. an obstacle on the spawn pose, leaves no folder behind)."""
+    if seed < 0:
+        raise RunSetupError(f"--seed {seed} must be >= 0 (it seeds the simulator's lidar noise)")
     try:
         opts = opts if isinstance(opts, RunOptions) else RunOptions.from_mapping(opts)
     except OptionError as e:
         raise RunSetupError(str(e)) from None
-    # noise_seeding is recorded (and used) for wander runs only: their episodes all start at the spawn pose
-    prep = prepare_run(opts, {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed,
-                              "noise_seeding": "per_reset"}, command)
     backend = None
 
-    def body(intr):
+    def make_backend(task, run_meta):
         nonlocal backend
-        for w in arena_warnings(prep.goals, prep.world):
-            log("warning: " + w)
-        backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams,
-                                   robot=prep.task.robot,
-                                   noise_seeding=prep.folder.meta["settings"].get("noise_seeding", "fixed"))
-        runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
-                            in_process_obstacles(backend.sim, prep.tracked), prep.folder,
-                            reset_each_episode=opts.reset_each_episode, log=log, deferred=intr.deferred)
-        runner.run(prep.goals)
-        return 0
+        try:
+            backend = InProcessBackend(task.world, seed=seed, lidar_beams=task.lidar.beams, robot=task.robot,
+                                       noise_seeding=run_meta["settings"].get("noise_seeding", "fixed"))
+        except (SimError, WorldError, RobotError) as e:
+            raise RunSetupError(f"world {task.world}: {e}") from None
+
     try:
+        # noise_seeding is recorded (and used) for wander runs only: their episodes all start at the spawn pose
+        prep = prepare_run(opts, {"mode": "in-process", "lockstep": True, "real_time_factor": 0.0, "seed": seed,
+                                  "noise_seeding": "per_reset"}, command, before_folder=make_backend,
+                           overwrite_flag="--overwrite")
+        assert backend is not None  # made by make_backend, which prepare_run calls before it opens the folder
+
+        def body(intr):
+            for w in arena_warnings(prep.goals, prep.world):
+                log("warning: " + w)
+            runner = GoalRunner(goal_env(prep, backend, backend.range_min), prep.agent.greedy_action,
+                                in_process_obstacles(backend.sim, prep.tracked), prep.folder,
+                                reset_each_episode=opts.reset_each_episode, log=log, deferred=intr.deferred)
+            runner.run(prep.goals)
+            return 0
         return run_guarded(prep, "evaluate", log, body)
     finally:
         if backend is not None:

@@ -140,11 +140,13 @@ def check_world(task: Task, stage_world, announced: dict | None, allow_mismatch:
     return ["world mismatch allowed: " + what]
 
 
-def prepare_run(opts: RunOptions, settings: dict, command: str = "",
-                announced_world: dict | None = None) -> PreparedRun:
+def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None,
+                before_folder=None, overwrite_flag: str = "_overwrite:=true / --overwrite") -> PreparedRun:
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
-    obstacles tracked are that world's."""
+    obstacles tracked are that world's. `before_folder(task, run_meta)` runs the caller's own checks (a bag path,
+    building the simulator) before anything is written: a RunSetupError there leaves the out folder as it was.
+    `overwrite_flag`: how messages spell the front end's overwrite option (evaluate: `--overwrite`)."""
     try:
         opts.check()
     except OptionError as e:
@@ -200,9 +202,11 @@ def prepare_run(opts: RunOptions, settings: dict, command: str = "",
         run_meta["world_file"] = {"name": announced_world.get("name"), "sha256": announced_world.get("sha256"),
                                   "path": recorded_path(announced_world["path"]) if announced_world.get("path")
                                   else None, "source": "simulator (/gazebo/world)"}
+    if before_folder is not None:
+        before_folder(task, run_meta)
     try:
         folder = RunFolder(Path(opts.out).expanduser(), run_meta, overwrite=opts.overwrite,
-                           keep=(goals_path or "", pt, pt.with_suffix(".json")))
+                           keep=(goals_path or "", pt, pt.with_suffix(".json")), overwrite_flag=overwrite_flag)
     except RunFolderError as e:
         raise RunSetupError(str(e)) from None
     if folder.removed:
