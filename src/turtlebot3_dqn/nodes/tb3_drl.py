@@ -12,14 +12,22 @@ simulator announces).
 Topics: /tb3_drl/goal (geometry_msgs/PointStamped, frame_id "episode <n>"), /tb3_drl/result (std_msgs/String,
 one JSON line per finished episode), /tb3_drl/run_info (std_msgs/String, latched: run.json).
 """
-import argparse
 import sys
 
-import rospy
+from turtlebot3_dqn.guard import ctrl_c_exits_130
 
-from turtlebot3_dqn.ros.master import end_parent_launch, require_master, running_node
-from turtlebot3_dqn.runs.options import RunOptions
-from turtlebot3_dqn.runs.prepare import RunSetupError
+with ctrl_c_exits_130("tb3_drl.py", __name__):  # Ctrl-C during rospy's and torch's imports: one line, exit 130
+    import argparse
+
+    import rospy
+
+    from tb3_sim_bullet.private_params import private_names, unknown_params_message
+    from turtlebot3_dqn.ros.master import END_LAUNCH_PARAM, end_parent_launch, require_master, running_node
+    from turtlebot3_dqn.runs.options import RunOptions
+    from turtlebot3_dqn.runs.prepare import RunSetupError
+
+# the private params this node reads: the options, and ~end_launch (read by end_parent_launch when the run is over)
+KNOWN_PARAMS = tuple(name for name, *_ in RunOptions.specs()) + (END_LAUNCH_PARAM,)
 
 
 def parse_args(argv):
@@ -30,14 +38,22 @@ def parse_args(argv):
     return ap.parse_args(argv)
 
 
-def read_options(args, get_param, has_param, delete_param) -> RunOptions:
+def read_options(args, get_param, has_param, delete_param, given=()) -> RunOptions:
     """Flags first, else private params; every private param of this node is deleted from the parameter server
-    before any is checked (a bad one must not stay behind and poison the next run on the same master)."""
+    before any is checked (a bad one must not stay behind and poison the next run on the same master). `given`: the
+    names of the node's private params on the server; one it does not know (KNOWN_PARAMS) is a ValueError naming it
+    and the nearest known name (`_max_step:=` -> `_max_steps:=`)."""
     raw, where = {}, {}
     for name, *_ in RunOptions.specs():
         if has_param("~" + name):
             raw[name], where[name] = get_param("~" + name), f"_{name}:="
             delete_param("~" + name)
+    unknown = unknown_params_message(given, KNOWN_PARAMS)
+    if unknown:
+        for name in given:
+            if name not in KNOWN_PARAMS:
+                delete_param("~" + name)
+        raise ValueError(unknown)
     for name, *_ in RunOptions.specs():
         flag = getattr(args, name)
         if flag is not None:
@@ -60,7 +76,8 @@ def main():
         print(f"tb3_drl.py: {e}", file=sys.stderr, flush=True)
         return 2
     try:
-        opts = read_options(args, rospy.get_param, rospy.has_param, rospy.delete_param)
+        opts = read_options(args, rospy.get_param, rospy.has_param, rospy.delete_param,
+                            private_names(rospy.get_param_names(), rospy.get_name()))
     except ValueError as e:
         print(f"tb3_drl.py: {e}", file=sys.stderr, flush=True)
         return 2
@@ -83,4 +100,5 @@ def _main_then_end_launch():
 
 
 if __name__ == "__main__":
-    sys.exit(_main_then_end_launch())
+    with ctrl_c_exits_130("tb3_drl.py", __name__):
+        sys.exit(_main_then_end_launch())

@@ -41,7 +41,8 @@ from tf2_msgs.msg import TFMessage
 
 from .clock import LOCKSTEP_TICKS, SCAN_PERIOD_TICKS, TICK, ticks_to_stamp
 from .errors import SimError
-from .ros_extras import Announcer
+from .private_params import private_names, unknown_params_message
+from .ros_extras import ANNOUNCED_PARAMS, Announcer
 from .world import load_world
 
 _NO_MASTER = ("gazebo_sim: no ROS master at {uri} (ROS_MASTER_URI); start one with `roscore` first, or use "
@@ -99,19 +100,73 @@ def running_simulator(argv=None, timeout=3.0):
         socket.setdefaulttimeout(old)
 
 
-def _param(name, typ, default):
-    """A private param converted to `typ`, or a ValueError naming it (`_seed:=abc` is not an integer)."""
-    value = rospy.get_param("~" + name, default)
+# every private param the node reads, read only through the helpers below (which refuse a name not listed here), so
+# that the check for unknown params (`_bogus:=1`, a typo) cannot drift from what the node reads
+PARAMS = ("world", "model", "x_pos", "y_pos", "yaw", "seed", "lidar_beams", "gui", "scripted_motion", "noise_seeding",
+          "lockstep", "real_time_factor", "publish_scan_tf")
+
+
+def _get(name, default):
+    if name not in PARAMS:
+        raise AssertionError(f"ros_bridge reads ~{name}, which PARAMS does not list")
+    return rospy.get_param("~" + name, default)
+
+
+def _param(name, typ, default, minimum=None):
+    """A private param converted to `typ` (int: integral; float: finite; >= `minimum` when given), or a ValueError
+    naming it (`_seed:=abc` is not an integer, `_x_pos:=nan` is not a finite number)."""
+    value = _get(name, default)
+    kind = "an integer" if typ is int else "a finite number"
     try:
-        return typ(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"_{name}:={value!r} is not {'an integer' if typ is int else 'a number'}") from None
+        out = _number(value, typ)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"_{name}:={value!r} is not {kind}") from None
+    if minimum is not None and out < minimum:
+        raise ValueError(f"_{name}:={value!r} must be {kind} >= {minimum}")
+    return out
+
+
+def _number(value, typ):
+    """`value` as an int (an int, an integral float or an integer's text) or a finite float; ValueError otherwise."""
+    if isinstance(value, bool):
+        raise ValueError(value)
+    if typ is int:
+        if isinstance(value, float):
+            if not value.is_integer():
+                raise ValueError(value)
+            return int(value)
+        return int(value)  # an int, or text: "1.5", "nan" and "abc" raise
+    out = float(value)
+    if not math.isfinite(out):
+        raise ValueError(value)
+    return out
+
+
+def _text(name, default):
+    return str(_get(name, default) or "").strip()
+
+
+def _flag(name, default):
+    return bool(_get(name, default))
 
 
 def _pose_param(name):
     """A spawn-pose param as a float; None when unset or empty (turtlebot3_world.launch's default: the world's)."""
-    value = rospy.get_param("~" + name, None)
+    value = _get(name, None)
     return None if value is None or value == "" else _param(name, float, None)
+
+
+def check_known_params():
+    """Refuse private params the node does not read (PARAMS; the announced ones it sets itself are known too):
+    ValueError naming them, after deleting them from the server so that the next start is not refused for them."""
+    given = private_names(rospy.get_param_names(), rospy.get_name())
+    known = PARAMS + (ANNOUNCED_PARAMS if rospy.get_name() == "/gazebo" else ())
+    message = unknown_params_message(given, known)
+    if message:
+        for name in given:
+            if name not in known:
+                rospy.delete_param("~" + name)
+        raise ValueError(message)
 
 
 def _low_latency_sockets():
@@ -303,19 +358,20 @@ class GazeboNode:
         # local: pybullet prints its build banner on import, which the one-line "no ROS master" refusal of main()
         # must not carry; it loads once a node is really built
         from .simulator import Simulator
-        world = load_world(rospy.get_param("~world", "stage_1"))
-        world = world.with_robot_pose(_pose_param("x_pos"), _pose_param("y_pos"), _pose_param("yaw"))
-        model = str(rospy.get_param("~model", "") or "").strip()
+        check_known_params()
+        seed, beams = _param("seed", int, 0, minimum=0), _param("lidar_beams", int, 24, minimum=1)
+        real_time_factor = _param("real_time_factor", float, 1.0, minimum=0)
+        pose = _pose_param("x_pos"), _pose_param("y_pos"), _pose_param("yaw")  # all checked before the world loads
+        world = load_world(_text("world", "stage_1"))
+        world = world.with_robot_pose(*pose)
+        model = _text("model", "")
         if model:  # the launch files' `model` (TURTLEBOT3_MODEL) replaces the world's robot
             world = world.with_robot_model(model)
-        sim = Simulator(world, seed=_param("seed", int, 0), lidar_beams=_param("lidar_beams", int, 24),
-                        gui=bool(rospy.get_param("~gui", False)),
-                        scripted_motion=bool(rospy.get_param("~scripted_motion", True)),
-                        noise_seeding=str(rospy.get_param("~noise_seeding", "fixed")))
+        sim = Simulator(world, seed=seed, lidar_beams=beams, gui=_flag("gui", False),
+                        scripted_motion=_flag("scripted_motion", True), noise_seeding=_text("noise_seeding", "fixed"))
         try:
-            node = cls(sim, lockstep=bool(rospy.get_param("~lockstep", False)),
-                       real_time_factor=_param("real_time_factor", float, 1.0),
-                       publish_scan_tf=bool(rospy.get_param("~publish_scan_tf", True)))
+            node = cls(sim, lockstep=_flag("lockstep", False), real_time_factor=real_time_factor,
+                       publish_scan_tf=_flag("publish_scan_tf", True))
         except Exception:
             sim.close()
             raise

@@ -23,6 +23,9 @@ from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 WORLD_TOPIC, MARKER_TOPIC, JOINT_TOPIC = "/gazebo/world", "/gazebo/markers", "/joint_states"
+WORLD_KEYS, ROBOT_KEYS = ("name", "path", "sha256"), ("name", "model")
+# the params the node sets under /gazebo (an earlier simulator's stay on the server: they are no unknown params)
+ANNOUNCED_PARAMS = tuple(f"world_{k}" for k in WORLD_KEYS) + tuple(f"robot_{k}" for k in ROBOT_KEYS)
 WHEEL_JOINTS = ("wheel_left_joint", "wheel_right_joint")
 GOAL_MODEL = "goal"
 
@@ -46,9 +49,9 @@ class Announcer:
     def __init__(self, sim):
         self.sim = sim
         info = world_info(sim.world)
-        for key in ("name", "path", "sha256"):
+        for key in WORLD_KEYS:
             rospy.set_param(f"/gazebo/world_{key}", info[key])
-        for key in ("name", "model"):
+        for key in ROBOT_KEYS:
             rospy.set_param(f"/gazebo/robot_{key}", info["robot"][key])
         self.pub_world = rospy.Publisher(WORLD_TOPIC, String, queue_size=1, latch=True)
         self.pub_world.publish(String(data=json.dumps(info, sort_keys=True)))

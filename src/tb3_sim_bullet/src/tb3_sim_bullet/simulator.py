@@ -56,6 +56,8 @@ class Simulator:
             except RobotError as e:
                 raise SimError(str(e)) from None
         self.seed = int(seed)
+        if self.seed < 0:
+            raise SimError(f"seed {self.seed} must be >= 0 (it seeds the lidar noise)")
         if noise_seeding not in NOISE_SEEDINGS:
             raise SimError(f"noise_seeding must be one of {', '.join(NOISE_SEEDINGS)}, got {noise_seeding!r}")
         self.noise_seeding = noise_seeding

@@ -19,15 +19,18 @@ def require_master(node: str) -> None:
         sys.exit(1)
 
 
+END_LAUNCH_PARAM = "end_launch"
+
+
 def end_parent_launch() -> bool:
     """Shut down the roslaunch that started this node (SIGINT, as Ctrl-C would), when the launch file asked for it
     with the private param `~end_launch`. A finished run then ends the whole launch cleanly; `required="true"`
     would do the same but prints a red "REQUIRED process has died" line even after a clean finish."""
     import rospy  # here, not at the top: rospy is slow to import, and the master checks run before it is needed
     try:
-        wanted = bool(rospy.get_param("~end_launch", False))
-        if rospy.has_param("~end_launch"):
-            rospy.delete_param("~end_launch")
+        wanted = bool(rospy.get_param("~" + END_LAUNCH_PARAM, False))
+        if rospy.has_param("~" + END_LAUNCH_PARAM):
+            rospy.delete_param("~" + END_LAUNCH_PARAM)
     except Exception:  # noqa: BLE001 - the master may be gone already
         return False
     ppid = os.getppid()

@@ -25,6 +25,7 @@ import rospy
 from gazebo_msgs.msg import ModelState, ModelStates
 from std_msgs.msg import Float32MultiArray
 
+from tb3_sim_bullet.private_params import private_names, unknown_params_message
 from turtlebot3_dqn.envs.goal_marker import RespawnError
 from turtlebot3_dqn.envs.movers import kicks, mover_for
 from turtlebot3_dqn.envs.ros_backend import Env, SimulatorTimeout
@@ -40,10 +41,23 @@ def _training_command(stage: int, params: dict) -> str:
 
 
 def _train_params(stage: int, specs) -> dict:
-    """{field: value} of the training node's private params (learning.config.ros_params), each converted to its
-    field's type; a wrong value is a ValueError naming the param (`_episodes:= 'abc' is not an integer`)."""
+    """{field: value} of the training node's private params (learning.config.ros_params, the only ones it reads),
+    each converted to its field's type; a wrong value is a ValueError naming the param (`_episodes:= 'abc' is not an
+    integer`), and so is a private param the node does not know (`_bogus:=1`, `_episode:=5`), which is deleted from
+    the server first (the next start on that master is not refused for it)."""
+    known = [param for _name, param, _typ, _default in specs]
+    given = private_names(rospy.get_param_names(), rospy.get_name())
+    unknown = unknown_params_message(given, known)
+    if unknown:
+        for param in given:
+            if param not in known:
+                rospy.delete_param("~" + param)
+        raise ValueError(unknown)
     params = {name: convert(typ, rospy.get_param("~" + param, default), f"_{param}:=")
               for name, param, typ, default in specs}
+    if params["seed"] < 0:
+        raise ValueError(f"_seed:={params['seed']} must be >= 0 (it seeds the agent, the goal sampler and the lidar "
+                         f"noise)")
     params["save_dir"] = params["save_dir"] or os.path.join(
         os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")), "turtlebot3_dqn",
         f"{params['task']}_{params['algorithm']}")
