@@ -303,6 +303,8 @@ class MainWindow(QtWidgets.QMainWindow):
         for e in errors:
             self.status(e, error=True)
         if new:
+            for w in (w for g in new for w in g.warnings):  # runs of one group that ran different goals
+                self.status(w, error=True)
             for m in (m for g in new for m in g.models):
                 for w in m.warnings:
                     self.status(w, error=True)

@@ -97,7 +97,37 @@ def load_groups(specs, taken: Sequence[str] = ()) -> tuple[list[Group], list[str
         if n != g.name:
             g.models = [_relabel(m, g.name, n) for m in g.models]
             g.name = n
+        g.warnings = goal_list_warnings(g.name, [m.run for m in g.models])
     return groups, errors
+
+
+def _goals_of(run) -> tuple:
+    """What a run's episodes ran: its goals in order (to 1 mm), or for a wander run its number of episodes."""
+    if run.is_wander:
+        return ("wander", len(run.episodes))
+    return tuple(f"{e.goal_x:.3f} {e.goal_y:.3f}" for e in run.episodes)
+
+
+def goal_list_warnings(name: str, runs) -> list[str]:
+    """A warning when the runs of one group ran different goals (another goals file, another number of goals, an
+    unfinished run): the group's totals pool their episodes as if they were runs of one test. Names the runs."""
+    kinds: dict[tuple, list] = {}
+    for r in runs:
+        kinds.setdefault(_goals_of(r), []).append(r)
+    if len(kinds) < 2:
+        return []
+    parts = []
+    for i, (goals, members) in enumerate(kinds.items()):
+        n = goals[1] if goals[:1] == ("wander",) else len(goals)
+        info = members[0].info.get("goals") if isinstance(members[0].info.get("goals"), dict) else {}
+        source = f" of {Path(info['path']).name}" if isinstance(info.get("path"), str) else ""
+        what = f"{n} {'episodes' if goals[:1] == ('wander',) else 'goals'}{source}"
+        if any(len(g) == len(goals) and g != goals for g in list(kinds)[:i]):
+            what += " (other goals)"
+        parts.append(f"{what}: {', '.join(str(m.path) for m in members)}")
+    total = sum(len(r.episodes) for r in runs)
+    return [f"group {name}: its runs ran different goals ({'; '.join(parts)}); the group's statistics pool them "
+            f"({total} episodes): group runs of the same goals file"]
 
 
 def _relabel(m: Model, old: str, new: str) -> Model:

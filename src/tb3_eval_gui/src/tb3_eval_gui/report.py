@@ -243,7 +243,7 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
     models = [m for g in gs for m in g.models]
     goal_models = [m for g in goal for m in g.models]
     wander_models = [m for g in wander for m in g.models]
-    messages = []
+    messages = [w for g in gs for w in g.warnings]  # runs of one group that ran different goals
     for m in models:
         messages += m.warnings
     gaggs = [seedstats.aggregate_group(g, subset) for g in goal]

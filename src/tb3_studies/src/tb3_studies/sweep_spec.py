@@ -145,7 +145,7 @@ def load_sweep_spec(path) -> SweepSpec:
     presets = [str(workspace_path(p)) if p.endswith((".yaml", ".yml")) else p for p in presets]
     algorithms = _list(data, "algorithms", where, lambda x: x in ALGORITHMS,
                        f"one of {', '.join(ALGORITHMS)}")
-    seeds = _list(data, "seeds", where, _is_int, "an integer")
+    seeds = _list(data, "seeds", where, lambda x: _is_int(x) and x >= 0, "an integer >= 0")
     grid_set = data.get("set") or {}
     if not isinstance(grid_set, dict):
         raise SpecError(f"{where}: set: must map dotted preset fields to lists of values, got {grid_set!r}")

@@ -20,6 +20,7 @@ import logging
 import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
@@ -143,8 +144,26 @@ def _execute_plan(plan: dict) -> dict:
     return execute(Trial.from_dict(plan))
 
 
+def check_address(address: str, timeout: float = 3.0) -> None:
+    """RunnerError when nothing accepts a connection at HOST:PORT (`ray://HOST:PORT` too; `auto` and an address
+    without a port are left to Ray). Asked before ray.init, whose own error for an address where no cluster runs is
+    misleading (it asks for an authentication token)."""
+    rest = address.split("://", 1)[-1]
+    host, sep, port = rest.rpartition(":")
+    if address == "auto" or not sep or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]") or "127.0.0.1", int(port)), timeout=timeout).close()
+    except OSError as e:
+        raise RunnerError(f"ray: nothing answers at {address} ({e.strerror or e}): start the cluster there first "
+                          f"(`ray start --head --port {port}` on that machine), check --address, or leave --address "
+                          f"out to run on a local Ray of --jobs CPUs") from None
+
+
 class RayRunner:
     def __init__(self, jobs: int, address: str | None, out: Path, log=print):
+        if address:
+            check_address(address)
         try:
             import ray  # here, not at the top: Ray is optional (the local runner needs none) and slow to import
         except ImportError:
