@@ -179,6 +179,7 @@ def case_resume_that_does_not_reproduce(tmp_path):
     (["--preset", "stage_3"], "does not fit task stage_3"),
     (["--max-steps", "abc"], "--max-steps: invalid int value: 'abc'"),
     (["--seed", "abc"], "--seed: invalid int value: 'abc'"),
+    (["--seed", "-1"], "--seed -1 must be >= 0"),
 ])
 def test_bad_evaluate_values_are_refused_by_name(tmp_path, args, message):
     out = tmp_path / "X"
@@ -242,6 +243,66 @@ def case_full_out_folder(tmp_path):
         n = episodes_done(fs / "X")
         assert all((fs / "X" / f"{i}.txt").is_file() for i in range(n))  # every recorded episode is whole
         assert not (fs / "X" / f"{n}.txt").exists()
+
+
+def case_negative_seed_leaves_the_run_as_it_was(tmp_path):
+    """--seed -1 on a folder that holds a run: refused before anything is written, so the corrected command then
+    resumes the run instead of meeting a run of other settings (seed -1)."""
+    out = tmp_path / "X"
+    _prior_run(out, tmp_path)
+    before = tree_hash(out)
+    res = evaluate("--model", MODEL_1, "--out", out, "--goals", tmp_path / "g.txt", "--seed", "-1")
+    assert res.returncode == 2
+    one_line_error(res, "--seed -1 must be >= 0")
+    assert tree_hash(out) == before
+    res = evaluate("--model", MODEL_1, "--out", out, "--goals", tmp_path / "g.txt", "--quiet")
+    assert res.returncode == 0 and "different settings" not in res.stderr, res.stderr
+
+
+def blocked_world(path):
+    """Stage 2 with one cylinder moved onto the spawn pose (0, 0)."""
+    text = (WORKSPACE / "src" / "tb3_sim_bullet" / "worlds" / "stage_2.yaml").read_text()
+    path.write_text(text.replace("pos: [-0.6, -0.6, 0.25]", "pos: [0.0, 0.0, 0.25]", 1))
+    return path
+
+
+def case_obstacle_on_the_spawn_leaves_no_folder(tmp_path):
+    world = blocked_world(tmp_path / "blocked.yaml")
+    goals = goals_file(tmp_path / "g.txt", 1)
+    before = tree_hash(tmp_path)
+    res = evaluate("--model", MODEL_1, "--out", tmp_path / "X", "--goals", goals, "--world", world)
+    assert res.returncode == 2
+    one_line_error(res, f"world {world}: the robot's spawn pose (0.000, 0.000) puts the robot",
+                   "inside an obstacle or wall")
+    assert not (tmp_path / "X").exists() and tree_hash(tmp_path) == before
+
+
+def case_malicious_pickle_is_refused_without_torch_advice(tmp_path):
+    """A .pt whose pickle would run a command: refused by the safe loader, nothing run, and the message carries no
+    advice to load it with weights_only=False."""
+    model = tmp_path / "m.pt"
+    marker = tmp_path / "pwned"
+    code = ("import os, sys, torch\n"
+            "class Evil:\n"
+            "    def __reduce__(self):\n"
+            "        return (os.system, ('touch ' + sys.argv[2],))\n"
+            "torch.save({'x': Evil()}, sys.argv[1])\n")
+    subprocess.run([sys.executable, "-c", code, str(model), str(marker)], check=True, timeout=DEADLINE)
+    shutil.copy(MODEL_1.with_suffix(".json"), model.with_suffix(".json"))
+    res = evaluate("--model", model, "--out", tmp_path / "X", "--goals", goals_file(tmp_path / "g.txt", 1))
+    assert res.returncode == 2
+    one_line_error(res, f"checkpoint weights {model} refused", "GLOBAL posix.system")
+    assert "weights_only" not in res.stderr and "weights only" not in res.stderr.lower()
+    assert not marker.exists() and not (tmp_path / "X").exists()
+
+
+def case_overwrite_is_spelled_as_the_front_end_takes_it(tmp_path):
+    out = tmp_path / "X"
+    _prior_run(out, tmp_path)
+    res = evaluate("--model", MODEL_1, "--out", out, "--goals", tmp_path / "g.txt", "--max-steps", "100")
+    assert res.returncode == 2
+    one_line_error(res, "different settings", "set overwrite (--overwrite)")
+    assert "overwrite:=" not in res.stderr  # neither ~overwrite:= nor tb3_drl.py's _overwrite:=: not evaluate's
 
 
 CASES = {name[5:]: fn for name, fn in dict(globals()).items() if name.startswith("case_")}
@@ -329,6 +390,7 @@ def trained(tmp_path_factory):
     ([], 2, "holds a training"),
     (["--episodes", "0"], 2, "--episodes 0: nothing to train"),
     (["--save-every", "-1"], 2, "--save-every -1 must be >= 0"),
+    (["--seed", "-1"], 2, "--seed -1 must be >= 0"),
     (["--set", "lidar.beams=0"], 2, "presets/stage_1.yaml with --set lidar.beams: lidar.beams: must be an integer 1..1440, got 0"),
     (["--set", "learning.optimiser.lr=0.1"], 2, "learning.optimiser: unknown field"),
     (["--resume", "{d}/stage_1_latest.pt", "--set", "learning.discount=0.9"], 2,
@@ -343,6 +405,44 @@ def test_training_save_dir_refusals(trained, tmp_path, args, code, message):
     assert res.returncode == code, res.stderr
     one_line_error(res, message)
     assert tree_hash(d) == before
+
+
+@pytest.mark.parametrize("cli", ["train", "train_multi"])
+def test_training_world_refusals(tmp_path, cli):
+    """A world that cannot be driven (missing, a bad generate seed, a missing variant, an obstacle on the spawn) is
+    one line naming --world, exit 2, before the save dir is made."""
+    worlds = [("nope", "nope: no such world"), ("wander_train:seed=abc", "the generate seed must be an integer"),
+              ("stage_1:novariant", "no variant named 'novariant'"),
+              (blocked_world(tmp_path / "blocked.yaml"), "inside an obstacle or wall")]
+    for world, message in worlds if cli == "train" else worlds[::3]:
+        d = tmp_path / "run"
+        args = ["--seeds", "0", "1"] if cli == "train_multi" else []
+        res = subprocess.run([sys.executable, "-m", f"turtlebot3_dqn.{cli}", "--quiet", "--stage", "1", "--episodes",
+                              "2", "--save-dir", str(d), "--world", str(world), *args], env=ENV, capture_output=True,
+                             text=True, timeout=DEADLINE)
+        assert res.returncode == 2, res.stderr
+        one_line_error(res, f"error: --world {world}: ", message)
+        assert not d.exists()
+
+
+def test_training_fault_names_the_last_checkpoint_on_disk(tmp_path):
+    """A disk that holds episode 1's checkpoint but not its `latest` copy: the fault names stage_1_1.pt, which is
+    whole on disk (not 'no checkpoint could be written')."""
+    probe = tmp_path / "probe"
+    res = train("--stage", "1", "--episodes", "1", "--save-dir", probe, "--no-tensorboard", "--set",
+                "termination.max_steps=20")
+    assert res.returncode == 0, res.stderr
+    pages = sum(-(-(probe / f"stage_1_1.{ext}").stat().st_size // 4096) for ext in ("pt", "json"))
+    # the lock and training.csv a page each, one checkpoint (pages), and half a second one
+    with small_fs(tmp_path, 4 * (2 + pages + pages // 2)) as fs:
+        res = train("--stage", "1", "--episodes", "3", "--save-dir", fs, "--save-every", "1", "--no-tensorboard",
+                    "--set", "termination.max_steps=20")
+        assert res.returncode == 1, res.stderr
+        one_line_error(res, "cannot write checkpoint", "stopped after episode 1",
+                       f"the last complete state is episode 1 ({fs / 'stage_1_1'}.pt")
+        rows = _check_consistent(fs)
+        assert [r["episode"] for r in rows] == ["1"] and (fs / "stage_1_1.pt").is_file()
+        assert not (fs / "stage_1_latest.pt").exists()
 
 
 def test_training_overwrite_deletes_only_its_own_files(trained, tmp_path):
@@ -428,6 +528,108 @@ def test_training_disk_full_at_the_csv(tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------------------------
+# start-up: Ctrl-C before an entry point's loop (during torch's import), sweeps and experiments, the report
+
+def catches_sigint(pid: int) -> bool:
+    """Whether the process is a Python that has installed its SIGINT handler (SigCgt of /proc/PID/status)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+        cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return False
+    caught = int(next(l.split()[1] for l in status.splitlines() if l.startswith("SigCgt:")), 16)
+    return b"python" in cmdline and bool(caught & (1 << (signal.SIGINT - 1)))
+
+
+def ctrl_c_early(argv, env=ENV, cwd=None):
+    """Start `argv` (a command that runs for minutes), Ctrl-C its process group as soon as its Python takes SIGINT
+    (plus a moment: Python's own start-up is then done, torch's import is not); (exit code, stderr). Wherever the
+    signal lands (the imports, the checks, the loop), the answer must be 130 without a traceback."""
+    proc = subprocess.Popen(argv, env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        wait_until(lambda: catches_sigint(proc.pid), "the Python to take SIGINT", timeout=60, proc=proc)
+        time.sleep(0.3)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    return proc.returncode, err
+
+
+def test_ctrl_c_during_start_up_exits_130_without_a_traceback(tmp_path):
+    goals = goals_file(tmp_path / "g.txt", 99)
+    commands = {
+        "train": ["-m", "turtlebot3_dqn.train", "--quiet", "--stage", "1", "--episodes", "3000", "--save-dir",
+                  tmp_path / "t"],
+        "train_multi": ["-m", "turtlebot3_dqn.train_multi", "--quiet", "--stage", "1", "--seeds", "0", "1",
+                        "--episodes", "3000", "--save-dir", tmp_path / "m"],
+        "evaluate": ["-m", "turtlebot3_dqn.evaluate", "--model", MODEL_1, "--out", tmp_path / "e", "--goals", goals],
+        "sweep": ["-m", "tb3_studies.sweep", WORKSPACE / "src" / "tb3_studies" / "sweeps" / "tiny.yaml", "--runner",
+                  "local", "--jobs", "1", "--out", tmp_path / "s"],
+        "experiment": ["-m", "tb3_studies.experiment", "smoke", "--jobs", "1", "--work", tmp_path / "x"],
+    }
+    for prog, args in commands.items():
+        code, err = ctrl_c_early([sys.executable, *map(str, args)])
+        assert code == 130 and "Traceback" not in err, f"{prog}: exit {code}\n{err[-3000:]}"
+        assert "interrupted" in err or "stopped by SIGINT" in err, f"{prog}: {err[-2000:]}"
+
+
+def test_sweep_address_with_nothing_listening(tmp_path):
+    from tb3_sim_bullet.harness import free_port
+    port = free_port()
+    before = tree_hash(tmp_path)
+    res = subprocess.run([sys.executable, "-m", "tb3_studies.sweep", str(WORKSPACE / "src" / "tb3_studies" / "sweeps" /
+                                                                        "tiny.yaml"),
+                          "--address", f"127.0.0.1:{port}", "--out", str(tmp_path / "s")], env=ENV,
+                         capture_output=True, text=True, timeout=DEADLINE)
+    assert res.returncode == 2, res.stderr
+    one_line_error(res, f"sweep: ray: nothing answers at 127.0.0.1:{port} (Connection refused)",
+                   f"ray start --head --port {port}")
+    assert "token" not in res.stderr.lower()
+    assert tree_hash(tmp_path) == before
+
+
+@pytest.mark.parametrize("cli,spec,message", [
+    ("sweep", "presets: [stage_1]\nalgorithms: [dqn]\nseeds: [0, -1]\nepisodes: 1\n",
+     "seeds[1]: must be an integer >= 0, got -1"),
+    ("experiment", "name: neg\npaper: p\nclaim: c\nclaim_best: a\npaper_numbers: n\nepisodes: 1\nseeds: [-1]\n"
+                   "configs:\n  - {label: a, preset: stage_1, algorithm: dqn}\n",
+     "seeds[0]: must be an integer >= 0, got -1"),
+])
+def test_negative_seeds_in_a_spec_are_refused_by_field(tmp_path, cli, spec, message):
+    path = tmp_path / "spec.yaml"
+    path.write_text(spec)
+    before = tree_hash(tmp_path)
+    extra = ["--out", str(tmp_path / "s")] if cli == "sweep" else ["--work", str(tmp_path / "s")]
+    res = subprocess.run([sys.executable, "-m", f"tb3_studies.{cli}", str(path), *extra], env=ENV,
+                         capture_output=True, text=True, timeout=DEADLINE)
+    assert res.returncode == 2, res.stderr
+    one_line_error(res, f"{cli}: {path}: {message}")
+    assert tree_hash(tmp_path) == before
+
+
+def test_report_warns_about_a_group_of_runs_of_different_goals(tmp_path):
+    """A group pooling a 3-goal run and a 1-goal run: the report says so, naming both runs."""
+    for name, n in (("s0", 3), ("s1", 1)):
+        res = evaluate("--model", MODEL_1, "--out", tmp_path / "G" / name, "--goals",
+                       goals_file(tmp_path / f"g{n}.txt", n), "--max-steps", "3", "--quiet")
+        assert res.returncode == 0, res.stderr
+    runs = tree_hash(tmp_path / "G")
+    env = dict(ENV, QT_QPA_PLATFORM="offscreen")
+    res = subprocess.run([sys.executable, "-m", "tb3_eval_gui", "--report", str(tmp_path / "rep"),
+                          str(tmp_path / "G")], env=env, capture_output=True, text=True, timeout=DEADLINE)
+    assert res.returncode == 0, res.stderr
+    warning = (f"group G: its runs ran different goals (3 goals of g3.txt: {tmp_path / 'G' / 's0'}; 1 goals of "
+               f"g1.txt: {tmp_path / 'G' / 's1'}); the group's statistics pool them (4 episodes)")
+    assert warning in res.stderr
+    assert warning in (tmp_path / "rep" / "summary.md").read_text().split("## Warnings", 1)[1]
+    assert tree_hash(tmp_path / "G") == runs
+
+
+# ---------------------------------------------------------------------------------------------------------------
 # over ROS: tb3_drl.py, the simulator, the training node
 
 @pytest.fixture
@@ -466,12 +668,16 @@ def test_ros_bad_params_do_not_poison_the_master(ros, tmp_path):
     for param, message in (("_max_steps:=abc", "_max_steps:= 'abc' is not an integer"),
                            ("_stage:=7", "stage 7 does not exist"), ("_timeout:=0", "timeout 0.0 must be > 0"),
                            ("_max_steps:=-1", "max_steps -1 must be >= 1"), ("_bag:=" + str(tmp_path / "no" / "b.bag"),
-                                                                            "directory " + str(tmp_path / "no"))):
+                                                                            "directory " + str(tmp_path / "no")),
+                           ("_bogus:=1", "unknown private param _bogus:=; the known ones are _allow_world_mismatch, "
+                                         "_bag, _end_launch, _episodes"),
+                           ("_max_step:=5", "unknown private param _max_step:= (did you mean _max_steps:=?)")):
         res = drl(ros, tmp_path / "X", goals, param, "_label:=first")
         assert res.returncode == 2, res.stdout + res.stderr
         one_line_error(res, message)
         # every private param of the failed node is gone: the next run on this master is not affected
         assert not [p for p in ros.get_param("/").get("tb3_drl", {})], ros.get_param("/")
+        assert not (tmp_path / "X").exists()  # and nothing was written
     res = drl(ros, tmp_path / "ok", goals)
     assert res.returncode == 0, res.stderr
     assert json.loads((tmp_path / "ok" / "run.json").read_text())["label"] == "d3qn"
@@ -485,7 +691,7 @@ def test_ros_bags_never_destroy_files_and_resume_appends(ros, tmp_path):
     res = drl(ros, tmp_path / "X", goals, f"_bag:={goals}")
     assert res.returncode == 2
     one_line_error(res, "already exists and is not this run's bag")
-    assert_kept(before, tmp_path)
+    assert tree_hash(tmp_path) == before and not (tmp_path / "X").exists()  # no out folder made for the refused run
     # a bagged run interrupted after 2 episodes, resumed with the same command: one bag with all 4 episodes
     out = tmp_path / "R"
     proc = drl_proc(ros, out, goals, "_bag:=true")
@@ -507,10 +713,11 @@ def test_ros_bags_never_destroy_files_and_resume_appends(ros, tmp_path):
     assert tree_hash(out)["run.bag"] == bag
     # a finished run made without a bag: refused, since the bag would hold no episode
     drl(ros, tmp_path / "N", goals)
+    finished = tree_hash(tmp_path / "N")
     res = drl(ros, tmp_path / "N", goals, "_bag:=true")
     assert res.returncode == 2
     one_line_error(res, "a bag now would hold no episode")
-    assert not (tmp_path / "N" / "run.bag").exists()
+    assert tree_hash(tmp_path / "N") == finished  # run.json too: the refusal comes before the folder is opened
 
 
 def test_ros_sigterm_second_node_and_second_commander(ros, tmp_path):
@@ -592,6 +799,31 @@ def test_ros_cmd_vel_flood_advances_one_period_each_and_absurd_states_refused(ro
     assert "more than 1000 m" in lines[1] and "exceeds 100 m/s" in lines[2] and "inside an obstacle" in lines[3]
 
 
+def test_ros_ctrl_c_during_start_up_of_tb3_drl_exits_130(ros, tmp_path):
+    cmd = ["rosrun", "turtlebot3_dqn", "tb3_drl.py", f"_model:={MODEL_1}", f"_out:={tmp_path / 'X'}",
+           f"_goals:={goals_file(tmp_path / 'g.txt', 99)}"]
+    code, err = ctrl_c_early(cmd, env=ros.env)
+    assert code == 130 and "Traceback" not in err, err[-3000:]
+    assert "interrupted" in err or "stopped by SIGINT" in err, err[-2000:]
+
+
+def test_ros_training_node_refuses_unknown_params_and_negative_seeds(ros, tmp_path):
+    d = tmp_path / "train"
+    for param, message in (("_bogus:=1", "unknown private param _bogus:=; the known ones are _algorithm, _episodes"),
+                           ("_save_evry:=5", "unknown private param _save_evry:= (did you mean _save_every:=?)"),
+                           ("_seed:=-1", "_seed:=-1 must be >= 0")):
+        res = subprocess.run(["rosrun", "turtlebot3_dqn", "turtlebot3_dqn_stage_1", f"_save_dir:={d}", param],
+                             env=ros.env, capture_output=True, text=True, timeout=DEADLINE)
+        out = res.stdout + res.stderr
+        assert res.returncode == 2, out[-3000:]
+        assert message in out and "Traceback" not in out, out[-3000:]
+        assert not d.exists()
+        # an unknown param is deleted again: the next start on this master is not refused for it
+        left = ros.get_param("/").get("turtlebot3_dqn_stage_1", {})
+        assert param.startswith("_seed") or param.split(":=")[0][1:] not in left, left
+        ros.delete_param("/turtlebot3_dqn_stage_1")
+
+
 @pytest.mark.timeout(900)
 def test_ros_training_ctrl_c_five_times_saves_every_finished_episode(ros, tmp_path):
     """Each of 5 SIGINTs stops the training node within a bounded time with a checkpoint of its last finished
@@ -665,14 +897,29 @@ def test_ros_training_keeps_its_episodes_when_the_simulator_or_master_dies(tmp_p
 
 def test_ros_robot_spawned_inside_a_wall_is_refused(tmp_path):
     m = RosMaster().start()
+    refused = {}
     try:
         res = subprocess.run(simulator_command(1, params={"x_pos": 2.0, "y_pos": 0.0}), env=m.env,
                              capture_output=True, text=True, timeout=DEADLINE)
         bad_seed = subprocess.run(simulator_command(1, seed="abc", name="gazebo_b"), env=m.env,
                                   capture_output=True, text=True, timeout=DEADLINE)
+        # non-finite and negative numbers, unknown params and typos: refused naming the param, which is deleted
+        for params, message in (({"x_pos": "nan"}, "_x_pos:='nan' is not a finite number"),
+                                ({"yaw": "inf"}, "_yaw:='inf' is not a finite number"),
+                                ({"real_time_factor": -1.0}, "_real_time_factor:=-1.0 must be a finite number >= 0"),
+                                ({"seed": -1}, "_seed:=-1 must be an integer >= 0"),
+                                ({"bogus": 1}, "unknown private param _bogus:=; the known ones are _gui"),
+                                ({"x_poss": 0.5}, "unknown private param _x_poss:= (did you mean _x_pos:=?)")):
+            r = subprocess.run(simulator_command(1, params=params, name="gazebo_c"), env=m.env, capture_output=True,
+                               text=True, timeout=DEADLINE)
+            refused[message] = (next(iter(params)), r.returncode, r.stdout + r.stderr, m.get_param("/gazebo_c"))
+            m.delete_param("/gazebo_c")
     finally:
         m.stop()
     assert res.returncode == 1
     assert "inside an obstacle or wall" in res.stdout + res.stderr and "Traceback" not in res.stderr
     assert bad_seed.returncode == 1
     assert "_seed:=" in bad_seed.stdout + bad_seed.stderr and "Traceback" not in bad_seed.stderr
+    for message, (name, code, out, left) in refused.items():
+        assert code == 1 and message in out and "Traceback" not in out, out[-3000:]
+        assert name not in left, (message, left)  # the refused param is gone from the server

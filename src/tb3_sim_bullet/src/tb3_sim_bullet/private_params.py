@@ -12,10 +12,11 @@ def private_names(all_names, node_name: str) -> list[str]:
     return sorted({n[len(prefix):].split("/")[0] for n in all_names if n.startswith(prefix) and len(n) > len(prefix)})
 
 
-def unknown_params_message(given, known) -> str | None:
-    """One line naming every name of `given` not in `known` (with `did you mean` for a close one), or None."""
+def unknown_params_message(given, known, also_set=()) -> str | None:
+    """One line naming every name of `given` not in `known` (with `did you mean` for a close one), or None.
+    `also_set`: names the node sets itself, which are no unknown params but are not offered as known ones."""
     known = sorted(set(known))
-    unknown = [n for n in given if n not in known]
+    unknown = [n for n in given if n not in known and n not in also_set]
     if not unknown:
         return None
     parts = []

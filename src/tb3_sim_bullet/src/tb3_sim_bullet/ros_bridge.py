@@ -15,6 +15,7 @@ import threading
 import time
 import warnings
 import xmlrpc.client
+from typing import NoReturn
 
 import rosgraph
 import rosgraph.names
@@ -120,10 +121,17 @@ def _param(name, typ, default, minimum=None):
     try:
         out = _number(value, typ)
     except (TypeError, ValueError, OverflowError):
-        raise ValueError(f"_{name}:={value!r} is not {kind}") from None
+        _refuse(name, f"_{name}:={value!r} is not {kind}")
     if minimum is not None and out < minimum:
-        raise ValueError(f"_{name}:={value!r} must be {kind} >= {minimum}")
+        _refuse(name, f"_{name}:={value!r} must be {kind} >= {minimum}")
     return out
+
+
+def _refuse(name, message) -> NoReturn:
+    """ValueError(message), after deleting the refused param: the next start on this master does not inherit it."""
+    if rospy.has_param("~" + name):
+        rospy.delete_param("~" + name)
+    raise ValueError(message)
 
 
 def _number(value, typ):
@@ -157,14 +165,14 @@ def _pose_param(name):
 
 
 def check_known_params():
-    """Refuse private params the node does not read (PARAMS; the announced ones it sets itself are known too):
+    """Refuse private params the node does not read (PARAMS; the announced ones it sets itself are no unknown ones):
     ValueError naming them, after deleting them from the server so that the next start is not refused for them."""
     given = private_names(rospy.get_param_names(), rospy.get_name())
-    known = PARAMS + (ANNOUNCED_PARAMS if rospy.get_name() == "/gazebo" else ())
-    message = unknown_params_message(given, known)
+    announced = ANNOUNCED_PARAMS if rospy.get_name() == "/gazebo" else ()
+    message = unknown_params_message(given, PARAMS, announced)
     if message:
         for name in given:
-            if name not in known:
+            if name not in PARAMS and name not in announced:
                 rospy.delete_param("~" + name)
         raise ValueError(message)
 

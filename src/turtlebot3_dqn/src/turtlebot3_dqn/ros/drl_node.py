@@ -99,7 +99,7 @@ def _bag_target(bag_opt, out: Path, recorded: dict) -> Path | None:
     own = out / BAG_NAME
     path = own if text.lower() in ("true", "1", "yes", "on") else Path(text).expanduser()
     is_own = path.resolve() in (own.resolve(), Path(recorded.get("path", own)).resolve())
-    if not path.parent.is_dir():
+    if not path.parent.is_dir() and path.parent.resolve() != out.resolve():  # the out folder itself is made
         raise RunSetupError(f"bag {path}: directory {path.parent} does not exist; nothing was recorded")
     if path.exists() and not is_own:
         raise RunSetupError(f"bag {path} already exists and is not this run's bag; nothing was changed: give a "
