@@ -232,3 +232,33 @@ def test_window_shows_the_seed_level_rows(qtbot, tmp_path):
     assert t.item(rows["Travel time"], 3).text() == "A (>= 0.5 s)"  # the pooled rows stay
     assert "Seed level" in w.cmp_note.text()
     assert t.horizontalScrollBar().maximum() == 0
+
+
+def _mixed_goals_group(root):
+    """Group M: run s0 of the 12 goals of GOALS, run s1 of their first 3, run s2 of 12 other goals."""
+    root = Path(root)
+    other = fx.goals(N, seed=99)
+    runs = [fx.write_line_run(root / "M" / f"s{s}", "M", LEN_A[s][:n], ["goal"] * n, TT_A[s][:n], SPAN,
+                              goal_list=gl[:n]) for s, (n, gl) in enumerate(((N, GOALS), (3, GOALS), (N, other)))]
+    same = fx.write_line_run(root / "S" / "s0", "S", LEN_A[0], ["goal"] * N, TT_A[0], SPAN, goal_list=GOALS)
+    return runs, same
+
+
+def test_a_group_of_runs_of_different_goals_is_warned_about(tmp_path):
+    runs, same = _mixed_goals_group(tmp_path)
+    gs, errors = groups.load_groups(groups.parse_specs(["M=" + ",".join(map(str, runs)), f"S={same},{same}"]))
+    assert errors == []
+    (warning,) = gs[0].warnings
+    assert warning.startswith(f"group M: its runs ran different goals ({N} goals of goals.txt: {runs[0]}; 3 goals "
+                              f"of goals.txt: {runs[1]}; {N} goals of goals.txt (other goals): {runs[2]}); the "
+                              f"group's statistics pool them ({2 * N + 3} episodes)")
+    assert gs[1].warnings == []  # the same goals in every run: nothing to say
+
+
+def test_window_lists_the_warning_about_a_group_of_runs_of_different_goals(qtbot, tmp_path):
+    from tb3_eval_gui.app import MainWindow
+    runs, _same = _mixed_goals_group(tmp_path)
+    w = MainWindow(["M=" + ",".join(map(str, runs))])
+    qtbot.addWidget(w)
+    assert any(m.startswith("group M: its runs ran different goals") and str(runs[1]) in m for m in w.messages)
+    assert "group M: its runs ran different goals" in w.msg_list.toPlainText()

@@ -98,6 +98,7 @@ def test_tiny_sweep_on_local_ray_reports_resumes_and_survives_a_failing_grid_poi
     ("set:\n  learning.optimizr.lr: [0.001]\n", "set.learning.optimizr.lr: not a field of preset stage_1"),
     ("set:\n  learning.discount: 0.9\n", "set.learning.discount: must be a non-empty list of values"),
     ("seeds: [0, one]\n", "seeds[1]: must be an integer"),
+    ("seeds: [0, -1]\n", "seeds[1]: must be an integer >= 0, got -1"),
     ("algorithms: [dqn, d4qn]\n", "algorithms[1]: must be one of"),
     ("presets: [stage_9]\n", "presets[0]: no task preset 'stage_9'"),
     ("select: best\n", "select: must be one of validation, last"),

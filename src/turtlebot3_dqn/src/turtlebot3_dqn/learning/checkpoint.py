@@ -174,15 +174,18 @@ def read_checkpoint(path, task: Task | None = None, algorithm: str | None = None
 
 def torch_load_error(pt: Path, exc: Exception) -> str:
     """torch.load's error as one line. A file the safe loader refuses (it holds code or objects other than tensors):
-    torch's reason, without its advice to load with weights_only=False (which would run whatever the file holds;
-    this project never does) and without its pointer to the documentation."""
-    text = str(exc)
+    torch's reason, without its advice to load with weights_only=False or to allowlist the file's globals (either
+    would run whatever the file holds; this project never does) and without its pointer to the documentation."""
+    text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc))
     if "Weights only load failed" not in text:
         return f"corrupt checkpoint weights {pt}: {' '.join(text.split())}"
-    kept = [p for p in re.split(r"\n\s*\n", text) if p.strip() and "weights_only" not in p
-            and "Weights only load failed" not in p and "Check the documentation of torch.load" not in p]
-    reason = " ".join(" ".join(kept).split()).rstrip(".") or "it holds objects other than tensors"
-    return f"checkpoint weights {pt} refused: {reason} (a checkpoint holds tensors only; this one was not written here)"
+    found = re.search(r"WeightsUnpickler error:(.*)", text, re.S)
+    advice = ("weights_only", "Weights only load failed", "Check the documentation of torch.load")
+    kept = [p for p in re.split(r"\n\s*\n", found.group(1) if found else text)
+            if p.strip() and not any(a in p for a in advice)]
+    reason = re.split(r"\.?\s+Please use `torch\.serialization", " ".join(" ".join(kept).split()))[0].rstrip(".")
+    return (f"corrupt checkpoint weights {pt}: refused by the tensors-only loader: "
+            f"{reason or 'it holds objects other than tensors'}")
 
 
 def load_checkpoint(path, task: Task | None = None, algorithm: str | None = None, seed: int | None = None):
