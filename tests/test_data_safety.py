@@ -530,26 +530,26 @@ def test_training_disk_full_at_the_csv(tmp_path):
 # ---------------------------------------------------------------------------------------------------------------
 # start-up: Ctrl-C before an entry point's loop (during torch's import), sweeps and experiments, the report
 
-def catches_sigint(pid: int) -> bool:
-    """Whether the process is a Python that has installed its SIGINT handler (SigCgt of /proc/PID/status)."""
+def importing_torch(pid: int) -> bool:
+    """Whether the process has begun to import torch (libtorch is mapped): every entry point does that inside its
+    guarded start-up, after Python's own start-up (whose KeyboardInterrupt no program of ours could catch)."""
     try:
-        status = Path(f"/proc/{pid}/status").read_text()
-        cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
+        return b"libtorch" in Path(f"/proc/{pid}/maps").read_bytes()
     except OSError:
         return False
-    caught = int(next(l.split()[1] for l in status.splitlines() if l.startswith("SigCgt:")), 16)
-    return b"python" in cmdline and bool(caught & (1 << (signal.SIGINT - 1)))
 
 
 def ctrl_c_early(argv, env=ENV, cwd=None):
-    """Start `argv` (a command that runs for minutes), Ctrl-C its process group as soon as its Python takes SIGINT
-    (plus a moment: Python's own start-up is then done, torch's import is not); (exit code, stderr). Wherever the
-    signal lands (the imports, the checks, the loop), the answer must be 130 without a traceback."""
+    """Start `argv` (a command that runs for minutes) and Ctrl-C its process group as soon as it imports torch;
+    (exit code, stderr). Wherever the signal lands (torch's import, the checks, the loop: the import may be over by
+    the time the signal arrives), the answer must be 130 without a traceback."""
     proc = subprocess.Popen(argv, env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
-        wait_until(lambda: catches_sigint(proc.pid), "the Python to take SIGINT", timeout=60, proc=proc)
-        time.sleep(0.3)
+        deadline = time.monotonic() + 120
+        while not importing_torch(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        assert proc.poll() is None, f"exited ({proc.returncode}) before importing torch: {proc.stderr.read()[-2000:]}"
         os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=120)
     finally:
