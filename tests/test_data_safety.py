@@ -291,7 +291,8 @@ def case_malicious_pickle_is_refused_without_torch_advice(tmp_path):
     shutil.copy(MODEL_1.with_suffix(".json"), model.with_suffix(".json"))
     res = evaluate("--model", model, "--out", tmp_path / "X", "--goals", goals_file(tmp_path / "g.txt", 1))
     assert res.returncode == 2
-    one_line_error(res, f"corrupt checkpoint weights {model}: refused by the tensors-only loader", "GLOBAL posix.system")
+    one_line_error(res, f"corrupt checkpoint weights {model}: refused by the tensors-only loader",
+                   "GLOBAL posix.system")
     assert "weights_only" not in res.stderr and "weights only" not in res.stderr.lower()
     assert not marker.exists() and not (tmp_path / "X").exists()
 

@@ -144,8 +144,8 @@ def test_weights_of_another_network(tmp_path):
 def test_pickled_object_is_refused(tmp_path):
     save_checkpoint(trained_agent(), tmp_path / "m", 1)
     torch.save({"x": object()}, tmp_path / "m.pt")   # weights_only=True refuses arbitrary objects
-    with pytest.raises(CheckpointError, match=r"corrupt checkpoint weights .*m\.pt: refused by the tensors-only loader: "
-                       r"Unsupported global: GLOBAL object was not an allowed global by default$") as e:
+    with pytest.raises(CheckpointError, match=r"corrupt checkpoint weights .*m\.pt: refused by the tensors-only "
+                       r"loader: Unsupported global: GLOBAL object was not an allowed global by default$") as e:
         read_checkpoint(tmp_path / "m")
     # torch's advice to load it with weights_only=False or to allowlist its globals (either would run the file's
     # code) is not passed on
