@@ -13,6 +13,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -178,7 +179,7 @@ def read_checkpoint(path, task: Task | None = None, algorithm: str | None = None
     try:
         state_dict = torch.load(pt, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for truncated / foreign files
-        raise CheckpointError(f"corrupt checkpoint weights {pt}: {exc}") from None
+        raise CheckpointError(torch_load_error(pt, exc)) from None
     if not isinstance(state_dict, dict):
         raise CheckpointError(f"corrupt checkpoint weights {pt}: not a state_dict")
     net = build_network(meta["algorithm"], own.state_size, own.action_size, own.network)
@@ -188,6 +189,22 @@ def read_checkpoint(path, task: Task | None = None, algorithm: str | None = None
         raise CheckpointError(f"{pt} does not fit the {meta['algorithm']} network of task {own.name}: "
                               f"{' '.join(str(exc).split())}") from None
     return meta, state_dict, own
+
+
+def torch_load_error(pt: Path, exc: Exception) -> str:
+    """torch.load's error as one line. A file the safe loader refuses (it holds code or objects other than tensors):
+    torch's reason, without its advice to load with weights_only=False or to allowlist the file's globals (either
+    would run whatever the file holds; this project never does) and without its pointer to the documentation."""
+    text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc))
+    if "Weights only load failed" not in text:
+        return f"corrupt checkpoint weights {pt}: {' '.join(text.split())}"
+    found = re.search(r"WeightsUnpickler error:(.*)", text, re.S)
+    advice = ("weights_only", "Weights only load failed", "Check the documentation of torch.load")
+    kept = [p for p in re.split(r"\n\s*\n", found.group(1) if found else text)
+            if p.strip() and not any(a in p for a in advice)]
+    reason = re.split(r"\.?\s+Please use `torch\.serialization", " ".join(" ".join(kept).split()))[0].rstrip(".")
+    return (f"corrupt checkpoint weights {pt}: refused by the tensors-only loader: "
+            f"{reason or 'it holds objects other than tensors'}")
 
 
 def load_checkpoint(path, task: Task | None = None, algorithm: str | None = None, seed: int | None = None):

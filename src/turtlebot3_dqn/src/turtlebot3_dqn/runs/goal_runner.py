@@ -143,8 +143,10 @@ class GoalRunner:
         t0 = env.stamp
         if write and self.on_goal:
             self.on_goal(ep, gx, gy, t0)
-        steps = self.folder.steps(ep) if write else None
+        steps = None
         try:
+            with self.deferred():  # a signal here would leave an open .part that nothing discards
+                steps = self.folder.steps(ep) if write else None
             self._record(steps, env.step_pose, t0)
             record = None if steps is None else (lambda pose, t: self._record(steps, pose, t))
             while not env.ended:

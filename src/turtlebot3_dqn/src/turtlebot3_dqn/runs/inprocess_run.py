@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from tb3_sim_bullet.errors import RobotError, SimError, WorldError
 from turtlebot3_dqn.envs.inprocess import InProcessBackend
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, tracked_positions
 from turtlebot3_dqn.runs.options import OptionError, RunOptions
@@ -55,14 +56,14 @@ def in_process_settings(seed: int) -> dict:
             "noise_seeding": "per_reset"}
 
 
-def in_process_runner(prep, seed: int, log, deferred, policy=None,
+def in_process_runner(prep, seed: int, log, deferred, policy=None, backend=None,
                       **runner_kw) -> tuple[InProcessBackend, GoalRunner]:
-    """The run's simulator (the caller closes it) and its GoalRunner driving `policy` (default: the run's model's
-    greedy action), after the arena warnings."""
+    """The run's simulator (`backend`, or a new one; the caller closes it) and its GoalRunner driving `policy`
+    (default: the run's model's greedy action), after the arena warnings."""
     for w in arena_warnings(prep.goals, prep.world):
         log("warning: " + w)
-    backend = InProcessBackend(prep.task.world, seed=seed, lidar_beams=prep.task.lidar.beams, robot=prep.task.robot,
-                               noise_seeding=prep.folder.meta["settings"].get("noise_seeding", "fixed"))
+    if backend is None:
+        backend = in_process_backend(prep.task, seed, prep.folder.meta["settings"].get("noise_seeding", "fixed"))
     try:
         runner = GoalRunner(goal_env(prep, backend, backend.range_min), policy or prep.agent.greedy_action,
                             in_process_obstacles(backend.sim, prep.tracked), prep.folder,
@@ -76,10 +77,18 @@ def in_process_runner(prep, seed: int, log, deferred, policy=None,
 
 def run(opts, seed: int = 0, log=print, command: str = "") -> int:
     """The run (`opts`: RunOptions or a dict of them); returns the exit code (0 done, 130 / 143 stopped by SIGINT /
-    SIGTERM); RunSetupError otherwise."""
+    SIGTERM); RunSetupError otherwise, with nothing written (the simulator is built before the run folder, so a world
+    it cannot load, e.g. an obstacle on the spawn pose, leaves no folder behind)."""
+    check_seed(seed)
     opts = run_options(opts)
-    prep = prepare_run(opts, in_process_settings(seed), command, world_source=IN_PROCESS_WORLD)
-    return drive(prep, prep.agent.greedy_action, seed, log)
+    made = BackendMaker(seed)
+    try:
+        prep = prepare_run(opts, in_process_settings(seed), command, world_source=IN_PROCESS_WORLD,
+                           before_folder=made, overwrite_flag="--overwrite")
+    except BaseException:
+        made.close()
+        raise
+    return drive(prep, prep.agent.greedy_action, seed, log, made.backend)
 
 
 def run_policy(opts, task: Task, policy, model_record: dict, seed: int = 0, log=print, command: str = "",
@@ -88,20 +97,55 @@ def run_policy(opts, task: Task, policy, model_record: dict, seed: int = 0, log=
     model's predict): `model_record` is run.json's `model` (path, sha256, algorithm, ...), `keep` the model's files;
     opts.model is only checked to be given. The run folder is the one `run` writes, so tb3_eval_gui reads and
     compares both."""
+    check_seed(seed)
     opts = run_options(opts)
     check_options(opts)
-    prep = open_run(plan_model_run(opts, run_task(opts, task, None), policy, dict(model_record), model_record,
-                                   in_process_settings(seed), command, keep=keep, world_source=IN_PROCESS_WORLD))
-    return drive(prep, policy, seed, log)
+    made = BackendMaker(seed)
+    try:
+        prep = open_run(plan_model_run(opts, run_task(opts, task, None), policy, dict(model_record), model_record,
+                                       in_process_settings(seed), command, keep=keep, world_source=IN_PROCESS_WORLD),
+                        before_folder=made, overwrite_flag="--overwrite")
+    except BaseException:
+        made.close()
+        raise
+    return drive(prep, policy, seed, log, made.backend)
 
 
-def drive(prep: PreparedRun, policy, seed: int, log) -> int:
-    """Drive `policy` over the prepared run's goals in a fresh in-process simulator seeded `seed`."""
-    backend = None
+def check_seed(seed: int) -> None:
+    if seed < 0:
+        raise RunSetupError(f"--seed {seed} must be >= 0 (it seeds the simulator's lidar noise)")
 
+
+def in_process_backend(task, seed: int, noise_seeding: str) -> InProcessBackend:
+    """The run's simulator; RunSetupError naming the world when it cannot be built (an obstacle on the spawn)."""
+    try:
+        return InProcessBackend(task.world, seed=seed, lidar_beams=task.lidar.beams, robot=task.robot,
+                                noise_seeding=noise_seeding)
+    except (SimError, WorldError, RobotError) as e:
+        raise RunSetupError(f"world {task.world}: {e}") from None
+
+
+class BackendMaker:
+    """prepare_run's before_folder hook: builds the simulator before the run folder is opened."""
+
+    def __init__(self, seed: int):
+        self.seed = seed
+        self.backend: InProcessBackend | None = None
+
+    def __call__(self, task, run_meta) -> None:
+        self.backend = in_process_backend(task, self.seed, run_meta["settings"].get("noise_seeding", "fixed"))
+
+    def close(self) -> None:
+        if self.backend is not None:
+            self.backend.close()
+
+
+def drive(prep: PreparedRun, policy, seed: int, log, backend=None) -> int:
+    """Drive `policy` over the prepared run's goals in an in-process simulator seeded `seed` (`backend`: one made
+    for it already, which this closes)."""
     def body(intr):
         nonlocal backend
-        backend, runner = in_process_runner(prep, seed, log, intr.deferred, policy)
+        backend, runner = in_process_runner(prep, seed, log, intr.deferred, policy, backend=backend)
         runner.run(prep.goals)
         return 0
     try:

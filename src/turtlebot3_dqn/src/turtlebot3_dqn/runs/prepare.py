@@ -25,6 +25,9 @@ WORKSPACE_GOALS = WORKSPACE / "goals.txt"
 PROJECT_VERSION = "0.1.0"
 
 
+OVERWRITE_FLAG = "_overwrite:=true / --overwrite"  # how a message names the overwrite option of tb3_drl.py
+
+
 class RunSetupError(RuntimeError):
     pass
 
@@ -155,13 +158,14 @@ def check_world(task: Task, stage_world, announced: dict | None, allow_mismatch:
     return ["world mismatch allowed: " + what]
 
 
-def prepare_run(opts: RunOptions, settings: dict, command: str = "",
-                announced_world: dict | None = None, world_source: str | None = None) -> PreparedRun:
+def prepare_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None,
+                world_source: str | None = None, before_folder=None,
+                overwrite_flag: str = OVERWRITE_FLAG) -> PreparedRun:
     """Load model and goals, check them against the task, open (or resume) the run folder. `announced_world` is
     the simulator's /gazebo/world; when given, run.json records that world (the one actually loaded), and the
     obstacles tracked are that world's. Without it, `world_source` (the in-process run's) records the task's world
-    file the same way."""
-    return open_run(plan_run(opts, settings, command, announced_world, world_source))
+    file the same way. `before_folder` and `overwrite_flag`: see open_run."""
+    return open_run(plan_run(opts, settings, command, announced_world, world_source), before_folder, overwrite_flag)
 
 
 def plan_run(opts: RunOptions, settings: dict, command: str = "", announced_world: dict | None = None,
@@ -247,11 +251,17 @@ def plan_model_run(opts: RunOptions, task: Task, agent, model_meta: dict, model_
                       keep=(goals_path or "", *keep))
 
 
-def open_run(plan: PlannedRun) -> PreparedRun:
-    """Open (or resume) the planned run's folder: it is locked and its run.json written from here on."""
+def open_run(plan: PlannedRun, before_folder=None, overwrite_flag: str = OVERWRITE_FLAG) -> PreparedRun:
+    """Open (or resume) the planned run's folder: it is locked and its run.json written from here on.
+    `before_folder(task, run_meta)` runs the caller's own checks (a bag path, building the simulator) before anything
+    is written: a RunSetupError there leaves the out folder as it was. `overwrite_flag`: how messages spell the front
+    end's overwrite option (evaluate: `--overwrite`)."""
     opts = plan.options
+    if before_folder is not None:
+        before_folder(plan.task, plan.run_meta)
     try:
-        folder = RunFolder(Path(opts.out).expanduser(), plan.run_meta, overwrite=opts.overwrite, keep=plan.keep)
+        folder = RunFolder(Path(opts.out).expanduser(), plan.run_meta, overwrite=opts.overwrite, keep=plan.keep,
+                           overwrite_flag=overwrite_flag)
     except RunFolderError as e:
         raise RunSetupError(str(e)) from None
     if folder.removed:
