@@ -61,7 +61,7 @@ def train_wall(log: Path) -> float | None:
     """The wall seconds of the last `done:` line of a train_multi log (None if it did not finish)."""
     if not log.exists():
         return None
-    found = re.findall(r"^done: .* in ([\d.]+) s \(", log.read_text(), re.M)
+    found = re.findall(r"^(?:done|interrupted): .* in ([\d.]+) s \(", log.read_text(), re.M)
     return float(found[-1]) if found else None
 
 
