@@ -183,23 +183,44 @@ def _moving_part(samples):
     return samples
 
 
+def _first_state_length(name: str) -> float:
+    """How far the reference mover of `name` (stage 4) drives in its first waypoint state (metres)."""
+    from turtlebot3_dqn.envs.movers import mover_for
+    mover = mover_for(name)
+    x, y = mover.start[:2]
+    x0, y0 = x, y
+    for _ in range(100000):
+        x, y = mover.step(x, y)
+        if mover.state != 0:
+            break
+    return float(np.hypot(x - x0, y - y0))
+
+
 def test_movers_move_obstacles_on_sim_time(sim):
-    sim(4, lockstep=False, scripted_motion="false", real_time_factor=2.0)
+    """The reference movers step on sim time: at real_time_factor 0.5 a mover paced by the wall clock would make ~20
+    moves per second of sim time, one paced by sim time makes 10 (fewer only when it falls behind, which the slow
+    factor leaves room for). Only the first waypoint state's stretch is judged (a loaded machine may run the probe
+    into the next state), by each move's own displacement and by the moves per sim second."""
+    sim(4, lockstep=False, scripted_motion="false", real_time_factor=0.5)
     movers = [start_node(["rosrun", "turtlebot3_dqn", f"combination_obstacle_{i}"], sim.master,
                          log_name=f"combination_{i}") for i in (1, 2)]
     try:
         wait_for_topic(sim.master, "/gazebo/set_model_state", timeout=30, proc=movers[0])
-        res = run_probe(sim.master, "poses", "--models", "obstacle_1,obstacle_2", "--seconds", "8")["poses"]
+        res = run_probe(sim.master, "poses", "--models", "obstacle_1,obstacle_2", "--seconds", "5")["poses"]
     finally:
         for m in movers:
             stop_process(m)
     # state 0: obstacle_1 moves (-0.005, -0.012), obstacle_2 (+0.007, -0.001) per 0.1 s tick of sim time
     for name, per_tick in (("obstacle_1", (-0.005, -0.012)), ("obstacle_2", (0.007, -0.001))):
         part = _moving_part(res[name])
+        start = np.array(res[name][0][1:3])
+        limit = _first_state_length(name)
+        part = [r for r in part if np.hypot(*(np.array(r[1:3]) - start)) < limit]  # still in the first state
         (t0, x0, y0), (t1, x1, y1) = part[0][:3], part[-1][:3]
-        assert t1 - t0 > 2.0, part
-        ticks_per_s = np.hypot(x1 - x0, y1 - y0) / np.hypot(*per_tick) / (t1 - t0)
-        assert ticks_per_s == pytest.approx(10.0, rel=0.3)   # 10 ticks per second of sim time
+        assert t1 - t0 > 1.5, part
+        moves = np.hypot(x1 - x0, y1 - y0) / np.hypot(*per_tick)
+        assert moves == pytest.approx(round(moves), abs=0.05), "whole moves of the first state's step"
+        assert 6.0 <= moves / (t1 - t0) <= 11.0, (moves, t1 - t0)   # 10 per second of sim time, not ~20
         assert np.sign(x1 - x0) == np.sign(per_tick[0]) and np.sign(y1 - y0) == np.sign(per_tick[1])
 
 

@@ -214,9 +214,13 @@ def demo(*args, timeout=900):
 
 
 def shipped_stage_3():
-    """(algorithm, seed) of every shipped stage-3 model, read from the file names here (not by the demo's code)."""
+    """(algorithm, seed) of every stage-3 model the demo compares by default, read from the file names here (not by
+    the demo's code): the ten-seed study's folder, save_model/stage_3_seeds/, or without it save_model/."""
     found = []
-    for path in (WORKSPACE / "src" / "turtlebot3_dqn" / "save_model").glob("stage_3_*.pt"):
+    models = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
+    if any((models / "stage_3_seeds").glob("stage_3_*.pt")):
+        models = models / "stage_3_seeds"
+    for path in models.glob("stage_3_*.pt"):
         m = re.fullmatch(r"stage_3_([A-Za-z0-9]+?)(?:_s([1-9][0-9]*))?\.pt", path.name)
         if m:
             found.append((m.group(1), int(m.group(2) or 0)))
