@@ -75,7 +75,7 @@ def test_rviz_shows_robot_model_and_scan(tmp_path, display):  # noqa: F811
         green0, grey0 = counts(before, box)
         assert green0 == 0 and grey0 < 100, f"before any message: {green0} scan pixels, {grey0} robot pixels"
         pub = subprocess.Popen(["rostopic", "pub", "-r", "5", "/cmd_vel", "geometry_msgs/Twist", "{}"], env=master.env,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         deadline = time.monotonic() + 90
         while True:
             after = shoot(display, tmp_path / "after.png")

@@ -128,14 +128,20 @@ def node_output(proc: subprocess.Popen) -> str:
 
 
 def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> None:
-    """SIGINT the process group, then SIGTERM, then SIGKILL; never waits forever."""
+    """SIGINT the process group, then SIGTERM, then SIGKILL; never waits forever. A process that leads no group of
+    its own (started without a new session) gets the signals itself."""
     if proc.poll() is not None:
         return
     for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
         try:
             os.killpg(proc.pid, sig)
         except ProcessLookupError:
-            return
+            if proc.poll() is not None:
+                return
+            try:
+                proc.send_signal(sig)
+            except ProcessLookupError:
+                return
         try:
             proc.wait(wait)
             return

@@ -22,6 +22,8 @@ from turtlebot3_dqn.guard import ctrl_c_exits_130
 with ctrl_c_exits_130("sweep", __name__):  # Ctrl-C during torch's and scipy's imports: one line, exit 130
     import argparse
     import shlex
+    import signal
+    import threading
     import time
     from collections.abc import Hashable
     from dataclasses import replace
@@ -32,6 +34,7 @@ with ctrl_c_exits_130("sweep", __name__):  # Ctrl-C during torch's and scipy's i
     from tb3_studies.sweep_spec import SpecError, load_sweep_spec
     from tb3_studies.trial import Trial, finished_result
     from tb3_studies.trial_runners import LocalRunner, RayRunner, RunnerError
+    from turtlebot3_dqn.guard import Interrupts
 
 POLL = 5.0  # seconds per wait for a trial to finish (then the progress line is redrawn and timeouts checked)
 
@@ -72,7 +75,8 @@ def skip_finished(trials: list, progress: Progress) -> tuple[dict, list]:
     return outcomes, todo
 
 
-def run_trials(trials: list, runner, progress: Progress, trial_timeout: float, poll: float = POLL) -> dict:
+def run_trials(trials: list, runner, progress: Progress, trial_timeout: float, poll: float = POLL,
+               check=lambda: None) -> dict:
     """Run the trials on `runner`, keeping `runner.capacity` submitted; returns {name: outcome}.
 
     Every wait lasts at most `poll` seconds, after which the progress line says which trials it waits for; a trial
@@ -81,6 +85,7 @@ def run_trials(trials: list, runner, progress: Progress, trial_timeout: float, p
     queue = list(trials)
     running: dict[Hashable, tuple[Trial, float]] = {}  # the runner's handle -> (trial, submitted at)
     while queue or running:
+        check()  # raises (KeyboardInterrupt) once a SIGINT came
         while queue and len(running) < runner.capacity:
             t = queue.pop(0)
             running[runner.submit(t)] = (t, time.monotonic())
@@ -121,7 +126,13 @@ def run_sweep(trials: list, runner_of, progress: Progress, trial_timeout: float)
     runner = runner_of()
     progress.note(f"running {len(todo)} trials on {runner.where}")
     try:
-        outcomes.update(run_trials(todo, runner, progress, trial_timeout))
+        # the signal is kept as a flag too (Interrupts): a KeyboardInterrupt that lands in library code which swallows
+        # it (a subprocess poll, a print) still stops the sweep at its next wait
+        if threading.current_thread() is threading.main_thread():
+            with Interrupts((signal.SIGINT,)) as intr:
+                outcomes.update(run_trials(todo, runner, progress, trial_timeout, check=intr.check))
+        else:
+            outcomes.update(run_trials(todo, runner, progress, trial_timeout))
         return outcomes, False
     except KeyboardInterrupt:
         progress.note("interrupted: stopping the running trials; run the same command again to resume them")

@@ -21,6 +21,7 @@ import fcntl
 import os
 import signal
 import sys
+import threading
 from pathlib import Path
 
 LOCK_NAME = ".tb3_lock"
@@ -99,11 +100,25 @@ def describe(names: list[str], limit: int = 3) -> str:
     return shown + (f" and {len(names) - limit} more" if len(names) > limit else "")
 
 
+STARTUP_SIGNALS: list[int] = []  # SIGINTs ctrl_c_exits_130 saw; Interrupts takes them over (a swallowed one too)
+
+
 @contextlib.contextmanager
 def ctrl_c_exits_130(prog: str, module_name: str):
     """The block's KeyboardInterrupt (or an error raised while one unwound) becomes `prog: interrupted` on stderr and
     SystemExit(130), when the module runs as the program (`module_name == "__main__"`); imported by another module
-    (a test, a trial) it is left alone. Wrap the entry module's imports and its main() call in it."""
+    (a test, a trial) it is left alone. Wrap the entry module's imports and its main() call in it.
+
+    The SIGINT is also remembered: library code that swallows the KeyboardInterrupt (an import that catches
+    BaseException, a `__del__` whose error Python only prints) cannot make the program go on as if no Ctrl-C came;
+    the block then ends the program the same way."""
+    came = STARTUP_SIGNALS
+    previous = None
+    if module_name == "__main__" and threading.current_thread() is threading.main_thread():
+        def remember(signum, frame):
+            came.append(signum)
+            signal.default_int_handler(signum, frame)
+        previous = signal.signal(signal.SIGINT, remember)
     try:
         yield
     except SystemExit:
@@ -111,9 +126,18 @@ def ctrl_c_exits_130(prog: str, module_name: str):
     except BaseException as exc:
         if module_name != "__main__" or not _interrupt_in(exc):
             raise
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not turn this line into a traceback
-        print(f"{prog}: interrupted", file=sys.stderr, flush=True)
-        raise SystemExit(130) from None
+        _exit_interrupted(prog)
+    finally:
+        if previous is not None and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+            signal.signal(signal.SIGINT, previous)
+    if came:
+        _exit_interrupted(prog)
+
+
+def _exit_interrupted(prog: str):
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not turn this line into a traceback
+    print(f"{prog}: interrupted", file=sys.stderr, flush=True)
+    raise SystemExit(130) from None
 
 
 def _interrupt_in(exc: BaseException | None) -> bool:
@@ -159,6 +183,8 @@ class Interrupts:
     def __enter__(self):
         for s in self.signals:
             self._old[s] = signal.signal(s, self._handler)
+        if STARTUP_SIGNALS and self.signum is None and signal.SIGINT in self.signals:
+            self.signum = STARTUP_SIGNALS[0]  # a Ctrl-C during start-up that some library swallowed: check() stops
         # a file-size limit (ulimit -f) must be a write error the caller reports, not a silent kill
         self._old[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         return self
