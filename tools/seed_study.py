@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import subprocess
 import sys
@@ -58,11 +59,29 @@ def run_side_by_side(cmds: list[list[str]], logs: list[Path]) -> None:
 
 
 def train_wall(log: Path) -> float | None:
-    """The wall seconds of the last `done:` line of a train_multi log (None if it did not finish)."""
+    """The wall seconds of the last `done:` / `interrupted:` line of a train_multi log (None if it has none)."""
     if not log.exists():
         return None
     found = re.findall(r"^(?:done|interrupted): .* in ([\d.]+) s \(", log.read_text(), re.M)
     return float(found[-1]) if found else None
+
+
+def argv_of(a) -> list[str]:
+    """The options a child process needs to see the same study."""
+    return ["--stage", str(a.stage), "--seeds", a.seeds, "--root", str(a.root), "--ship", str(a.ship),
+            "--episodes", str(a.episodes)]
+
+
+def select(a, algo: str, seeds: list[int], name) -> int:
+    """The select phase for one algorithm: ship each seed's chosen checkpoint (tools/ship_models.ship)."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    from ship_models import ship
+    for s in seeds:
+        if not (a.ship / f"{name(algo, s)}.pt").exists():
+            ship(a.root / algo / f"seed_{s}", a.stage, algo, every=25, val_goals=40, name=name(algo, s), dest=a.ship,
+                 png=False, upto=a.episodes, command=f"python tools/seed_study.py --select {algo}",
+                 log=lambda m, s=s: print(f"{algo} seed {s}: {m}", flush=True))
+    return 0
 
 
 def main(argv=None) -> int:
@@ -75,10 +94,14 @@ def main(argv=None) -> int:
     ap.add_argument("--eval", type=Path, default=ROOT / "runs" / "stage_3_seeds")
     ap.add_argument("--goals", type=Path, default=ROOT / "goals.txt")
     ap.add_argument("--episodes", type=int, default=700, help="the trainings' last episode (default 700)")
+    ap.add_argument("--select", metavar="ALGO", help=argparse.SUPPRESS)  # the select phase's child process
     a = ap.parse_args(argv)
     seeds = parse_seeds(a.seeds)
     root = a.root
     logs = root / "logs"
+    name = lambda algo, s: f"stage_{a.stage}_{algo}" + (f"_s{s}" if s else "")  # noqa: E731 (make demo's names)
+    if a.select:
+        return select(a, a.select, seeds, name)
     # train
     walls = [train_wall(logs / f"train_{algo}.log") for algo in a.algos]
     if any(w is None for w in walls):
@@ -98,19 +121,10 @@ def main(argv=None) -> int:
         record(root, "train", max(w for w in walls if w is not None), per_algorithm=dict(zip(a.algos, walls)),
                note="from the train_multi logs' done lines (the processes ran side by side)")
     # select and ship
-    name = lambda algo, s: f"stage_{a.stage}_{algo}" + (f"_s{s}" if s else "")  # noqa: E731 (make demo's names)
     names = {algo: [name(algo, s) for s in seeds] for algo in a.algos}
     if not all((a.ship / f"{n}.pt").exists() for ns in names.values() for n in ns):
         t0 = time.monotonic()
-        cmds = []
-        for algo in a.algos:
-            script = "; ".join(
-                f"ship(Path({str(root / algo / f'seed_{s}')!r}), {a.stage}, {algo!r}, every=25, val_goals=40, "
-                f"name={name(algo, s)!r}, dest=Path({str(a.ship)!r}), png=False, upto={a.episodes}, "
-                f"command='python tools/seed_study.py (select)')" for s in seeds
-                if not (a.ship / f"{name(algo, s)}.pt").exists())
-            cmds.append([PY, "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'tools')!r}); from pathlib import "
-                                   f"Path; from ship_models import ship; {script}"])
+        cmds = [[PY, __file__, "--select", algo, *argv_of(a)] for algo in a.algos]
         run_side_by_side(cmds, [logs / f"select_{algo}.log" for algo in a.algos])
         record(root, "select", time.monotonic() - t0)
     # evaluate
@@ -127,7 +141,7 @@ def main(argv=None) -> int:
     t0 = time.monotonic()
     groups = [f"{algo}=" + ",".join(str(a.eval / lab) for lab in labels[algo]) for algo in a.algos]
     subprocess.run([PY, "-m", "tb3_eval_gui", "--report", str(a.eval / "report"), *groups], check=True, cwd=ROOT,
-                   env={**__import__("os").environ, "QT_QPA_PLATFORM": "offscreen"})
+                   env={**os.environ, "QT_QPA_PLATFORM": "offscreen"})
     record(root, "report", time.monotonic() - t0)
     print(f"seed_study: report in {a.eval / 'report'}/summary.md; timings in {root / 'study.json'}")
     return 0

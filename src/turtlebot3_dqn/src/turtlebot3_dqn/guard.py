@@ -140,15 +140,19 @@ def _exit_interrupted(prog: str):
     raise SystemExit(130) from None
 
 
-def _interrupt_in(exc: BaseException | None) -> bool:
-    """Whether `exc` is a KeyboardInterrupt or was raised while one unwound (its cause or context chain)."""
+def _in_chain(exc: BaseException | None, kind: type) -> bool:
+    """Whether `exc` is a `kind` or was raised while one unwound (its cause or context chain)."""
     seen = set()
     while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
+        if isinstance(exc, kind):
             return True
         seen.add(id(exc))
         exc = exc.__cause__ or exc.__context__
     return False
+
+
+def _interrupt_in(exc: BaseException | None) -> bool:
+    return _in_chain(exc, KeyboardInterrupt)
 
 
 class Interrupted(KeyboardInterrupt):
@@ -161,13 +165,7 @@ def raised_by_interrupt(exc: BaseException | None) -> bool:
     """Whether `exc` is an Interrupted or was raised while one unwound: a signal that lands inside library code
     (rospy's publish lock, for one) can turn into that code's own error in its `finally`, with our Interrupted as
     the error's context; such an error is the interrupt, not a fault."""
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, Interrupted):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
+    return _in_chain(exc, Interrupted)
 
 
 class Interrupts:

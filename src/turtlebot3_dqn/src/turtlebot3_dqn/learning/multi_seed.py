@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import re
 import shlex
 import sys
@@ -39,7 +40,7 @@ from turtlebot3_dqn.guard import Interrupts, raised_by_interrupt
 
 if TYPE_CHECKING:
     from turtlebot3_dqn.envs.vector import VectorEnv  # noqa: F401
-from turtlebot3_dqn.learning.agent import Agent
+from turtlebot3_dqn.learning.agent import ALGORITHMS, Agent
 from turtlebot3_dqn.learning.batched_q import BatchedQNetworks
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, checkpoint_paths
 from turtlebot3_dqn.learning.config import (
@@ -262,7 +263,6 @@ def parse_args(argv=None):
         args.seeds = parse_seeds(args.seeds)
     except ValueError as exc:
         p.error(str(exc))
-    from turtlebot3_dqn.learning.agent import ALGORITHMS
     algos = args.algos or [args.algorithm]
     for algo in algos:
         if algo not in ALGORITHMS:
@@ -287,7 +287,6 @@ def _resumable(cfg: TrainConfig, log) -> TrainConfig | None:
     if not pt.exists():
         raise CheckpointError(f"--resume: {pt} does not exist (nothing to resume for {cfg.algorithm} seed "
                               f"{cfg.seed}); start without --resume")
-    import json
     try:
         meta = json.loads(js.read_text())
     except (OSError, ValueError) as exc:
@@ -316,7 +315,6 @@ def build_cohorts(configs: list, log, signals, make_env) -> tuple[list, list]:
         for algo, cfgs in by_algo.items():
             made = []
             for cfg in cfgs:
-                check_config(cfg)
                 if cfg.resume:
                     agent, first = make_agent(cfg)
                 else:
