@@ -160,3 +160,58 @@ def test_cli_import_bag(tmp_path):
                         str(tmp_path / "o")], capture_output=True, text=True, timeout=60,
                        env={"PYTHONPATH": ":".join(sys.path), "PATH": "/usr/bin:/bin"})
     assert r.returncode == 2 and "no such bag file" in r.stderr
+
+
+def write_sim_time_bag(path, drop_odom_of=None):
+    """A bag as a plain `rosbag record -a` under use_sim_time writes it beside a lockstep tb3_drl.py run with a
+    reset before each episode: zero-command ticks at (0, 0) before the first goal, then two episodes whose sim time
+    (and so the stamps and the record times) starts again at the same tick. `drop_odom_of=(episode, step)` leaves
+    that step's /odom out, as a recorder that fell behind drops it."""
+    info = {"format": "tb3_run/1", "label": "sim_time", "stage": 1, "obstacles": []}
+    tick, step = 1 / 30, 0.2
+    with Writer(path) as w:
+        c = {}
+
+        def put(topic, typ, msg, t):
+            if topic not in c:
+                c[topic] = w.add_connection(topic, typ, typestore=STORE)
+            w.write(c[topic], int(round(t * NS)), STORE.serialize_ros1(msg, typ))
+
+        seq = 0
+        for k in range(6):  # the recorder wait's zero commands: the same stamps as the episodes' steps
+            seq += 1
+            put("/odom", "nav_msgs/msg/Odometry", odom(seq, tick + k * step, 0.0, 0.0), tick + k * step)
+            put("/scan", "sensor_msgs/msg/LaserScan", scan(seq, tick + k * step), tick + k * step + 1e-4)
+        put("/tb3_drl/run_info", "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(info)), 1.1)
+        for ep, (vx, vy) in enumerate([(0.1, 0.0), (0.0, 0.1)]):
+            put("/tb3_drl/goal", "geometry_msgs/msg/PointStamped", T["geometry_msgs/msg/PointStamped"](
+                header=header(ep, tick, f"episode {ep}"), point=T["geometry_msgs/msg/Point"](x=1.0, y=1.0, z=0.0)),
+                tick)
+            for k in range(5):
+                t = tick + k * step
+                seq += 1
+                if drop_odom_of != (ep, k):
+                    put("/odom", "nav_msgs/msg/Odometry", odom(seq, t, vx * k * step, vy * k * step), t)
+                put("/scan", "sensor_msgs/msg/LaserScan", scan(seq, t), t + 1e-4)
+            res = {"episode": ep, "goal_x": 1.0, "goal_y": 1.0, "travel_time": 4 * step, "succeeded": False,
+                   "outcome": "collision"}
+            put("/tb3_drl/result", "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(res)),
+                tick + 4 * step + 2e-4)
+    return path
+
+
+def test_a_sim_time_bag_takes_each_step_from_its_own_episode(tmp_path):
+    run = read_run(import_bag(write_sim_time_bag(tmp_path / "all.bag"), tmp_path / "run"))
+    assert "poses by header stamp" in run.info["imported_from"]["steps"]
+    for ep, axis in ((0, 0), (1, 1)):
+        robot = run.steps(ep).robot
+        assert len(robot) == 5
+        assert robot[:, axis] == pytest.approx([0.1 * 0.2 * k for k in range(5)], abs=1e-9), ep
+
+
+def test_a_step_the_recorder_dropped_is_an_error_not_a_pose_of_another_episode(tmp_path):
+    """Before: the step took the odom of the same stamp from the zero commands before the first goal ((0, 0))."""
+    bag = write_sim_time_bag(tmp_path / "dropped.bag", drop_odom_of=(0, 3))
+    with pytest.raises(BagImportError, match=r"episode 0: the bag has the /scan of step 3 .* the recorder dropped"):
+        import_bag(bag, tmp_path / "run")
+    assert not (tmp_path / "run" / "episodes.txt").exists()

@@ -73,6 +73,7 @@ def test_plain_rosbag_record_of_a_lockstep_run_with_resets_imports_as_the_run_fo
         run = tmp_path / "run"
         res = drl(master, run, tmp_path / "goals.txt", "_reset_each_episode:=true")
         assert "recorders connected: /record" in res.stdout and "still waiting" not in res.stdout, res.stdout
+        assert "at most 50 steps per second of wall time while /record" in res.stdout, res.stdout  # recorder_rate
         outcomes = [ln.split()[-1] for ln in (run / "episodes.txt").read_text().splitlines()[1:]]
         assert len(outcomes) == 4 and "goal" in outcomes, outcomes
         for ep in range(4):  # each episode began with reset_simulation: sim time back to 0
@@ -125,3 +126,22 @@ def test_a_dead_recorder_left_on_the_master_does_not_hold_the_run_up(tmp_path):
             if p is not None:
                 stop_process(p)
         master.stop()
+
+
+def test_the_pacer_spaces_steps_by_its_period_and_zero_is_no_limit():
+    """tb3_drl.py's recorder_rate: a lockstep run waits between steps while a recorder is connected."""
+    from turtlebot3_dqn.ros.recorders import Pacer
+    now, slept = [0.0], []
+
+    def sleep(dt):
+        slept.append(round(dt, 9))
+        now[0] += dt
+    pacer = Pacer(50.0, clock=lambda: now[0], sleep=sleep)
+    for work in (0.0, 0.005, 0.03, 0.0):  # the wall time each step takes by itself
+        pacer.step()
+        now[0] += work
+    assert slept == [0.02, 0.015]  # a step that took longer than the period is not made up for later
+    unpaced = Pacer(0.0, clock=lambda: now[0], sleep=sleep)
+    for _ in range(3):
+        unpaced.step()
+    assert slept == [0.02, 0.015]

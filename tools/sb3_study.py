@@ -108,7 +108,22 @@ def study_seed(a, seed: int, log) -> dict:
     return row
 
 
+def earlier_rows(path: Path) -> dict[int, dict]:
+    """The rows of an earlier run of this study, by seed (none if there was none)."""
+    if not path.exists():
+        return {}
+    try:
+        return {int(r["seed"]): r for r in json.loads(path.read_text())["seeds"]}
+    except (ValueError, KeyError, TypeError) as e:
+        raise SystemExit(f"sb3_study: {path}: not a study record ({e}); move it away to start the study "
+                         f"afresh") from None
+
+
 def write_summary(a, rows: list[dict]) -> None:
+    """study.json and study.md over every seed recorded so far (a study run on some seeds keeps the others')."""
+    merged = earlier_rows(a.work / "study.json")
+    merged.update({r["seed"]: r for r in rows})
+    rows = [merged[s] for s in sorted(merged)]
     (a.work / "study.json").write_text(json.dumps({"preset": a.preset, "algo": a.algo, "episodes": a.episodes,
                                                    "seeds": rows}, indent=2) + "\n")
     lines = [f"# SB3 DQN vs ours ({a.algo}) on {a.preset}: {a.episodes} training episodes of ours, SB3 with the same "
@@ -140,8 +155,10 @@ def main(argv=None) -> int:
     a.work.mkdir(parents=True, exist_ok=True)
     log = lambda m: print(m, flush=True)  # noqa: E731
     rows = []
+    earlier = earlier_rows(a.work / "study.json")
     for seed in a.seeds:
-        rows.append(study_seed(a, seed, log))
+        # a skipped step measured nothing this time: keep the wall time the earlier run of the study recorded
+        rows.append({**earlier.get(seed, {}), **study_seed(a, seed, log)})
         write_summary(a, rows)
         r = rows[-1]
         log(f"seed {seed}: {r['steps']} steps; success ours {100 * r['ours_success']:.1f} %, SB3 "

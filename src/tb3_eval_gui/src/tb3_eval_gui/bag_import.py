@@ -271,40 +271,49 @@ def _episode_scans(goal_stamp, travel, scans, start, period=DEFAULT_PERIOD):
     return None
 
 
-def _stamp_matched_steps(goal, travel, scans, start, odom, odom_t, odom_stamp, markers, markers_t, window=100):
+def _stamp_matched_steps(goal, travel, scans, start, odom, odom_t, odom_stamp, markers, markers_t, span,
+                         window=100):
     """[(x, y, stamp, scan bag time, odom index or None)] of an episode's steps by header stamp (see the module
     doc), and the index of its last scan; the robot pose from the simulator's `robot` marker of the scan's stamp,
-    else from the odom of that stamp. None when the bag lacks the episode's scans or a step has neither."""
+    else from the odom of that stamp, either recorded within `span` (the bag times from the episode's goal to the
+    next goal: sim time restarts at every reset, so the same stamps come again in other episodes and in the zero
+    commands before the first goal). None when the bag lacks the episode's scans; BagImportError when it has a
+    step's scan but neither of its poses (the recorder dropped messages)."""
     if goal is None or goal.stamp is None or not scans:
         return None
     idx = _episode_scans(goal.stamp, travel, scans, start)
     if idx is None:
         return None
     out = []
-    for i in idx:
+    for k, i in enumerate(idx):
         st, stamp = scans[i]
-        robot = _marker_points(markers, markers_t, st, stamp, ["robot"])
+        robot = _marker_points(markers, markers_t, st, stamp, ["robot"], span)
         if robot is not None:
             out.append((robot[0][0], robot[0][1], stamp, st, None))
             continue
         c = bisect.bisect_right(odom_t, st)
         near = [j for j in range(max(0, c - window), min(len(odom_t), c + window))
-                if abs(odom_stamp[j] - stamp) < 1e-6]
+                if abs(odom_stamp[j] - stamp) < 1e-6 and span[0] <= odom_t[j] < span[1]]
         if not near:
-            return None
+            raise BagImportError(
+                f"episode {goal.number}: the bag has the /scan of step {k} (stamp {stamp:.4f} s) but neither its "
+                f"{TOPIC_MARKERS} nor its {TOPIC_ODOM} message: the recorder dropped messages (a `rosbag record` "
+                f"that falls behind drops what its queue of 100 messages per topic cannot hold; tb3_drl.py paces a "
+                f"lockstep run for it with _recorder_rate:=, or writes its own bag with _bag:=true). Give a step "
+                f"period (--step-period 0.2) to import the bag resampled instead")
         j = min(near, key=lambda j: abs(odom_t[j] - st))
         out.append((odom[j][2], odom[j][3], stamp, st, j))
     return out, idx[-1]
 
 
-def _marker_points(markers, markers_t, scan_t, stamp, labels, window=50):
-    """The tracked obstacle points of the /gazebo/markers message with the scan's stamp (nearest in bag time),
-    or None when there is none holding every label."""
+def _marker_points(markers, markers_t, scan_t, stamp, labels, span=(-math.inf, math.inf), window=50):
+    """The tracked obstacle points of the /gazebo/markers message with the scan's stamp recorded within the bag
+    times `span` (nearest in bag time), or None when there is none holding every label."""
     if not markers:
         return None
     c = bisect.bisect_right(markers_t, scan_t)
     near = [m for m in markers[max(0, c - window):c + window] if abs(m[1] - stamp) < 1e-6 and
-            all(lab in m[2] for lab in labels)]
+            span[0] <= m[0] < span[1] and all(lab in m[2] for lab in labels)]
     if not near:
         return None
     best = min(near, key=lambda m: abs(m[0] - scan_t))
@@ -438,7 +447,7 @@ class _StepBuilder:
         lo = bisect.bisect_left(odom_t, goal.bag_t)
         hi = bisect.bisect_right(odom_t, rt)
         matched = _stamp_matched_steps(goal, travel, d["scan"], self.scan_pos, odom, odom_t, self.odom_stamp,
-                                       d["markers"], self.markers_t) \
+                                       d["markers"], self.markers_t, self._span(goal)) \
             if self.scans is not None and self.scans != "odom" else None
         steps = None
         if matched is not None:
@@ -448,6 +457,11 @@ class _StepBuilder:
             steps = [(odom[j][2], odom[j][3], odom[j][1], None, j)
                      for j in _step_indices(odom_t, self.odom_stamp, lo, hi, self.scans, self.period)]
         return [step_line((x, y), self._obstacles(stamp, scan_t, j), stamp) for x, y, stamp, scan_t, j in steps]
+
+    def _span(self, goal: _Goal) -> tuple[float, float]:
+        """The bag times of an episode's messages: from its goal message to the next goal message."""
+        later = [g.bag_t for g in self.d["goals"] if g.bag_t > goal.bag_t]
+        return goal.bag_t, min(later, default=math.inf)
 
     def _obstacles(self, stamp, scan_t, j) -> list:
         """The tracked obstacle points of one step: the simulator's markers of its scan (exact), else the last model

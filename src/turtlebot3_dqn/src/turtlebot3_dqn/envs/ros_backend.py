@@ -117,15 +117,36 @@ class RosBackend:
     def _wait_connected(self) -> None:
         """The simulator publishes only to subscribers connected at that moment: an /odom or /scan connection
         still being set up when the first reset publishes would lose that observation (the cause of the old
-        "no /odom for 2 s" flake on a loaded machine), so wait until both are connected."""
+        "no /odom for 2 s" flake on a loaded machine), so wait until both are connected: on this side, rospy
+        lists a connection before its TCP handshake (so `get_num_connections` is not enough), and the
+        publisher adds it to the ones it sends to just after the handshake (`_connected`)."""
         deadline = time.monotonic() + self.service_timeout
-        while self.sub_scan.get_num_connections() == 0 or self.sub_odom.get_num_connections() == 0:
+        subs = (("/scan", self.sub_scan), ("/odom", self.sub_odom))
+        while not all(self._connected(sub) for _t, sub in subs):
             if time.monotonic() > deadline or rospy.is_shutdown():
-                missing = [t for t, sub in (("/scan", self.sub_scan), ("/odom", self.sub_odom))
-                           if sub.get_num_connections() == 0]
+                missing = [t for t, sub in subs if not self._connected(sub)]
                 raise SimulatorTimeout(f"no publisher of {' and '.join(missing)} connected after "
                                        f"{self.service_timeout:.0f} s; is the simulator running?")
             time.sleep(0.01)
+
+    def _connected(self, sub) -> bool:
+        """Whether `sub` has a connection whose handshake is done (its local end is set once the publisher has
+        answered) and that the publisher lists as its own (getBusInfo; a publisher that does not answer is
+        taken at its handshake)."""
+        done = [c for c in list(getattr(sub.impl, "connections", ()))
+                if getattr(c, "local_endpoint", (None, None))[0] is not None]
+        if not done:
+            return False
+        for conn in done:
+            try:
+                answer: Any = node_proxy(conn.endpoint_id, 2.0).getBusInfo(self._me)
+                code, _msg, info = answer
+            except Exception:  # noqa: BLE001 - not answering: the handshake is the best evidence there is
+                return True
+            if code != 1 or any(len(c) > 4 and c[2] == "o" and c[1] == self._me and c[4] == sub.resolved_name
+                                for c in info):
+                return True
+        return False
 
     # ---- callbacks
     def _check_cmd_publishers(self) -> None:

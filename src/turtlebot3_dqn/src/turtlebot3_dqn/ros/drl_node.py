@@ -19,7 +19,7 @@ from tb3_sim_bullet.world import WorldError, load_world
 from turtlebot3_dqn.envs.goal_marker import Respawn, RespawnError
 from turtlebot3_dqn.envs.ros_backend import RosBackend, SimulatorTimeout
 from turtlebot3_dqn.learning.checkpoint import CheckpointError, read_checkpoint
-from turtlebot3_dqn.ros.recorders import wait_for_recorders
+from turtlebot3_dqn.ros.recorders import Pacer, wait_for_recorders
 from turtlebot3_dqn.runs.folder import BAG_NAME, RunFolderError, read_episodes
 from turtlebot3_dqn.runs.format import EPISODES_FILE, RUN_JSON, identity_diffs
 from turtlebot3_dqn.runs.goal_runner import GoalRunner, summarize, tracked_positions
@@ -250,10 +250,15 @@ def _run(prep, opts, settings, timeout, intr, log, reason) -> int:
     prep.folder.write_meta()
     topics = RunTopics(prep.folder.meta)
     link = _connect(timeout)
-    wait_for_recorders((GOAL_TOPIC, RESULT_TOPIC), min(timeout, 10.0), log, tick=_clock_ticker(settings, link))
+    recorders = wait_for_recorders((GOAL_TOPIC, RESULT_TOPIC), min(timeout, 10.0), log,
+                                   tick=_clock_ticker(settings, link))
+    pace = opts.recorder_rate if recorders.live and settings["lockstep"] else 0.0
+    if pace:
+        log(f"at most {pace:g} steps per second of wall time while {', '.join(recorders.live)} records, so that it "
+            f"keeps up (recorder_rate; 0: no limit)")
     topics.bag = _open_bag(plan, topics.info, len(prep.folder.done), log)
     try:
-        _drive(prep, opts, timeout, intr, log, topics, link)
+        _drive(prep, opts, timeout, intr, log, topics, link, Pacer(pace))
         if len(prep.folder.done) == len(prep.goals):
             prep.folder.mark_finished()
             topics.publish_info(prep.folder.meta)  # the bag's run.json ends with the finish time, as the folder's
@@ -378,10 +383,14 @@ def _clock_ticker(settings: dict, link: SimulatorLink):
     return tick
 
 
-def _drive(prep, opts, timeout, intr, log, topics: RunTopics, link: SimulatorLink) -> None:
-    """Run the episodes not done yet; a lost simulator is a RunSetupError."""
+def _drive(prep, opts, timeout, intr, log, topics: RunTopics, link: SimulatorLink, pacer: Pacer) -> None:
+    """Run the episodes not done yet (each step's probe waits for `pacer` first); a lost simulator is a
+    RunSetupError."""
     backend, poses = link.backend, link.poses
-    obstacles = lambda _pose, _t: tracked_positions(prep.tracked, poses.pose)  # noqa: E731
+
+    def obstacles(_pose, _t):
+        pacer.step()
+        return tracked_positions(prep.tracked, poses.pose)
     if topics.bag is not None:
         obstacles = _recording(obstacles, poses, topics.bag)
     env = goal_env(prep, backend, backend.range_min)

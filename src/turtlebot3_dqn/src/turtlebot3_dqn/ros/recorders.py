@@ -12,12 +12,14 @@ simulator's clock stands still until it is commanded. So the wait
 - checks the connections on the publishers' side (getBusInfo): a subscription the master lists may not be connected
   yet, and a message published meanwhile is not sent to it;
 - gives up after `timeout` s with a warning naming what is still missing.
+While a live recorder is connected, a lockstep run is paced (`Pacer`, tb3_drl.py's `recorder_rate`) so that the
+recorder keeps up.
 """
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import rosgraph
 import rospy
@@ -104,10 +106,14 @@ class RecorderWait:
         return out, unsubscribed
 
 
+class RecorderWaitResult(NamedTuple):
+    missing: list[str]  # what was still missing at the end (empty: all connected, or no recorder)
+    live: list[str]     # the live recorders' node names
+
+
 def wait_for_recorders(own_topics: Sequence[str], timeout: float, log: Callable[[str], None] = print,
-                       tick: Callable[[], None] | None = None, poll: float = 0.05) -> list[str]:
-    """Wait (at most `timeout` s) until every live recorder is connected (see the module doc); returns what was
-    still missing at the end (empty: all connected, or no recorder)."""
+                       tick: Callable[[], None] | None = None, poll: float = 0.05) -> RecorderWaitResult:
+    """Wait (at most `timeout` s) until every live recorder is connected (see the module doc)."""
     wait = RecorderWait(own_topics, log)
     deadline = time.monotonic() + timeout
     left, unsubscribed = wait.missing()
@@ -128,4 +134,25 @@ def wait_for_recorders(own_topics: Sequence[str], timeout: float, log: Callable[
         log(f"warning: after {timeout:.0f} s still waiting for {', '.join(left)}; a bag may miss the first episodes")
     elif wait.live:
         log(f"recorders connected: {', '.join(wait.live)}" + (f" (after {ticked} zero commands)" if ticked else ""))
-    return left
+    return RecorderWaitResult(left, list(wait.live))
+
+
+class Pacer:
+    """At most `rate` calls of `step()` per second of wall time (0: no limit). A `rosbag record` beside a lockstep
+    simulator that runs as fast as it can falls behind on a loaded machine, and what its subscriber queues (100
+    messages per topic; /odom comes 6 times a step) cannot hold is dropped without a word."""
+
+    def __init__(self, rate: float, clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep):
+        self.period = 1.0 / rate if rate > 0 else 0.0
+        self.clock, self.sleep = clock, sleep
+        self.next: float | None = None
+
+    def step(self) -> None:
+        if not self.period:
+            return
+        now = self.clock()
+        if self.next is not None and now < self.next:
+            self.sleep(self.next - now)
+            now = self.next
+        self.next = now + self.period

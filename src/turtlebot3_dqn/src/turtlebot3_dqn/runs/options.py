@@ -36,6 +36,9 @@ class RunOptions:
     bag: str = _o("", "also write a ROS 1 bag: 'true' for <out>/run.bag, or a path", ros_only=True)
     timeout: float = _o(30.0, "seconds to wait for the simulator's topics and services", ros_only=True)
     allow_world_mismatch: bool = _o(False, "run even when the simulator's world is not the task's", ros_only=True)
+    recorder_rate: float = _o(50.0, "lockstep only: at most this many steps per second of wall time while a `rosbag "
+                                    "record` is connected, so that it keeps up (it drops what its queue of 100 "
+                                    "messages per topic cannot hold); 0: no limit", ros_only=True)
 
     def check(self) -> RunOptions:
         if self.stage and not 1 <= self.stage <= 4:
@@ -49,6 +52,9 @@ class RunOptions:
         if self.episodes < 0:
             raise OptionError(f"episodes {self.episodes} must be >= 1 (wander episodes to run), or 0 for "
                               f"{DEFAULT_WANDER_EPISODES}")
+        if not (self.recorder_rate >= 0 and self.recorder_rate != float("inf")):
+            raise OptionError(f"recorder_rate {self.recorder_rate} must be a number >= 0 (steps per second of wall "
+                              f"time while a rosbag record is connected), or 0 for no limit")
         if not self.timeout > 0:
             raise OptionError(f"timeout {self.timeout} must be > 0 (seconds to wait for the simulator)")
         return self
