@@ -98,6 +98,11 @@ def study_seed(a, seed: int, log) -> dict:
              f"ours_{a.algo}", "--overwrite", "--quiet", *eval_args(a)], log)
     steps = a.sb3_steps or row["steps"]
     row["sb3_steps"] = steps
+    if a.skip_sb3:
+        goals, episodes = success(ours / "eval")
+        row.update(ours_success=goals / episodes if episodes else float("nan"), ours_goals=goals,
+                   test_episodes=episodes, sb3_steps=0, sb3_success=float("nan"), sb3_goals=0)
+        return row
     if not finished_run(sb3 / "eval"):
         row["sb3_seconds"] = run([py, EXAMPLE, "--out", sb3, "--preset", a.preset, "--steps", steps, "--seed", seed,
                                   "--overwrite", "--quiet", *eval_args(a), *a.sb3_arg], log)
@@ -131,8 +136,9 @@ def write_summary(a, rows: list[dict]) -> None:
              f"{a.episodes} episodes) on {a.preset}", "",
              "| seed | env steps (ours) | env steps (SB3) | success ours | success SB3 |", "|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['seed']} | {r['steps']} | {r['sb3_steps']} | {100 * r['ours_success']:.1f} % | "
-                     f"{100 * r['sb3_success']:.1f} % |")
+        sb3 = "-" if not r["sb3_steps"] else f"{100 * r['sb3_success']:.1f} %"
+        lines.append(f"| {r['seed']} | {r['steps']} | {r['sb3_steps'] or '-'} | {100 * r['ours_success']:.1f} % | "
+                     f"{sb3} |")
     lines += ["", "The evaluation package's comparison: report/summary.md."]
     (a.work / "study.md").write_text("\n".join(lines) + "\n")
 
@@ -151,6 +157,8 @@ def main(argv=None) -> int:
                                                                       "e.g. --train-arg=--fast)")
     ap.add_argument("--sb3-arg", action="append", default=[], help="one more argument for the SB3 example")
     ap.add_argument("--no-report", action="store_true", help="skip tb3_eval_gui --report")
+    ap.add_argument("--skip-sb3", action="store_true", help="train and evaluate only ours (e.g. another algorithm "
+                                                            "of ours beside an earlier study's SB3 runs)")
     a = ap.parse_args(argv)
     a.work.mkdir(parents=True, exist_ok=True)
     log = lambda m: print(m, flush=True)  # noqa: E731
@@ -161,11 +169,12 @@ def main(argv=None) -> int:
         rows.append({**earlier.get(seed, {}), **study_seed(a, seed, log)})
         write_summary(a, rows)
         r = rows[-1]
-        log(f"seed {seed}: {r['steps']} steps; success ours {100 * r['ours_success']:.1f} %, SB3 "
-            f"{100 * r['sb3_success']:.1f} %")
+        log(f"seed {seed}: {r['steps']} steps; success ours {100 * r['ours_success']:.1f} %" +
+            ("" if a.skip_sb3 else f", SB3 {100 * r['sb3_success']:.1f} %"))
     if not a.no_report:
-        groups = [f"ours={','.join(str(a.work / f'ours_s{s}' / 'eval') for s in a.seeds)}",
-                  f"sb3={','.join(str(a.work / f'sb3_s{s}' / 'eval') for s in a.seeds)}"]
+        groups = [f"ours={','.join(str(a.work / f'ours_s{s}' / 'eval') for s in a.seeds)}"]
+        if not a.skip_sb3:
+            groups.append(f"sb3={','.join(str(a.work / f'sb3_s{s}' / 'eval') for s in a.seeds)}")
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
         run([sys.executable, "-m", "tb3_eval_gui", "--report", a.work / "report", *groups], log)
     log(f"sb3_study: {a.work / 'study.md'}" + ("" if a.no_report else f", {a.work / 'report' / 'summary.md'}"))
