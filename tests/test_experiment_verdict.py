@@ -136,3 +136,19 @@ def test_seed002_smoke_experiment_reports_the_episodes_to_a_positive_reward(tmp_
         | env2 | 1 (1 censored) | 3 | 3 | s0 3 (censored) |""") in report
     assert "Also measured (not judged): **test-goal success**" in report
     assert "Not compared (no other configuration ran their test goals): env1, env2." in report
+
+
+def test_a_configuration_may_train_for_its_own_number_of_episodes(tmp_path):
+    configs = ("  - {label: a, preset: stage_1, algorithm: dqn}\n"
+               "  - {label: b, preset: stage_1, algorithm: dqn, episodes: 20}\n")
+    spec = experiment.load_spec(spec_file(tmp_path, configs=configs))
+    trials = experiment.experiment_trials(spec, tmp_path / "work")
+    assert [(t.name, t.episodes) for t in trials] == [("a_s0", 5), ("b_s0", 20)]
+    assert experiment.episodes_text(spec) == "5 episodes (b: 20)"
+    assert experiment.smoke_experiment(spec).config_episodes == ()  # the smoke check trains every configuration alike
+    for bad in ("0", "true", "'x'"):
+        with pytest.raises(experiment.ExperimentError, match=r"configs\[1\]\.episodes: must be an integer >= 1"):
+            experiment.load_spec(spec_file(tmp_path, configs=configs.replace("episodes: 20", f"episodes: {bad}")))
+    with pytest.raises(experiment.ExperimentError, match=r"configs\[1\]: must be \{label, preset, algorithm\} and "
+                                                          r"optionally episodes"):
+        experiment.load_spec(spec_file(tmp_path, configs=configs.replace("episodes: 20", "episode: 20")))

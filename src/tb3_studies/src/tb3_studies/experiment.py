@@ -4,7 +4,8 @@
     make experiment NAME=seed001_optimisers
 
 An experiment is a YAML file in experiments/ (or a path): name, paper, claim, claim_best (the label the claim says
-is best), paper_numbers, episodes, seeds, configs [{label, preset, algorithm}], optional test_goals (use the first
+is best), paper_numbers, episodes, seeds, configs [{label, preset, algorithm, optional episodes (this
+configuration's training length, instead of the experiment's)}], optional test_goals (use the first
 N goals of the task's test goals) and claim_metric (what the claim is about, `seed_verdict.MEASURES`: test_success,
 the default of goal tasks; coverage, the default and only choice of wander tasks; episodes_to_positive_reward).
 It is a sweep (sweep.py) with its configurations listed, not a grid, run on the local runner (each trial a process
@@ -70,6 +71,10 @@ class Spec:
     test_episodes: int = 10  # wander experiments: test episodes per trial
     plateau_reference: int = 0  # the episode where the paper says its training curve flattens (0: none)
     claim_metric: str = sv.TEST_SUCCESS  # seed_verdict.MEASURES: what the claim's verdict compares across seeds
+    config_episodes: tuple = ()  # ((label, episodes), ...): configurations trained longer or shorter than `episodes`
+
+    def episodes_of(self, label: str) -> int:
+        return dict(self.config_episodes).get(label, self.episodes)
 
 
 def load_spec(name_or_path) -> Spec:
@@ -98,10 +103,17 @@ def load_spec(name_or_path) -> Spec:
     for i, seed in enumerate(data["seeds"]):
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ExperimentError(f"{path}: seeds[{i}]: must be an integer >= 0, got {seed!r}")
-    configs, goal_tasks = [], []
+    configs, goal_tasks, config_episodes = [], [], []
     for i, c in enumerate(data["configs"]):
-        if not isinstance(c, dict) or set(c) != {"label", "preset", "algorithm"}:
-            raise ExperimentError(f"{path}: configs[{i}]: must be {{label, preset, algorithm}}, got {c!r}")
+        if not isinstance(c, dict) or not {"label", "preset", "algorithm"} <= set(c) <= \
+                {"label", "preset", "algorithm", "episodes"}:
+            raise ExperimentError(f"{path}: configs[{i}]: must be {{label, preset, algorithm}} and optionally "
+                                  f"episodes, got {c!r}")
+        if "episodes" in c:
+            if not isinstance(c["episodes"], int) or isinstance(c["episodes"], bool) or c["episodes"] < 1:
+                raise ExperimentError(f"{path}: configs[{i}].episodes: must be an integer >= 1, got "
+                                      f"{c['episodes']!r}")
+            config_episodes.append((str(c["label"]), c["episodes"]))
         try:
             goal_tasks.append(load_task(c["preset"]).has_goal)
         except ValueError as e:
@@ -113,7 +125,8 @@ def load_spec(name_or_path) -> Spec:
     return Spec(data["name"], path, data["paper"], data["claim"], data["claim_best"], data["paper_numbers"],
                 data["episodes"], tuple(data["seeds"]), tuple(configs), int(data.get("test_goals", 0)),
                 str(data.get("test_world", "")), int(data.get("test_episodes", 10)),
-                int(data.get("plateau_reference", 0)), checked_claim_metric(path, data, goal_tasks))
+                int(data.get("plateau_reference", 0)), checked_claim_metric(path, data, goal_tasks),
+                tuple(config_episodes))
 
 
 def checked_claim_metric(path: Path, data: dict, goal_tasks: list) -> str:
@@ -132,9 +145,10 @@ def checked_claim_metric(path: Path, data: dict, goal_tasks: list) -> str:
 
 def experiment_trials(spec: Spec, work: Path) -> list:
     """The trials of an experiment: every configuration x seed, its last checkpoint evaluated on the test goals."""
-    return plan_trials(spec.configs, spec.seeds, work, episodes=spec.episodes, save_every=SAVE_EVERY, select="last",
-                       test_goals=spec.test_goals or None, test_world=spec.test_world,
-                       test_episodes=spec.test_episodes)
+    return [t for c in spec.configs
+            for t in plan_trials([c], spec.seeds, work, episodes=spec.episodes_of(c.label), save_every=SAVE_EVERY,
+                                 select="last", test_goals=spec.test_goals or None, test_world=spec.test_world,
+                                 test_episodes=spec.test_episodes)]
 
 
 def write_report(spec: Spec, trials: list, report: Path, failed: dict) -> Path:
@@ -146,7 +160,7 @@ def write_report(spec: Spec, trials: list, report: Path, failed: dict) -> Path:
     lines = [f"# {spec.name}: {spec.claim}?", "",
              f"Paper: *{spec.paper}*. Its numbers: {spec.paper_numbers}.", "",
              f"Reproduce: `make experiment NAME={spec.name}` ({len(spec.configs)} configurations x "
-             f"{len(spec.seeds)} seeds x {spec.episodes} episodes; {test}).", "",
+             f"{len(spec.seeds)} seeds x {episodes_text(spec)}; {test}).", "",
              f"**Verdict: {claim.verdict}**", ""]
     if spec.plateau_reference:
         lines += [plateau_line(spec, ev), ""]
@@ -155,6 +169,12 @@ def write_report(spec: Spec, trials: list, report: Path, failed: dict) -> Path:
     out = report / "report.md"
     out.write_text("\n".join(lines).rstrip() + "\n")
     return out
+
+
+def episodes_text(spec: Spec) -> str:
+    """'475 episodes', or '475 episodes (long: 2000)' when some configurations train for another length."""
+    other = ", ".join(f"{label}: {n}" for label, n in spec.config_episodes if n != spec.episodes)
+    return f"{spec.episodes} episodes" + (f" ({other})" if other else "")
 
 
 def plateau_line(spec: Spec, ev) -> str:
@@ -172,11 +192,11 @@ def plateau_line(spec: Spec, ev) -> str:
 def claim_verdict(spec: Spec, trials: list, results: dict) -> tuple[sv.Judgement, list[sv.Judgement]]:
     """The claim's verdict across training seeds on the spec's claim_metric (seed_verdict.judge), and the test's
     own measure beside it when the claim is about training (shown, not judged)."""
-    claim = sv.judge(spec.claim_best, sv.trial_scores(spec.claim_metric, trials, results, spec.episodes))
+    claim = sv.judge(spec.claim_best, sv.trial_scores(spec.claim_metric, trials, results))
     if spec.claim_metric != sv.ONSET:
         return claim, []
     wander = not spec.configs[0].task().has_goal
-    test = sv.trial_scores(sv.COVERAGE if wander else sv.TEST_SUCCESS, trials, results, spec.episodes)
+    test = sv.trial_scores(sv.COVERAGE if wander else sv.TEST_SUCCESS, trials, results)
     return claim, [sv.judge(spec.claim_best, test)]
 
 
@@ -185,7 +205,7 @@ def smoke_experiment(spec: Spec) -> Spec:
     SMOKE_GOALS test goals (wander: 2 test episodes), named `<name>_smoke` so that it never shares a work folder
     with the real experiment."""
     return replace(spec, name=spec.name + "_smoke", seeds=spec.seeds[:1], episodes=SMOKE_EPISODES,
-                   test_goals=SMOKE_GOALS, test_episodes=min(spec.test_episodes, 2))
+                   config_episodes=(), test_goals=SMOKE_GOALS, test_episodes=min(spec.test_episodes, 2))
 
 
 def main(argv=None) -> int:
@@ -208,7 +228,7 @@ def main(argv=None) -> int:
     report = Path(a.report) if a.report else work / "report"
     trials = experiment_trials(spec, work)
     print(f"experiment {spec.name}: {len(spec.configs)} configurations x {len(spec.seeds)} seeds, "
-          f"{spec.episodes} episodes each, in {work}", flush=True)
+          f"{episodes_text(spec)} each, in {work}", flush=True)
     outcomes: dict[str, dict] = {}
     interrupted = False
     if not a.report_only:

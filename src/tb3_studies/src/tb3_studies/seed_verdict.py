@@ -77,8 +77,9 @@ class Scores:
         return np.array(list(self.by_config[label].values()), dtype=float)
 
 
-def trial_scores(measure: str, trials: list, results: dict, episodes: int) -> Scores:
-    """The per-seed scores of every finished trial (`results`: trial name -> result.json)."""
+def trial_scores(measure: str, trials: list, results: dict) -> Scores:
+    """The per-seed scores of every finished trial (`results`: trial name -> result.json); the onset of a trial
+    is looked for within its own training length."""
     m = MEASURES[measure]
     out = Scores(m, {})
     for t in trials:
@@ -88,7 +89,7 @@ def trial_scores(measure: str, trials: list, results: dict, episodes: int) -> Sc
             continue
         if measure == ONSET:
             try:
-                onset = episodes_to_positive_reward(t.train_dir / "training.csv", episodes)
+                onset = episodes_to_positive_reward(t.train_dir / "training.csv", t.episodes)
             except ValueError as e:
                 out.notes.append(f"{t.name} left out: {e}")
                 continue
