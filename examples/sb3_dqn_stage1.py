@@ -24,7 +24,8 @@ The hyper-parameters come from the preset (stage_1.yaml; learning/agent.py), map
 |                                                        | exploration_fraction x steps (--exploration-fraction)    |
 | s' valued by the online net for the first 2000 steps,  | hard target copy every target_update_interval steps      |
 | then by a target net copied at every episode end       | (--target-update; no online-valued phase)                |
-| loss: MSE over the whole Q row (Keras predict-then-fit)| Huber (smooth L1) on the taken action's Q (SB3 fixed)    |
+| loss: MSE over the whole Q row (Keras predict-then-fit)| Huber (smooth L1) on the taken action's Q (SB3's own);   |
+|                                                        | --loss mse: squared error on it (MSEDQN)                 |
 | no gradient clipping                                   | max_grad_norm inf (no clipping)                          |
 | timeout (step limit): not terminal                     | TimeLimit.truncated: bootstrapped (the same)             |
 """
@@ -113,7 +114,40 @@ class EpisodeLog(BaseCallback):
         self._file.close()
 
 
-def make_model(task, venv, seed: int, exploration_fraction: float, target_update: int) -> DQN:
+class MSEDQN(DQN):
+    """SB3's DQN with the squared TD error as its loss (ours, and the reference's Keras `fit` with MSE), instead of
+    SB3's fixed Huber loss: `--loss mse`. `train` is SB3 2.9's `DQN.train` with that one line changed. Huber's
+    gradient is capped at 1 per sample, which with rewards of +-200 (goal, collision) makes a rare large TD error
+    weigh as much as a small one."""
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        losses = []
+        for _ in range(gradient_steps):
+            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore
+            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+            with torch.no_grad():
+                next_q_values, _ = self.q_net_target(replay_data.next_observations).max(dim=1)
+                target_q_values = (replay_data.rewards + (1 - replay_data.dones) * discounts *
+                                   next_q_values.reshape(-1, 1))
+            current_q_values = torch.gather(self.q_net(replay_data.observations), dim=1,
+                                            index=replay_data.actions.long())
+            loss = nn.functional.mse_loss(current_q_values, target_q_values)
+            losses.append(loss.item())
+            self.policy.optimizer.zero_grad()
+            loss.backward()
+            nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", sum(losses) / len(losses))
+
+
+LOSSES = {"huber": DQN, "mse": MSEDQN}
+
+
+def make_model(task, venv, seed: int, exploration_fraction: float, target_update: int, loss: str = "huber") -> DQN:
     """SB3 DQN with the task's hyper-parameters, mapped as the module docstring's table says."""
     L, net, opt = task.learning, task.network, task.learning.optimizer
     if opt.name != "rmsprop":
@@ -121,7 +155,7 @@ def make_model(task, venv, seed: int, exploration_fraction: float, target_update
                                              if opt.name == "adam" else (torch.optim.SGD, {"momentum": opt.momentum}))
     else:
         optimizer_class, optimizer_kwargs = torch.optim.RMSprop, {"alpha": opt.alpha, "eps": opt.eps}
-    model = DQN(
+    model = LOSSES[loss](
         "MlpPolicy", venv, learning_rate=opt.lr, buffer_size=L.memory_size, learning_starts=L.train_start,
         batch_size=L.batch_size, tau=1.0, gamma=L.discount, train_freq=1, gradient_steps=1,
         target_update_interval=target_update, exploration_fraction=exploration_fraction,
@@ -158,6 +192,8 @@ def main(argv=None) -> int:
                     help="share of the steps over which epsilon falls linearly to its minimum (default 0.3)")
     ap.add_argument("--target-update", type=int, default=500,
                     help="steps between target-network copies (default 500: one full stage-1 episode)")
+    ap.add_argument("--loss", choices=sorted(LOSSES), default="huber",
+                    help="TD loss: huber (SB3's own, default) or mse (ours and the reference's; MSEDQN)")
     ap.add_argument("--goals", default="", help="test goals file (default: the task's test goals)")
     ap.add_argument("--max-steps", type=int, default=0, help="steps before a test timeout (0: the task's)")
     ap.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation's lidar noise (default 0)")
@@ -182,7 +218,7 @@ def main(argv=None) -> int:
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     venv = sb3_vec_env(a.preset, n_envs=1, seed=a.seed, overrides=overrides or None, monitor_dir=str(out / "monitor"))
-    model = make_model(task, venv, a.seed, a.exploration_fraction, a.target_update)
+    model = make_model(task, venv, a.seed, a.exploration_fraction, a.target_update, a.loss)
     t0 = time.monotonic()
     episodes = EpisodeLog(out / "training.csv", log)
     model.learn(total_timesteps=a.steps, callback=episodes)
@@ -197,7 +233,8 @@ def main(argv=None) -> int:
               "trained_preset": task.name, "trained_stage": task.stage, "episode": len(episodes.rows),
               "seed": a.seed, "steps": a.steps, "library": f"stable-baselines3 {metadata.version('stable-baselines3')}",
               "hyperparameters": {"exploration_fraction": a.exploration_fraction,
-                                  "target_update_interval": a.target_update, "overrides": overrides}}
+                                  "target_update_interval": a.target_update, "loss": a.loss,
+                                  "overrides": overrides}}
     opts = {"model": str(zip_path), "out": str(out / "eval"), "goals": a.goals, "max_steps": a.max_steps,
             "reset_each_episode": a.reset_each_episode, "overwrite": a.overwrite, "label": ALGORITHM}
     command = "python examples/sb3_dqn_stage1.py " + " ".join(sys.argv[1:] if argv is None else argv)

@@ -240,7 +240,8 @@ def headline_lines(s: SeedLevel) -> list[str]:
             verdict = f"**{c.verdict}**" if c.verdict != sl.NO_DIFFERENCE else c.verdict
             out.append(f"- {q.title}: {a} {_short(q, sa.iqm)} vs {b} {_short(q, sb.iqm)}; difference "
                        f"{_short(q, c.iqm_diff, True)}, P({a} better) {_p_ci(c.p_improvement)}: {verdict} "
-                       f"(threshold {q.threshold_text()}; about {_runs_text(c)} seeds per group would detect it).")
+                       f"(threshold {q.threshold_text()}; at this spread across seeds, a difference of the threshold "
+                       f"takes about {_runs_text(c)} seeds per group to detect).")
         out.append("")
     return out
 
