@@ -1,4 +1,4 @@
-"""The worlds beyond the four stages (worlds/wander_train, wander_test, seed004_simple, seed004_complex) as tested
+"""The worlds beyond the four stages (worlds/wander_train, wander_test(_dynamic), seed004_simple, seed004_complex) as tested
 data: each loads; its spawn pose is free for the Burger and the Waffle Pi; its walls enclose the interior and every
 obstacle lies inside; the generated world is the same for a seed, another for another seed, and keeps its clearances
 for many seeds; bad `generate` fields are named; the simulator's lidar sees the geometry the file describes; seed
@@ -22,7 +22,7 @@ from tb3_sim_bullet.simulator import Simulator
 from tb3_sim_bullet.transforms import pose_compose, quat_from_yaw, yaw_from_quat
 from tb3_sim_bullet.world import load_world
 
-WORLDS = ("wander_train", "wander_test", "seed004_simple", "seed004_complex")
+WORLDS = ("wander_train", "wander_test", "wander_test_dynamic", "seed004_simple", "seed004_complex")
 ROBOTS = ("burger", "waffle_pi")
 SEEDS = range(20)
 
@@ -163,7 +163,8 @@ def hexagon(apothem):
     return [((math.cos(math.radians(30 + 60 * k)), math.sin(math.radians(30 + 60 * k))), apothem) for k in range(6)]
 
 
-INTERIOR = {"wander_train": square(2.35), "wander_test": hexagon(2.1), "seed004_simple": square(2.35),
+INTERIOR = {"wander_train": square(2.35), "wander_test": hexagon(2.1), "wander_test_dynamic": hexagon(2.1),
+            "seed004_simple": square(2.35),
             "seed004_complex": square(2.85)}
 
 
@@ -428,6 +429,31 @@ def test_the_moving_box_moves_and_the_lidar_follows_it():
     from tb3_eval_gui.geometry import clean_world
     clean, problems = clean_world(w.geometry())
     assert problems == [] and all(b.get("model") != "mover" for b in clean["boxes"])  # drawn per step
+
+
+def test_the_dynamic_test_world_is_wander_test_with_two_boxes_that_shuttle_without_meeting():
+    static, dynamic = load_world("wander_test"), load_world("wander_test_dynamic")
+    assert dynamic.robot == static.robot
+    assert [m for m in dynamic.models if m.name not in ("mover_ew", "mover_ns")] == list(static.models)
+    assert [label for label, _m, _o in dynamic.tracked_obstacles()] == ["mover_ew", "mover_ns"]
+    with Simulator(dynamic) as s:
+        path = {"mover_ew": [], "mover_ns": []}
+        for _ in range(1300):  # 130 s of sim time: two full loops of 60 s and a bit
+            for name, xs in path.items():
+                xs.append(s.get_model_state(name)[0][:2])
+            s.advance(3)
+    ew, ns = np.array(path["mover_ew"]), np.array(path["mover_ns"])
+    assert ew[:, 1] == pytest.approx(0.55) and ns[:, 0] == pytest.approx(0.55)  # each keeps to its corridor
+    # a leg ends within its 0.05 m tolerance of the target, as seed004_complex's box does
+    assert ew[:, 0].min() == pytest.approx(-1.5) and ew[:, 0].max() == pytest.approx(1.45, abs=0.011)
+    assert ns[:, 1].min() == pytest.approx(-1.45, abs=0.011) and ns[:, 1].max() == pytest.approx(1.5)
+    assert ew[100, 0] == pytest.approx(-1.5 + 100 * 0.01, abs=0.011)  # 0.1 m/s
+    gap = np.min(np.abs(ew - ns).max(axis=1))  # Chebyshev distance of the centres: below 0.3 m they would overlap
+    assert gap > 0.5, gap  # at least 0.2 m between the boxes at all times
+    for shapes in (plan_shapes(dynamic, {"mover_ew": (x, 0.55, 0.0, 0, 0, 0, 1)}) for x in (-1.5, 0.0, 1.5)):
+        box = next(p for p in shapes if p.model == "mover_ew")
+        pillars = [p for p in shapes if p.kind == "circle"]
+        assert min(distance(("poly", box.geom), ("circle", p.geom)) for p in pillars) > 0.2  # room around it
 
 
 # -- goals ----------------------------------------------------------------------------------------------------------
