@@ -396,3 +396,34 @@ def test_bench_gym_api_runs_and_reports_the_overhead(tmp_path):
     assert result["same_episodes"] and set(result["us_per_step"]) == {"ours", "gym", "gym_make"}
     assert result["overhead_us_per_step"]["gym"] == pytest.approx(result["us_per_step"]["gym"]
                                                                  - result["us_per_step"]["ours"])
+
+
+def test_the_examples_mse_loss_is_the_squared_td_error_of_the_batch():
+    """`--loss mse` (MSEDQN): one update's loss is the mean squared TD error of its batch, Huber's is not (the batch
+    is drawn with the same numpy and torch seeds for both, dropout off so that the forward passes are comparable)."""
+    import importlib.util
+
+    import torch
+    spec = importlib.util.spec_from_file_location("sb3_example", ROOT / "examples" / "sb3_dqn_stage1.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    task = load_task("stage_1", {"network.dropout": 0.0})
+    losses = {}
+    for loss in ("mse", "huber"):
+        venv = sb3_vec_env("stage_1", n_envs=1, seed=0, overrides={"network.dropout": 0.0})
+        model = example.make_model(task, venv, 0, 0.3, 500, loss)
+        assert type(model) is example.LOSSES[loss]
+        model.learn(total_timesteps=300)  # fills the replay buffer (and trains, which the check below does not need)
+        np.random.seed(0)
+        batch = model.replay_buffer.sample(64)
+        with torch.no_grad():
+            nxt, _ = model.q_net_target(batch.next_observations).max(dim=1)
+            target = batch.rewards + (1 - batch.dones) * model.gamma * nxt.reshape(-1, 1)
+            q = torch.gather(model.q_net(batch.observations), 1, batch.actions.long())
+            expected = float(torch.mean((q - target) ** 2))
+        np.random.seed(0)
+        model.train(gradient_steps=1, batch_size=64)
+        losses[loss] = (model.logger.name_to_value["train/loss"], expected)
+        venv.close()
+    assert losses["mse"][0] == pytest.approx(losses["mse"][1], rel=1e-5)
+    assert losses["huber"][0] != pytest.approx(losses["huber"][1], rel=1e-2)  # SB3's own loss is another one
