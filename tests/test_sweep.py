@@ -10,7 +10,6 @@ import sys
 import pytest
 
 from tb3_sim_bullet.harness import WORKSPACE
-
 from tb3_studies import sweep
 from tb3_studies.progress import Progress
 from tb3_studies.trial import Config, Trial
@@ -211,3 +210,26 @@ def test_a_head_port_in_rays_worker_port_range_is_warned_about():
     res = subprocess.run([sys.executable, "-m", "tb3_studies.sweep", str(spec), "--address", "127.0.0.1:10007",
                           "--out", "/nonexistent/never-made"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 2 and "sweep: warning: port 10007 is in Ray's default worker port range" in res.stderr
+
+
+def test_a_trial_another_runner_finished_meanwhile_is_skipped_not_run_again(tmp_path):
+    """Two runners share an experiment: one plans a trial while the other still runs it, and claims it once the other
+    has finished. The trial process then finds the finished result and leaves it as it is (it used to train and
+    evaluate again, resuming, and rewrote result.json with the second attempt's wall time)."""
+    trial = Trial(Config("x", "stage_1", "dqn"), 0, tmp_path / "x_s0", episodes=1, save_every=1,
+                  validation_goals=2, test_goals=2)
+    plan = trial.write_plan()
+
+    def run_trial():
+        res = subprocess.run([sys.executable, "-m", "tb3_studies.trial", str(plan)], capture_output=True, text=True,
+                             timeout=600)
+        return res.returncode, json.loads(res.stdout.strip().splitlines()[-1])
+
+    code, first = run_trial()
+    assert code == 0 and first["status"] == "done", first
+    before = {p.name: p.read_bytes() for p in trial.root.iterdir() if p.is_file()}
+    code, second = run_trial()
+    assert code == 0 and second["status"] == "skipped", second
+    assert second["result"] == json.loads(before["result.json"])
+    assert {p.name: p.read_bytes() for p in trial.root.iterdir() if p.is_file()} == before  # the log too
+    assert sweep.describe(trial, second).startswith("x_s0: finished earlier, skipped")

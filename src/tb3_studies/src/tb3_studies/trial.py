@@ -351,7 +351,8 @@ def output_to(path: Path):
 
 def execute(trial: Trial, ray_node: dict | None = None) -> dict:
     """Run the trial in this process, its output into trial.log; returns its outcome: {"status": "done", "result"},
-    {"status": "failed", "error": one line, "log"} or {"status": "claimed", "error"} (another runner has it).
+    {"status": "failed", "error": one line, "log"}, {"status": "claimed", "error"} (another runner has it) or
+    {"status": "skipped", "result"} (another runner finished it after this one planned it: its result.json, untouched).
     `ray_node` ({"id", "ip"}, a Ray task's): named in trial.log's first line, the outcome and result.json."""
     t0 = time.monotonic()
     host = socket.gethostname()
@@ -366,6 +367,9 @@ def execute(trial: Trial, ray_node: dict | None = None) -> dict:
     except OSError as e:
         return dict(base, status="failed", error=f"cannot make trial folder {trial.root}: {e.strerror or e}")
     try:
+        earlier = finished_result(trial)  # another runner of the same experiment may have finished it meanwhile
+        if earlier is not None:
+            return dict(base, status="skipped", result=earlier)
         with output_to(trial.log_path):
             print(f"==== trial {trial.name}: pid {os.getpid()} on {where}, {time.strftime('%F %T')}", flush=True)
             log = lambda m: print(m, flush=True)  # noqa: E731
@@ -399,7 +403,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         outcome = {"name": trial.name, "status": "failed", "error": "interrupted", "log": str(trial.log_path)}
     print(json.dumps(outcome), flush=True)
-    return {"done": 0, "claimed": 3}.get(outcome["status"], 1)
+    return {"done": 0, "skipped": 0, "claimed": 3}.get(outcome["status"], 1)
 
 
 if __name__ == "__main__":
