@@ -123,6 +123,16 @@ def _runs_text(c: sl.Comparison) -> str:
     return "any (no spread across seeds)" if c.runs_needed == 0 else str(math.ceil(c.runs_needed))
 
 
+def _detect_text(c: sl.Comparison) -> str:
+    """How many seeds per group detect a difference of the practical threshold at the spread these seeds show."""
+    if not math.isfinite(c.runs_needed):
+        return "seeds needed to detect the threshold: n/a"
+    if c.runs_needed == 0:
+        return "no spread across seeds"
+    return (f"at this spread across seeds, a difference of the threshold takes about {math.ceil(c.runs_needed)} "
+            f"seeds per group to detect")
+
+
 def comparison_table(s: SeedLevel):
     header = ["groups (a vs b)", "quantity", "runs a, b", "IQM a - b [95% CI]", "mean a - b [95% CI]",
               "P(a better than b) [95% CI]", "Welch p", "practical threshold", "verdict",
@@ -240,8 +250,7 @@ def headline_lines(s: SeedLevel) -> list[str]:
             verdict = f"**{c.verdict}**" if c.verdict != sl.NO_DIFFERENCE else c.verdict
             out.append(f"- {q.title}: {a} {_short(q, sa.iqm)} vs {b} {_short(q, sb.iqm)}; difference "
                        f"{_short(q, c.iqm_diff, True)}, P({a} better) {_p_ci(c.p_improvement)}: {verdict} "
-                       f"(threshold {q.threshold_text()}; at this spread across seeds, a difference of the threshold "
-                       f"takes about {_runs_text(c)} seeds per group to detect).")
+                       f"(threshold {q.threshold_text()}; {_detect_text(c)}).")
         out.append("")
     return out
 
