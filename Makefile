@@ -42,8 +42,10 @@ build/.fresh: $(BUILD_INPUTS)
 
 # Tests run on TEST_WORKERS xdist workers (the cores, at most 4; PYTEST_ARGS="-n 0" runs them in one process); loadgroup keeps each module's shared fixtures (one
 # simulator, one finished training) on one worker (tests/kinds.py). The kinds: markers unit / ros / gui / slow.
+# --max-worker-restart=0: a worker that crashes (a segfault) ends the run with that test named, instead of a replaced
+# worker and a suite that stood still at 99 % (seen beside a CPU hog, docs/data-safety.md).
 TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n > 4 ? 4 : n )))
-TEST_XDIST   := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
+TEST_XDIST   := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder --max-worker-restart=0
 
 # style and types of src/ (pyproject.toml: ruff, line length 120; mypy); make test runs it first
 lint: build

@@ -30,6 +30,24 @@ def _not_unit(request):
         pytest.fail(f"{request.node.nodeid} uses a rosmaster but is not marked ros (see tests/kinds.py)", pytrace=False)
 
 
+_KEPT_WINDOWS = []  # windows shown by tests, hidden and kept until the worker exits: see keep_window
+
+
+@pytest.fixture
+def keep_window(qtbot):
+    """`keep_window(w)`: a window the test shows, hidden and kept alive after the test instead of closed and deleted.
+    pytest-qt's addWidget closes and deleteLater()s it; a pyqtgraph window's items were then freed while Qt still had
+    paint or resize events queued for them, and a later test's event processing crashed on them (AxisItem "wrapped
+    C/C++ object has been deleted" in GraphicsView.paintEvent, then a segfault of the xdist worker, beside a CPU hog;
+    LabelItem.resizeEvent / PlotCurveItem.paint before). A hidden widget gets no such events."""
+    shown = []
+    yield shown.append
+    for w in shown:
+        w.hide()
+        _KEPT_WINDOWS.append(w)
+    qtbot.wait(0)  # the hide events are handled here, inside this test's teardown
+
+
 @pytest.fixture(scope="session")
 def ros_master():
     """One real master for the session (one per xdist worker); tests must stop the nodes they start (use `nodes`)."""

@@ -17,25 +17,10 @@ def _image_array(widget):
     return fn.ndarray_from_qimage(img)[..., :3].copy()
 
 
-_KEPT = []  # shown graph windows, hidden and kept after their test
-
-
-@pytest.fixture
-def keep_hidden():
-    """A window to show during a test, then hidden and kept alive instead of closed and deleted: pytest-qt's
-    deleteLater of a pyqtgraph window with plot titles and curves let a later test's event processing crash in
-    LabelItem.resizeEvent / PlotCurveItem.paint on the freed items."""
-    shown = []
-    yield shown.append
-    for w in shown:
-        w.hide()
-        _KEPT.append(w)
-
-
-def test_result_graph_widget_draws(qtbot, keep_hidden):
+def test_result_graph_widget_draws(qtbot, keep_window):
     from turtlebot3_dqn.ros.graphs import ResultGraph
     w = ResultGraph()
-    keep_hidden(w)
+    keep_window(w)
     w.show()
     before = _image_array(w)
     assert not w.redraw()   # nothing new
@@ -65,12 +50,12 @@ def _training_csv(path, episodes):
                         "outcome": "collision", "sim_seconds": 1.0, "wall_seconds": 0.1})
 
 
-def test_result_graph_draws_a_resumed_training_whole(qtbot, keep_hidden, tmp_path):
+def test_result_graph_draws_a_resumed_training_whole(qtbot, keep_window, tmp_path):
     from turtlebot3_dqn.ros.graphs import ResultGraph
     csv_path = tmp_path / "training.csv"
     _training_csv(csv_path, [1, 2, 3, 4])  # episode 4: a row of the earlier run past the checkpoint, dropped later
     w = ResultGraph()
-    keep_hidden(w)
+    keep_window(w)
     w.show()
     w.set_info({"csv": str(csv_path), "first_episode": 4, "state": "running"})
     assert w.redraw()
@@ -84,24 +69,24 @@ def test_result_graph_draws_a_resumed_training_whole(qtbot, keep_hidden, tmp_pat
     assert not w.redraw()
 
 
-def test_result_graph_opened_late_fills_in_from_the_csv_and_without_it_starts_at_the_first_episode(qtbot, keep_hidden,
+def test_result_graph_opened_late_fills_in_from_the_csv_and_without_it_starts_at_the_first_episode(qtbot, keep_window,
                                                                                                      tmp_path):
     from turtlebot3_dqn.ros.graphs import ResultGraph
     csv_path = tmp_path / "training.csv"
     _training_csv(csv_path, [1, 2, 3, 4, 5])
     late = ResultGraph()
-    keep_hidden(late)
+    keep_window(late)
     late.set_info({"csv": str(csv_path), "first_episode": 1})
     late.add([60.0, 6.0, 6.0])
     assert late.redraw() and list(late.reward_curve.getData()[0]) == [1, 2, 3, 4, 5, 6]
     remote = ResultGraph()  # the training's CSV is on another machine: the curve starts at the resumed episode
-    keep_hidden(remote)
+    keep_window(remote)
     remote.set_info({"csv": str(tmp_path / "elsewhere" / "training.csv"), "first_episode": 120})
     remote.add([1.0, 2.0])
     assert remote.redraw() and list(remote.reward_curve.getData()[0]) == [120]
 
 
-def test_training_watch_and_the_result_window_of_a_launch(qtbot, keep_hidden):
+def test_training_watch_and_the_result_window_of_a_launch(qtbot, keep_window):
     from turtlebot3_dqn.ros.graphs import LaunchHold, ResultGraph, TrainingWatch
     alive = {"/trainer": "pid 1"}
     watch = TrainingWatch(alive.get, every=0.0)
@@ -112,7 +97,7 @@ def test_training_watch_and_the_result_window_of_a_launch(qtbot, keep_hidden):
     assert watch.over(running)
 
     w = ResultGraph()
-    keep_hidden(w)
+    keep_window(w)
     lines = []
     hold = LaunchHold(w, lines.append)
     w.show()
@@ -126,7 +111,7 @@ def test_training_watch_and_the_result_window_of_a_launch(qtbot, keep_hidden):
     assert hold.tick({**running, "state": "done"}, over=True)
 
     w2 = ResultGraph()
-    keep_hidden(w2)
+    keep_window(w2)
     hold2 = LaunchHold(w2, lines.append)
     w2.show()
     w2.close()  # closed during the training: the node waits for its end
@@ -134,14 +119,14 @@ def test_training_watch_and_the_result_window_of_a_launch(qtbot, keep_hidden):
     assert lines[-1].startswith("result_graph: window closed; the launch ends when the training does")
     assert hold2.tick(running, over=True)
     w3 = ResultGraph()  # never shown (or closed before any training was seen): nothing to wait for
-    keep_hidden(w3)
+    keep_window(w3)
     assert LaunchHold(w3, lines.append).tick(None, over=False)
 
 
-def test_action_graph_widget_draws(qtbot, keep_hidden):
+def test_action_graph_widget_draws(qtbot, keep_window):
     from turtlebot3_dqn.ros.graphs import ActionGraph
     w = ActionGraph()
-    keep_hidden(w)
+    keep_window(w)
     w.show()
     w.add([0.0, 12.345, -1.239])
     assert w.redraw()

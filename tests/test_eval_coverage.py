@@ -327,11 +327,11 @@ def covered_pixels(item) -> int:
     return int((item.image[..., 3] > 0).sum())
 
 
-def test_window_draws_the_coverage_map_of_a_wander_run(qtbot, tmp_path):
+def test_window_draws_the_coverage_map_of_a_wander_run(qtbot, keep_window, tmp_path):
     from tb3_eval_gui.app import MainWindow
     d = two_episode_run(tmp_path)
     w = MainWindow([str(d)])
-    qtbot.addWidget(w)
+    keep_window(w)
     w.show()
     qtbot.waitExposed(w)
     cmap = w.models[0].wander.map
@@ -356,10 +356,10 @@ def test_window_draws_the_coverage_map_of_a_wander_run(qtbot, tmp_path):
         w.set_coverage(run="nobody")
 
 
-def test_window_with_goal_runs_shows_no_coverage(qtbot, tmp_path):
+def test_window_with_goal_runs_shows_no_coverage(qtbot, keep_window, tmp_path):
     from tb3_eval_gui.app import MainWindow
     w = MainWindow([str(p) for p in fx.two_runs(tmp_path, 3)])
-    qtbot.addWidget(w)
+    keep_window(w)
     w.show()
     qtbot.waitExposed(w)
     assert not w.cov_row.isVisible() and w.view.coverage_item is None and w.wander_models == []

@@ -181,11 +181,11 @@ def test_grouped_report_command(tmp_path):
     assert (tmp_path / "rep2" / "paired.csv").read_text() == (out / "paired.csv").read_text()
 
 
-def test_window_opens_groups(qtbot, tmp_path):
+def test_window_opens_groups(qtbot, keep_window, tmp_path):
     from tb3_eval_gui.app import MainWindow
     a, b = make_groups(tmp_path)
     w = MainWindow(words(a, b))
-    qtbot.addWidget(w)
+    keep_window(w)
     w.show()
     qtbot.waitExposed(w)
     assert [g.name for g in w.groups] == ["A", "B"] and len(w.models) == 6
@@ -209,7 +209,7 @@ def test_window_opens_groups(qtbot, tmp_path):
     assert sum(t.columnWidth(j) for j in range(t.columnCount())) <= t.viewport().width() + 1
 
 
-def test_window_shows_the_seed_level_rows(qtbot, tmp_path):
+def test_window_shows_the_seed_level_rows(qtbot, keep_window, tmp_path):
     """Groups whose runs record training seeds: the comparison tab adds the seed-level rows; with 3 seeds a group there
     is no bootstrap interval and no verdict, and the table still fits."""
     import gc
@@ -217,7 +217,7 @@ def test_window_shows_the_seed_level_rows(qtbot, tmp_path):
     gc.collect()  # the previous test's window, freed now rather than by a collection inside this one's paint events
     a, b = make_groups(tmp_path, seeds_a=[7, 8, 9], seeds_b=[7, 8, 9])
     w = MainWindow(words(a, b))
-    qtbot.addWidget(w)
+    keep_window(w)
     w.show()
     qtbot.waitExposed(w)
     w.tabs.setCurrentIndex(3)
@@ -255,10 +255,10 @@ def test_a_group_of_runs_of_different_goals_is_warned_about(tmp_path):
     assert gs[1].warnings == []  # the same goals in every run: nothing to say
 
 
-def test_window_lists_the_warning_about_a_group_of_runs_of_different_goals(qtbot, tmp_path):
+def test_window_lists_the_warning_about_a_group_of_runs_of_different_goals(qtbot, keep_window, tmp_path):
     from tb3_eval_gui.app import MainWindow
     runs, _same = _mixed_goals_group(tmp_path)
     w = MainWindow(["M=" + ",".join(map(str, runs))])
-    qtbot.addWidget(w)
+    keep_window(w)
     assert any(m.startswith("group M: its runs ran different goals") and str(runs[1]) in m for m in w.messages)
     assert "group M: its runs ran different goals" in w.msg_list.toPlainText()

@@ -15,9 +15,9 @@ def runs(tmp_path):
 
 
 @pytest.fixture
-def win(qtbot, runs):
+def win(qtbot, keep_window, runs):
     w = MainWindow(list(runs))
-    qtbot.addWidget(w)
+    keep_window(w)
     w.show()
     qtbot.waitExposed(w)
     return w
@@ -134,9 +134,9 @@ def test_export_png_and_csv(win, tmp_path):
     assert files[1].read_text().splitlines()[0] == "quantity,d3qn,d2qn"
 
 
-def test_empty_window_then_open_and_close(qtbot, runs):
+def test_empty_window_then_open_and_close(qtbot, keep_window, runs):
     w = MainWindow()
-    qtbot.addWidget(w)
+    keep_window(w)
     assert not w.ep_slider.isEnabled()
     assert w.open_runs([str(runs[0])]) == 1 and w.ep_slider.isEnabled()
     w.all_act.setChecked(True)
@@ -145,7 +145,7 @@ def test_empty_window_then_open_and_close(qtbot, runs):
     assert w.models == [] and w.ep_table.rowCount() == 0
 
 
-def test_malformed_world_is_reported(qtbot, tmp_path):
+def test_malformed_world_is_reported(qtbot, keep_window, tmp_path):
     import json
     d = fx.write_run(tmp_path / "w", n_episodes=2)
     info = json.loads((d / "run.json").read_text())
@@ -153,19 +153,19 @@ def test_malformed_world_is_reported(qtbot, tmp_path):
     info["world"]["cylinders"] = "nope"
     (d / "run.json").write_text(json.dumps(info))
     w = MainWindow([str(d)])
-    qtbot.addWidget(w)
+    keep_window(w)
     text = w.msg_list.toPlainText()
     assert "world.boxes[0] left out" in text and "world.cylinders is not a list" in text
     assert len(w.view._world_items) == 3 and w.ep_table.rowCount() > 0
 
 
-def test_messages_tab_shows_reader_warnings(qtbot, tmp_path):
+def test_messages_tab_shows_reader_warnings(qtbot, keep_window, tmp_path):
     d = fx.write_run(tmp_path / "w", n_episodes=4)
     (d / "2.txt").write_text("")
     with open(d / "episodes.txt", "a") as f:
         f.write("4 0.5")
     w = MainWindow([str(d)])
-    qtbot.addWidget(w)
+    keep_window(w)
     text = w.msg_list.toPlainText()
     assert "episodes.txt:6: torn last line left out" in text
     assert "1 step file(s) with no steps (empty or header only): 2.txt" in text
