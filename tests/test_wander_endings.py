@@ -25,3 +25,31 @@ def test_still_at_the_end_counts_the_steps_without_motion():
     assert we.still_at_end([(0, 0), (0.1, 0), (0.2, 0), (0.2, 0), (0.2, 0.0005)]) == pytest.approx(0.4)
     assert we.still_at_end([(0, 0), (0.1, 0)]) == 0.0
     assert we.still_at_end([(0.3, 0.3)] * 4) == pytest.approx(0.6)  # still all along
+
+
+import wander_probe as wp  # noqa: E402
+
+
+def test_probe_summarises_a_greedy_wander_episode_of_a_checkpoint(tmp_path, capsys):
+    """An untrained DQN on seed 003 case 1 (its weights from seed 5), one greedy episode in wander_test."""
+    from turtlebot3_dqn.learning.agent import Agent
+    from turtlebot3_dqn.learning.checkpoint import save_checkpoint
+    from turtlebot3_dqn.tasks.preset import load_task
+
+    task = load_task("seed003_case1")
+    pt = save_checkpoint(Agent(task, "dqn", seed=5), tmp_path / "seed003_case1_0", episode=0)
+    r = wp.probe(pt, "wander_test", seed=0, tail=40)
+    assert r["outcome"] in ("collision", "timeout") and 1 <= r["steps"] <= task.termination.max_steps
+    assert r["tail_steps"] == min(40, r["steps"]) == sum(r["tail"].values())
+    assert set(r["tail"]) <= set(wp.ACTION_NAMES) and list(r["q"]) == list(wp.ACTION_NAMES)
+    assert 0 <= r["changes"] < r["tail_steps"] and 0 <= r["blocked"] <= r["tail_steps"]
+    assert 0.0 < r["min_sector"] <= task.state.clip
+    assert wp.probe(pt, "wander_test", seed=0, tail=40) == r  # greedy and seeded: the same episode again
+    assert wp.main([str(pt), "--tail", "40"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"{pt}: {r['outcome']} after {r['steps']} steps; last {r['tail_steps']} actions: ")
+
+
+def test_probe_refuses_a_missing_checkpoint_naming_it(tmp_path, capsys):
+    assert wp.main([str(tmp_path / "none.pt")]) == 2
+    assert f"wander_probe: {tmp_path / 'none.pt'}: checkpoint file" in capsys.readouterr().err
