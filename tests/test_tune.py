@@ -89,6 +89,11 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     assert confirm.seeds == (4, 5) and confirm.grid["algorithms"] == [winner["config"]["algorithm"]]
     assert confirm.grid["presets"] == [str(preset)] and confirm.test_goals is None
     assert f"python -m tb3_studies.sweep {out / 'confirm.yaml'}" in res.stdout
+    # the report: the per-stage tables, and the sensitivity of the screened points to each field, with its figure
+    md = (out / "search.md").read_text()
+    assert "## screen" in md and "## Sensitivity" in md and "![validation success" in md, md
+    assert "| learning.optimizer.lr | loguniform | " in md and "| algorithm | choice | " in md, md
+    assert (out / "sensitivity.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # the search never ran a test goal: no evaluation folder, no test goals file
     assert not list(out.rglob("eval")) and not list(out.rglob("test_goals.txt"))
 
@@ -171,3 +176,51 @@ def test_the_shipped_search_specs_load_and_fit_the_budget_they_state():
         # the seeds of the stages never overlap: the re-run and the confirmation train fresh ones
         seen = [s for stage in ("screen", "rerun", "confirm") for s in spec.stage_seeds(stage)]
         assert len(seen) == len(set(seen)) == 18, path.name
+
+
+def _point(label, algo, lr, hidden, copy, iqm100, iqm300=None, status="done"):
+    rungs = {"100": {"iqm": iqm100, "mean": iqm100}}
+    if iqm300 is not None:
+        rungs["300"] = {"iqm": iqm300, "mean": iqm300}
+    return {"label": label, "status": status, "episodes": 300 if iqm300 is not None else 100,
+            "iqm": iqm300 if iqm300 is not None else iqm100, "mean": 0.0, "rungs": rungs,
+            "config": {"algorithm": algo, "learning.optimizer.lr": lr, "network.hidden": hidden,
+                       "learning.target.copy_every_episodes": copy}}
+
+
+def test_the_sensitivity_table_ranks_numeric_fields_and_averages_choices_at_the_first_rung(tmp_path, monkeypatch):
+    from scipy.stats import spearmanr
+
+    from tb3_studies import tune_report
+    from tb3_studies.tune_spec import load_tune_spec
+    monkeypatch.setenv("QT_QPA_PLATFORM", "offscreen")  # draws with Qt (offscreen): a gui test
+    spec_file = tmp_path / "s.yaml"
+    spec_file.write_text(SPEC.format(out=tmp_path / "out"))
+    spec = load_tune_spec(spec_file)
+    points = [_point("a", "d2qn", 1e-4, [64, 64], 1, 0.10, 0.50), _point("b", "d3qn", 3e-4, [64, 64], 2, 0.30),
+              _point("c", "d2qn", 1e-3, [128, 128], 3, 0.60, 0.95), _point("d", "d3qn", 2e-3, [128, 128], 1, 0.40),
+              _point("e", "d2qn", 5e-4, [64, 64], 2, 0.20), _point("f", "d3qn", 1e-3, [64, 64], 3, 0.0, None, "failed")]
+    sens = tune_report.sensitivity(spec, points)
+    # every finished point at episode 100 (the rung all reported), not the 300 of the two ASHA let go on
+    assert sens["source"] == "episode 100 (ASHA's first rung)" and sens["n"] == 5
+    by = {f["field"]: f for f in sens["fields"]}
+    lrs, iqms = [1e-4, 3e-4, 1e-3, 2e-3, 5e-4], [0.10, 0.30, 0.60, 0.40, 0.20]
+    assert by["learning.optimizer.lr"]["spearman"] == pytest.approx(spearmanr(lrs, iqms).statistic)
+    assert by["learning.target.copy_every_episodes"]["spearman"] == pytest.approx(
+        spearmanr([1, 2, 3, 1, 2], iqms).statistic)  # ties share their rank
+    assert by["network.hidden"]["by_value"] == {"[64, 64]": {"n": 3, "mean_iqm": pytest.approx(0.2)},
+                                                "[128, 128]": {"n": 2, "mean_iqm": pytest.approx(0.5)}}
+    assert by["algorithm"]["by_value"]["d3qn"] == {"n": 2, "mean_iqm": pytest.approx(0.35)}
+    lines = tune_report.table_lines(sens)
+    assert "| network.hidden | choice | [64, 64]: 20.0 % (3); [128, 128]: 50.0 % (2) |" in lines
+    assert any(line.startswith("| learning.optimizer.lr | loguniform | rank correlation +0.80 |") for line in lines)
+    png = tune_report.draw(spec, points, tmp_path / "sens.png")
+    from PyQt5 import QtGui
+    img = QtGui.QImage(str(png))
+    assert (img.width(), img.height()) == (3 * 420, 2 * 300)
+    # a command that redraws it from a record; a record without screened points is refused, naming the field
+    (tmp_path / "search.json").write_text(json.dumps({"screen": points}))
+    assert tune_report.main([str(tmp_path / "search.json"), str(spec_file)]) == 0
+    assert (tmp_path / "sensitivity.png").is_file()
+    (tmp_path / "empty.json").write_text("{}")
+    assert tune_report.main([str(tmp_path / "empty.json"), str(spec_file)]) == 2

@@ -366,6 +366,15 @@ def write_record(spec: TuneSpec, record: dict) -> Path:
             lines.append(f"| {p['label']} | {p['status']} | {p['episodes']} | {iqm} | {mean} | "
                          + " | ".join(values) + " |")
         lines.append("")
+    screened = [p for p in record.get("screen") or [] if p["status"] == "done" and p["iqm"] is not None]
+    if screened:
+        from tb3_studies.tune_report import draw, sensitivity, table_lines
+        lines += ["## Sensitivity", "", *table_lines(sensitivity(spec, screened)), ""]
+        try:
+            png = draw(spec, screened, spec.out / "sensitivity.png")
+            lines += [f"![validation success of the screened points against each field]({png.name})", ""]
+        except OSError as e:  # the tables above are written whatever becomes of the figure
+            lines += [f"(the figure could not be drawn: {e})", ""]
     if record.get("winner"):
         w = record["winner"]
         lines += ["## Winner", "", f"{w['label']} ({w['config']['algorithm']}): validation IQM {pct(w['iqm'])}; "
