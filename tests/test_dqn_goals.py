@@ -143,3 +143,48 @@ def test_free_space_goals_are_unseen_reachable_and_the_shipped_file_is_their_dra
     train = np.array(goals.STAGE4_GOALS)
     assert min(np.hypot(train[:, 0] - x, train[:, 1] - y).min() for x, y in drawn) >= goals.FREE_MIN_FROM_TRAIN
     assert np.abs(pts).max() < 2.5 and len(set(drawn)) == 99  # inside the plaza's walls, no point twice
+
+
+def test_the_free_sampler_draws_anywhere_clear_apart_and_resumes(tmp_path):
+    """goals.sampler free (stage_4_free, the base of stage 4's search): seeded draws over the plaza's free space,
+    clear of the obstacles, away from the spawn and 1 m from the last goal; its state puts a resumed training back
+    where it stood; the engine of a training uses it."""
+    import numpy as np
+
+    from tb3_sim_bullet.free_space import obstacle_distance
+    from tb3_sim_bullet.world import load_world
+    from turtlebot3_dqn.envs.inprocess import make_env
+    task = load_task("stage_4_free")
+    assert task.goals.sampler == "free" and task.goals.test_file == "goals_stage_4.txt"
+    s = goals.make_sampler(task, seed=3)
+    assert isinstance(s, goals.FreeGoals) and s.initial() == goals.FIRST_GOAL
+    drawn = [s.next() for _ in range(200)]
+    again = goals.make_sampler(task, seed=3)
+    again.initial()
+    assert [again.next() for _ in range(200)] == drawn and goals.generate_goals(200, 3, task) == drawn
+    assert goals.generate_goals(200, 4, task) != drawn
+    pts = np.array(drawn)
+    world = load_world("stage_4")
+    assert obstacle_distance(pts, world.geometry()).min() > goals.FREE_CLEARANCE - 0.05 / 2 ** 0.5
+    assert np.hypot(pts[:, 0] - world.robot.x, pts[:, 1] - world.robot.y).min() >= goals.FREE_MIN_FROM_SPAWN
+    steps = np.hypot(*np.diff(np.vstack([goals.FIRST_GOAL, pts]), axis=0).T)
+    assert steps.min() >= goals.FREE_MIN_SHIFT
+    # far more than the reference's 13 points, spread over the plaza: every quadrant holds a quarter or so
+    assert len(set(drawn)) == 200 and all(30 < n < 70 for n in np.histogram2d(pts[:, 0], pts[:, 1], bins=2)[0].ravel())
+    state = s.state()
+    ahead = [s.next() for _ in range(5)]
+    s.restore(state)
+    assert [s.next() for _ in range(5)] == ahead
+    with pytest.raises(ValueError, match="kind 'list', expected 'free'"):
+        s.restore({"kind": "list"})
+    env = make_env(task, seed=3)
+    try:
+        assert isinstance(env.sampler, goals.FreeGoals)
+    finally:
+        env.backend.close()
+
+
+def test_an_unknown_goal_sampler_is_refused_naming_the_known_ones():
+    from turtlebot3_dqn.tasks.preset import TaskError
+    with pytest.raises(TaskError, match="goals.sampler.*must be one of grid, list, free"):
+        load_task("stage_4", {"goals.sampler": "anywhere"})

@@ -86,7 +86,8 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     assert task.learning.target.copy_every_episodes == winner["config"]["learning.target.copy_every_episodes"]
     # its confirmation: a sweep spec of fresh seeds on the test goals, printed as a command
     confirm = load_sweep_spec(str(out / "confirm.yaml"))
-    assert confirm.seeds == (4, 5) and confirm.grid["algorithms"] == [winner["config"]["algorithm"]]
+    algo = winner["config"]["algorithm"]  # the winner's algorithm first, then the search's other one
+    assert confirm.seeds == (4, 5) and confirm.grid["algorithms"] == [algo, {"d2qn": "d3qn", "d3qn": "d2qn"}[algo]]
     assert confirm.grid["presets"] == [str(preset)] and confirm.test_goals is None
     assert f"python -m tb3_studies.sweep {out / 'confirm.yaml'}" in res.stdout
     # the report: the per-stage tables, and the sensitivity of the screened points to each field, with its figure
@@ -124,6 +125,7 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     ("space:\n  learning.optimizer.lr: {loguniform: [0, 0.1]}\n", "space.learning.optimizer.lr.loguniform: low"),
     ("space:\n  learning.batch_size: {randint: [64, 128.5]}\n", "space.learning.batch_size.randint: must be"),
     ("samples: 0\n", "samples: must be an integer >= 1, got 0"),
+    ("tuned: presets/x.yaml\n", "tuned: must be a preset name (no '/' or .yaml), got 'presets/x.yaml'"),
     ("searcher: optuna\n", "searcher: must be one of random"),
     ("asha: {max_episodes: 100, grace_period: 200, reduction_factor: 3}\n", "asha.grace_period: 200 is past"),
     ("asha: {max_episodes: 100, grace_period: 10, reduction_factor: 1}\n", "asha.reduction_factor: must be a number > 1"),
@@ -168,7 +170,9 @@ def test_the_shipped_search_specs_load_and_fit_the_budget_they_state():
     assert [s.stem for s in specs] == ["stage_1", "stage_2", "stage_3", "stage_4"]
     for path in specs:
         spec = load_tune_spec(path)
-        assert spec.preset == path.stem and spec.seeds == {"screen": 3, "rerun": 5, "confirm": 10}, path.name
+        # each writes stage_N_tuned; stage 4's searches from stage 4 with free-space training goals
+        assert spec.preset == {"stage_4": "stage_4_free"}.get(path.stem, path.stem), path.name
+        assert tune.tuned_name(spec) == f"{path.stem}_tuned" and spec.seeds == {"screen": 3, "rerun": 5, "confirm": 10}
         assert "s per episode" in path.read_text().split("\npreset:")[0], path.name  # the arithmetic, in its header
         smoke = tune.smoke_spec(spec)
         assert (smoke.samples, smoke.max_episodes, smoke.validation_goals) == (2, 3, 3), path.name

@@ -3,16 +3,19 @@
 # episodes 100 and 300, the last at 500), the best 2 re-run with 5 fresh seeds to episode 500 and chosen by the IQM
 # of validation success; the winner is written as OUT/stage_4_tuned.yaml with OUT/confirm.yaml, its sweep of 10 fresh
 # seeds on the test goals (goals_stage_4.txt).
-# Goals: the preset's samplers are `grid` and `list` (tasks/goals.py); none draws from the whole free space, and the
-# search adds none. It trains on the reference's 13-point list and validates on 40 draws of it (seed 1);
-# goals_stage_4_free.txt (99 free-space points the list never asks for) stays a test the search never sees.
+# Goals: the base is stage_4_free, stage 4 with its training goals drawn anywhere in the free space (goals.sampler
+# free) instead of the reference's 13 points, so the search validates on 40 free-space draws (seed 1). The winner is
+# still named stage_4_tuned (`tuned:`). goals_stage_4_free.txt (99 free-space points, seed 0) and goals_stage_4.txt
+# stay tests the search never sees. The cost below was measured with the 13-point list; free-space goals can be
+# farther apart, so the episodes may be longer.
 # Cost, 5,544 s of one core = 0.77 h on 2 cores: screen 6 points x 3 seeds x 188.9 episodes (ASHA's expectation:
 # 100 + 200 / 3 + 200 / 9) = 3,400 seed-episodes; re-run 2 x 5 x 500 = 5,000; 8,400 x 0.51 s per episode = 4,284 s;
 # 84 validations (40 goals) x 15 s = 1,260 s. 0.51 s per episode = 200 steps (132 measured over the first 100
 # episodes) / 393 env steps/s, measured: train_multi, 3 seeds in one process on one core, 100 episodes, 2026-12-21,
 # the 2-core machine at load 7; a validation took 5-27 s. The confirmation (10 x 500 episodes of train.py): ~0.8 h.
 # Run: python -m tb3_studies.tune src/tb3_studies/tune/stage_4.yaml
-preset: stage_4
+preset: stage_4_free
+tuned: stage_4_tuned
 algorithms: [d2qn, d3qn]
 space:
   learning.optimizer.lr: {loguniform: [1.0e-4, 2.0e-3]}   # the reference: 2.5e-4

@@ -9,9 +9,10 @@ The SPEC format is in tune_spec.py (and docs/sweeps.md, "Searching"). The stages
     rule, as a sweep's trials choose); ASHA (time attribute: the episode) stops the weak points at its rungs;
 (b) re-run: the best third of the points (the furthest trained, then the highest last report) trained again to
     `max_episodes` with `seeds.rerun` fresh seeds; the winner has the highest IQM of validation success;
-(c) confirm: OUT/<preset>_tuned.yaml, the winner as a preset extending the base one (its header says how it was
-    found), and OUT/confirm.yaml, a sweep of `seeds.confirm` fresh seeds on the test goals, whose command is printed:
-    the search itself never touches the test goals.
+(c) confirm: OUT/<tuned>.yaml (spec field `tuned`, default <preset>_tuned), the winner as a preset extending the
+    base one (its header says how it was found), and OUT/confirm.yaml, a sweep of `seeds.confirm` fresh seeds on the
+    test goals for every algorithm of the search (the winner's first), whose command is printed: the search itself
+    never touches the test goals.
 A restarted search (the same spec and out) restores each stage's Tune experiment (Tuner.restore: finished trials are
 kept, unfinished and failed ones run again, resuming their folders' training and validation) and skips what is done.
 OUT/search.json and OUT/search.md record every point, the kept ones and the winner.
@@ -277,7 +278,7 @@ def seed_range(spec: TuneSpec, stage: str) -> str:
 
 # ---- (c): the winner as a preset, and its confirmation --------------------------------------------------------
 def tuned_name(spec: TuneSpec) -> str:
-    return f"{Path(spec.preset).stem}_tuned"
+    return spec.tuned or f"{Path(spec.preset).stem}_tuned"
 
 
 def extends_of(spec: TuneSpec, folder: Path) -> str:
@@ -320,12 +321,14 @@ def write_winner(spec: TuneSpec, winner: dict, kept: list[dict], command: str) -
     text = "".join(f"# {line}\n" for line in header) + yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
     atomic_write(preset_file, text, fsync=False)
     load_task(str(preset_file))  # it resolves and validates (a TaskError here is a bug)
-    sweep = {"name": f"{tuned_name(spec)}_confirm", "presets": [shown(preset_file)], "algorithms": [algo],
+    # every algorithm of the search, the winner's first: the targets are per stage and algorithm
+    algorithms = [algo] + [a for a in spec.algorithms if a != algo]
+    sweep = {"name": f"{tuned_name(spec)}_confirm", "presets": [shown(preset_file)], "algorithms": algorithms,
              "seeds": spec.stage_seeds("confirm"), "episodes": spec.max_episodes, "save_every": spec.report_every,
              "select": "validation", "validation_goals": shown(out / "validation_goals.txt"), "test_goals": None,
              "out": shown(out / "confirm"), "trial_timeout_minutes": 720}
     confirm_header = wrap([
-        f"The confirmation of {shown(preset_file)}, written by the search `{command}`: {algo} with "
+        f"The confirmation of {shown(preset_file)}, written by the search `{command}`: {' and '.join(algorithms)} with "
         f"{spec.seeds['confirm']} seeds the search never used, each chosen on the search's validation goals and "
         f"tested on the task's test goals. Run:"]) + [f"  {confirm}"]
     atomic_write(confirm_file, "".join(f"# {line}\n" for line in confirm_header)

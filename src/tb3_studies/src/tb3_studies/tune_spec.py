@@ -2,6 +2,7 @@
 
     name: stage_1                           # optional; default: the file's name
     preset: stage_1                         # the base preset (a name or a .yaml path)
+    tuned: stage_1_tuned                    # optional; the winner's preset name; default: <preset>_tuned
     algorithms: [d2qn, d3qn]                # one more dimension of the space (one: fixed)
     space:                                  # dotted preset fields (train.py's --set), a distribution each
       learning.optimizer.lr: {loguniform: [1.0e-4, 3.0e-3]}
@@ -40,7 +41,7 @@ from tb3_studies.trial import DEFAULT_VALIDATION_GOALS
 from turtlebot3_dqn.learning.algorithms import ALGORITHMS
 from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
 
-FIELDS = ("name", "preset", "algorithms", "space", "samples", "searcher", "search_seed", "asha", "seeds",
+FIELDS = ("name", "preset", "tuned", "algorithms", "space", "samples", "searcher", "search_seed", "asha", "seeds",
           "validation_goals", "out", "rung_timeout_minutes")
 ASHA_FIELDS = ("max_episodes", "grace_period", "reduction_factor", "report_every")
 STAGES = ("screen", "rerun", "confirm")
@@ -97,6 +98,7 @@ class TuneSpec:
     validation_goals: int = DEFAULT_VALIDATION_GOALS
     out: Path = Path("training/tune")
     rung_timeout: float = 240 * 60.0  # seconds
+    tuned: str = ""  # the winner's preset name (OUT/<tuned>.yaml)
 
     @property
     def kept(self) -> int:
@@ -120,7 +122,7 @@ class TuneSpec:
     def identity(self) -> dict:
         """What a search folder was made for (the spec's values, not its path): a restart must match it."""
         d = asdict(self)
-        d.pop("path"), d.pop("out"), d.pop("rung_timeout")
+        d.pop("path"), d.pop("out"), d.pop("rung_timeout"), d.pop("tuned")
         return json.loads(json.dumps(d, default=str))
 
     def digest(self) -> str:
@@ -245,6 +247,9 @@ def load_tune_spec(path) -> TuneSpec:
     timeout = data.get("rung_timeout_minutes", 240)
     if not _number(timeout) or timeout <= 0:
         raise SpecError(f"{where}: rung_timeout_minutes: must be a number > 0, got {timeout!r}")
+    tuned = data.get("tuned", f"{Path(preset).stem}_tuned")
+    if not isinstance(tuned, str) or not tuned or "/" in tuned or tuned.endswith((".yaml", ".yml")):
+        raise SpecError(f"{where}: tuned: must be a preset name (no '/' or .yaml), got {tuned!r}")
     return TuneSpec(name, path, preset, tuple(algorithms), tuple(dims), samples, searcher, search_seed,
                     max_episodes, grace, float(rf), report_every, seeds, validation_goals, workspace_path(out),
-                    float(timeout) * 60)
+                    float(timeout) * 60, tuned)

@@ -65,6 +65,8 @@ def goal_points(task: Task) -> list[tuple[float, float]]:
         return []
     if task.goals.sampler == "list":
         pts += [tuple(g) for g in train_goals(task)]
+    elif task.goals.sampler == "free":
+        pass  # inside the world's walls, which bound the distance already
     else:
         k0, k1 = GRID_STEPS[0] / 10.0, (GRID_STEPS[1] - 1) / 10.0
         pts += [(k0, k0), (k1, k1)]

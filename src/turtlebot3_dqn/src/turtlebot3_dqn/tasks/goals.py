@@ -138,10 +138,45 @@ class GoalSequence:
         self.index = int(state["index"])
 
 
+class FreeGoals:
+    """Goals anywhere in the world (goals.sampler `free`): drawn uniformly from the free space reachable from the
+    spawn point, FREE_CLEARANCE from every shape at its initial pose, at least FREE_MIN_FROM_SPAWN from the spawn and
+    FREE_MIN_SHIFT from the last goal, rounded to 3 decimals. Not a reference sampler: the tuned stage-4 preset's,
+    so that a policy is not trained on 13 points alone."""
+
+    def __init__(self, task: Task, seed=0, first=FIRST_GOAL):
+        self.rng = _rng(seed)
+        self.first = tuple(first)
+        self.last = self.first
+        self.space, self.start = free_space_of(task)
+
+    def initial(self) -> tuple[float, float]:
+        self.last = self.first
+        return self.first
+
+    def next(self) -> tuple[float, float]:
+        while True:
+            x, y = (round(float(v), 3) for v in self.space.sample(self.rng, 1)[0])
+            if (math.hypot(x - self.start[0], y - self.start[1]) >= FREE_MIN_FROM_SPAWN
+                    and math.hypot(x - self.last[0], y - self.last[1]) >= FREE_MIN_SHIFT):
+                self.last = (x, y)
+                return x, y
+
+    def state(self) -> dict:
+        return {"kind": "free", "rng": self.rng.bit_generator.state, "last": [float(v) for v in self.last]}
+
+    def restore(self, state: dict) -> None:
+        _check_kind(state, "free")
+        self.rng.bit_generator.state = state["rng"]
+        self.last = tuple(float(v) for v in state["last"])
+
+
 def make_sampler(task: Task, seed=0):
     """The training goal sampler of a task, seeded (a reference stage's: `make_sampler(reference_task(n))`)."""
     if task.goals.sampler == "list":
         return ListGoals(seed, goals=train_goals(task), first=task.goals.first)
+    if task.goals.sampler == "free":
+        return FreeGoals(task, seed, first=task.goals.first)
     return GridGoals(seed, first=task.goals.first)
 
 
@@ -200,6 +235,16 @@ FREE_CLEARANCE = 0.3  # m from any wall or obstacle (its initial pose): the Burg
 #                      a collision (0.13 m) with room to turn
 FREE_MIN_FROM_SPAWN = 0.5  # m: a goal is a drive, not the start
 FREE_MIN_FROM_TRAIN = 0.4  # m (twice the goal range) from every training goal: a point the training never asked for
+FREE_MIN_SHIFT = 1.0  # m between consecutive goals of the free sampler (the grid's LAST_GOAL_MIN_SHIFT, as a distance)
+
+
+def free_space_of(task: Task, clearance: float = FREE_CLEARANCE):
+    """(FreeSpace, spawn point) of the task's world: the cells `clearance` from every shape, reachable from spawn."""
+    from tb3_sim_bullet.free_space import FreeSpace  # here, not at the top: scipy, for the free-space goals only
+    from tb3_sim_bullet.world import load_world
+    world = load_world(task.world)
+    start = (world.robot.x, world.robot.y)
+    return FreeSpace(world.geometry(), start=start, clearance=clearance), start
 
 
 def free_space_goals(n: int, seed: int, task: Task, clearance: float = FREE_CLEARANCE,
@@ -209,11 +254,7 @@ def free_space_goals(n: int, seed: int, task: Task, clearance: float = FREE_CLEA
     the spawn point (tb3_sim_bullet.free_space, cells `clearance` from every shape), rejecting points nearer than
     `min_from_spawn` to the spawn or `min_from_train` to a goal of the task's training list (a list sampler's; the
     grid sampler has no fixed points), rounded to 3 decimals as a goals file keeps them."""
-    from tb3_sim_bullet.free_space import FreeSpace  # here, not at the top: scipy, for this sampler only
-    from tb3_sim_bullet.world import load_world
-    world = load_world(task.world)
-    start = (world.robot.x, world.robot.y)
-    space = FreeSpace(world.geometry(), start=start, clearance=clearance)
+    space, start = free_space_of(task, clearance)
     fixed = np.array(train_goals(task) if task.goals.sampler == "list" else [], dtype=np.float64).reshape(-1, 2)
     rng = np.random.default_rng(int(seed))
     goals: list[tuple[float, float]] = []

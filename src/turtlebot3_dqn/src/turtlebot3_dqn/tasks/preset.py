@@ -30,7 +30,7 @@ STATE_KINDS = ("beams", "sectors", "front")
 OBJECTIVES = ("goal", "wander")
 EXTRAS = ("heading", "distance", "obstacle_min_range", "obstacle_angle")
 REWARDS = ("reference", "seed001", "seed002", "seed003", "seed004", "ros2")
-SAMPLERS = ("grid", "list")
+SAMPLERS = ("grid", "list", "free")
 ACTIVATIONS = ("relu", "elu")
 INITS = ("lecun_uniform", "glorot_uniform")
 AGGREGATIONS = ("mean", "sum")
@@ -97,7 +97,7 @@ class Termination:
 
 @dataclass(frozen=True)
 class Goals:
-    sampler: str = "grid"  # training goals: grid (stages 1-3) or list (stage 4), see goals.py
+    sampler: str = "grid"  # training goals: grid (stages 1-3), list (stage 4) or free (anywhere), see goals.py
     first: tuple = (0.6, 0.0)
     test_file: str = "goals.txt"  # tb3_drl's default goals, relative to the workspace
     train_file: str | None = None  # the list sampler's goals (a goals file, relative to the workspace); null: stage 4's
