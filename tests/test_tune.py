@@ -46,8 +46,8 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
 
     from tb3_studies.sweep_spec import load_sweep_spec
     from turtlebot3_dqn.tasks.preset import load_task
-    spec = tmp_path / "s1.yaml"
-    spec.write_text(SPEC.format(out=tmp_path / "out"))
+    spec = tmp_path / "s1.yaml"  # with a candidate screened as it is: the ROS 2 branch's agent and reward
+    spec.write_text(SPEC.format(out=tmp_path / "out") + "candidates: [{preset: stage_1_ros2, algorithm: d2qn}]\n")
     res = run_tune(spec, "--smoke", "--jobs", "2")
     log = res.stdout + res.stderr
     assert res.returncode == 0, log
@@ -59,16 +59,24 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     # ASHA was the scheduler Tune ran the screen with: both trials' reports reached its rungs (episodes 1 and 3)
     asha = record["asha"]
     assert asha["scheduler"] == "AsyncHyperBandScheduler" and asha["milestones"] == [1.0, 3.0], asha
-    assert len(asha["recorded"]["1"]) == 2 and asha["time_attr"] == "episodes" and asha["metric"] == "val_iqm"
+    assert len(asha["recorded"]["1"]) == 3 and asha["time_attr"] == "episodes" and asha["metric"] == "val_iqm"
     screened = record["screen"]
-    assert len(screened) == 2 and all(p["status"] == "done" for p in screened), screened
+    assert len(screened) == 3 and all(p["status"] == "done" for p in screened), screened
+    assert "screen: candidates as they are: stage_1_ros2 (d2qn)" in res.stdout, log
+    # the candidate trained its own preset with its own values of the space's fields
+    cand, = [p for p in screened if p["config"]["preset"] == "stage_1_ros2"]
+    assert cand["config"]["algorithm"] == "d2qn" and cand["config"]["network.hidden"] == [512, 256, 128], cand
+    assert cand["config"]["learning.optimizer.lr"] == pytest.approx(7e-4)
+    plan = json.loads((Path(cand["folder"]) / "point.json").read_text())
+    assert plan["config"]["preset"] == "stage_1_ros2", plan
+    assert {p["config"]["preset"] for p in screened} == {"stage_1", "stage_1_ros2"}
     for p in screened:
         rungs = json.loads((Path(p["folder"]) / "rungs.json").read_text())["rungs"]
         assert set(rungs) <= {"1", "2", "3"} and "1" in rungs and set(rungs["1"]["seeds"]) == {"0", "1"}, rungs
         assert isinstance(p["config"]["network.hidden"], list), p  # a choice of lists comes back as a list
     # the result grid of the screen (Tune's own record): its trials and a best config
     analysis = ExperimentAnalysis(str(out / "tune" / "screen"), default_metric="val_iqm", default_mode="max")
-    assert len(analysis.trials) == 2 and analysis.best_config["algorithm"] in ("d2qn", "d3qn")
+    assert len(analysis.trials) == 3 and analysis.best_config["algorithm"] in ("d2qn", "d3qn")
     assert {t.last_result["label"] for t in analysis.trials} == {p["label"] for p in screened}
 
     # the re-run: the best third (one point) with fresh seeds; the winner is it
@@ -78,8 +86,11 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     # the winner as a preset: it extends the base one, loads and validates, with the winning fields
     preset = out / "stage_1_tuned.yaml"
     text = preset.read_text()
-    assert text.startswith("# stage_1_tuned: stage_1 with the fields a search chose") and str(spec) in text
-    assert "python -m tb3_studies.tune " in text and "extends: stage_1\n" in text
+    base = record["winner"]["config"]["preset"]  # the base, or the candidate if it won
+    assert text.startswith(f"# stage_1_tuned: {base} with the fields a search chose") and str(spec) in text
+    assert "python -m tb3_studies.tune " in text and f"extends: {base}\n" in text
+    assert "The candidates stage_1_ros2 (d2qn) as they are, and 2 points drawn at random" in " ".join(
+        line.lstrip("# ") for line in text.splitlines()), text
     task = load_task(str(preset))
     assert task.name == "stage_1_tuned" and list(task.network.hidden) == winner["config"]["network.hidden"]
     assert task.learning.optimizer.lr == winner["config"]["learning.optimizer.lr"]
@@ -105,8 +116,8 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     again = run_tune(spec, "--smoke", "--jobs", "2")
     assert again.returncode == 0, again.stdout + again.stderr
     assert again.stdout.count("restoring the Tune experiment") == 2, again.stdout
-    # a training.csv per seed (the screen's 2 points x 2 seeds, the re-run's 1 x 2) and a rungs.json per point
-    assert digests(out) == before and len(before) == (2 * 2 + 1 * 2) + (2 + 1), sorted(before)
+    # a training.csv per seed (the screen's 3 points x 2 seeds, the re-run's 1 x 2) and a rungs.json per point
+    assert digests(out) == before and len(before) == (3 * 2 + 1 * 2) + (3 + 1), sorted(before)
     assert sum(p.read_text().count("==== rung") for p in out.rglob("point.log")) == rungs_run
     assert json.loads((out / "search.json").read_text())["winner"]["label"] == winner["label"]
     assert json.loads((out / "search.json").read_text())["asha"] == asha  # kept from the run that used it
@@ -127,6 +138,11 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     ("samples: 0\n", "samples: must be an integer >= 1, got 0"),
     ("tuned: presets/x.yaml\n", "tuned: must be a preset name (no '/' or .yaml), got 'presets/x.yaml'"),
     ("searcher: optuna\n", "searcher: must be one of random"),
+    ("candidates: stage_1_ros2\n", "candidates: must be a list of {preset, algorithm}"),
+    ("candidates: [{preset: stage_1_ros2}]\n", "candidates[0]: must be {preset, algorithm}"),
+    ("candidates: [{preset: stage_9, algorithm: dqn}]\n", "candidates[0].preset: no task preset 'stage_9'"),
+    ("candidates: [{preset: stage_1_ros2, algorithm: d4qn}]\n", "candidates[0].algorithm: must be one of"),
+    ("candidates: [{preset: seed003_case3, algorithm: dqn}]\n", "candidates[0].preset: seed003_case3 is a wander"),
     ("asha: {max_episodes: 100, grace_period: 200, reduction_factor: 3}\n", "asha.grace_period: 200 is past"),
     ("asha: {max_episodes: 100, grace_period: 10, reduction_factor: 1}\n", "asha.reduction_factor: must be a number > 1"),
     ("asha: {max_episodes: 100, grace_period: 30, reduction_factor: 3, report_every: 20}\n",

@@ -9,6 +9,12 @@
 # one process on one core, 100 episodes, 2026-12-21, the 2-core machine at load 7; a validation took 5-27 s. The
 # confirmation (10 x 400 episodes of train.py): ~0.65 h.
 # Run: python -m tb3_studies.tune src/tb3_studies/tune/stage_2.yaml
+# Points: the candidate stage_2_ros2 (the ROS 2 branch's agent and reward, with its DQN, as it is) and 5 drawn
+# ones: the 6 the arithmetic counts. Measured beside the test suite and a CPU hog (load 5.3, 2026-12-21,
+# train_multi, 3 seeds, 80 episodes of stage 1): stage_1_ros2 ran 455 env steps per CPU-second against
+# stage_1's 1,890 (4.2x slower a step: 512-256-128, batch 128), but its episodes averaged 88 steps against
+# 396 (a goal ends its episode), so an episode cost the same (0.19 against 0.21 s of CPU); if its episodes
+# grow to the drawn points' length, the candidate costs up to 4x a drawn point.
 preset: stage_2
 algorithms: [d2qn, d3qn]
 space:
@@ -18,7 +24,8 @@ space:
   network.hidden: {choice: [[64, 64], [128, 128]]}        # [64, 64]
   learning.epsilon.decay: {uniform: [0.975, 0.992]}       # 0.99: epsilon at its floor 0.05 by episode 119-373
   learning.target.copy_every_episodes: {choice: [1, 2, 4]}  # 1
-samples: 6
+samples: 5
+candidates: [{preset: stage_2_ros2, algorithm: dqn}]   # ROBOTIS' ROS 2 branch's agent and reward, as it is
 searcher: random
 search_seed: 0
 asha: {max_episodes: 400, grace_period: 100, reduction_factor: 3, report_every: 100}

@@ -114,14 +114,22 @@ def settings_of(spec: TuneSpec, stage: str, rungs: list[int], goals: Path) -> di
 
 
 def param_space(spec: TuneSpec) -> dict:
+    """Tune's space: the algorithm and the fields; with candidates also the preset (the base one for every drawn
+    point: a constant draws no random number)."""
     from ray import tune
-    return {"algorithm": tune.choice(list(spec.algorithms)), **{d.field: d.to_tune() for d in spec.space}}
+    space = {"algorithm": tune.choice(list(spec.algorithms)), **{d.field: d.to_tune() for d in spec.space}}
+    return {"preset": spec.preset, **space} if spec.candidates else space
+
+
+def config_keys(spec: TuneSpec) -> tuple:
+    return ("preset",) * bool(spec.candidates) + ("algorithm", *(d.field for d in spec.space))
 
 
 def label_of(spec: TuneSpec, config: dict) -> str:
     """The point label of a Tune config (its choices as JSON text)."""
     config = decode(config, spec.choice_fields)
-    return point_label(spec.preset, config["algorithm"], tuple((d.field, config[d.field]) for d in spec.space))
+    return point_label(config.get("preset", spec.preset), config["algorithm"],
+                       tuple((d.field, config[d.field]) for d in spec.space))
 
 
 def make_callback(log, stage: str, max_episodes: int):
@@ -173,7 +181,7 @@ def points_of(spec: TuneSpec, grid) -> list[dict]:
     out = []
     for r in grid:
         m = r.metrics or {}
-        tune_config = {k: r.config[k] for k in ("algorithm", *(d.field for d in spec.space))}
+        tune_config = {k: r.config[k] for k in config_keys(spec)}
         config = decode(tune_config, spec.choice_fields)
         p = {"label": label_of(spec, tune_config), "config": config, "tune_config": tune_config,
              "trial": m.get("trial_id", ""),
@@ -223,10 +231,16 @@ def screen(spec: TuneSpec, goals: Path, log):
     from ray.tune.search import BasicVariantGenerator
     scheduler = ASHAScheduler(time_attr=TIME_ATTR, max_t=spec.max_episodes, grace_period=spec.grace_period,
                               reduction_factor=spec.reduction_factor)
-    config = tune.TuneConfig(metric=METRIC, mode="max", scheduler=scheduler, num_samples=spec.samples,
-                             search_alg=BasicVariantGenerator(random_state=spec.search_seed),
+    candidates = spec.candidate_configs()  # evaluated first, then `samples` drawn points
+    config = tune.TuneConfig(metric=METRIC, mode="max", scheduler=scheduler,
+                             num_samples=spec.samples + len(candidates),
+                             search_alg=BasicVariantGenerator(random_state=spec.search_seed,
+                                                              points_to_evaluate=candidates or None),
                              trial_name_creator=trial_name_creator(spec),
                              trial_dirname_creator=trial_name_creator(spec))
+    if candidates:
+        log("screen: candidates as they are: " + "; ".join(f"{Path(c.preset).stem} ({c.algorithm})"
+                                                          for c in spec.candidates))
     log(f"screen: {spec.samples} points x {spec.seeds['screen']} seeds ({seed_range(spec, 'screen')}), "
         f"a report every {spec.report_every} episodes to {spec.max_episodes}; ASHA: grace {spec.grace_period}, "
         f"reduction factor {spec.reduction_factor:g}")
@@ -265,7 +279,7 @@ def rerun(spec: TuneSpec, kept: list[dict], goals: Path, log):
                              search_alg=BasicVariantGenerator(points_to_evaluate=[p["tune_config"] for p in kept]),
                              trial_name_creator=trial_name_creator(spec),
                              trial_dirname_creator=trial_name_creator(spec))
-    log(f"rerun: the best {len(kept)} of {spec.samples} points x {spec.seeds['rerun']} fresh seeds "
+    log(f"rerun: the best {len(kept)} of {spec.points} points x {spec.seeds['rerun']} fresh seeds "
         f"({seed_range(spec, 'rerun')}) to episode {spec.max_episodes}")
     grid, _restored = run_stage(spec, "rerun", settings_of(spec, "rerun", [spec.max_episodes], goals), config, log)
     return points_of(spec, grid)
@@ -281,11 +295,11 @@ def tuned_name(spec: TuneSpec) -> str:
     return spec.tuned or f"{Path(spec.preset).stem}_tuned"
 
 
-def extends_of(spec: TuneSpec, folder: Path) -> str:
+def extends_of(preset: str, folder: Path) -> str:
     """How the tuned preset names its base: by name, or a .yaml's path relative to the tuned file's folder."""
-    if not spec.preset.endswith((".yaml", ".yml")):
-        return spec.preset
-    return os.path.relpath(preset_path(spec.preset).resolve(), folder.resolve())
+    if not preset.endswith((".yaml", ".yml")):
+        return preset
+    return os.path.relpath(preset_path(preset).resolve(), folder.resolve())
 
 
 def write_winner(spec: TuneSpec, winner: dict, kept: list[dict], command: str) -> tuple:
@@ -296,16 +310,19 @@ def write_winner(spec: TuneSpec, winner: dict, kept: list[dict], command: str) -
     confirm = f"python -m tb3_studies.sweep {shown(confirm_file)}"
     algo = winner["config"]["algorithm"]
     fields = {d.field: winner["config"][d.field] for d in spec.space}
-    data: dict = {"extends": extends_of(spec, out),
-                  "description": f"{Path(spec.preset).stem} with the fields a search chose (train with --algo {algo})"}
+    base = winner["config"].get("preset", spec.preset)  # a candidate that won is the base of the tuned preset
+    data: dict = {"extends": extends_of(base, out),
+                  "description": f"{Path(base).stem} with the fields a search chose (train with --algo {algo})"}
     for k, v in fields.items():
         set_field(data, k, v)
     seeds = ", ".join(f"seed {s} {pct(v['success'])}" for s, v in winner["seeds"].items())
     header = wrap([
-        f"{tuned_name(spec)}: {Path(spec.preset).stem} with the fields a search chose ({time.strftime('%Y-%m-%d')}, "
+        f"{tuned_name(spec)}: {Path(base).stem} with the fields a search chose ({time.strftime('%Y-%m-%d')}, "
         f"spec {shown(spec.path)}), found by",
     ]) + [f"  {command}"] + wrap([
-        f"{spec.samples} points drawn at random (Ray Tune's BasicVariantGenerator, seed {spec.search_seed}) over "
+        ("The candidates " + ", ".join(f"{Path(c.preset).stem} ({c.algorithm})" for c in spec.candidates)
+         + " as they are, and " if spec.candidates else "")
+        + f"{spec.samples} points drawn at random (Ray Tune's BasicVariantGenerator, seed {spec.search_seed}) over "
         f"the algorithms {', '.join(spec.algorithms)} and {', '.join(d.field for d in spec.space)}; each trained "
         f"with {spec.seeds['screen']} seeds ({seed_range(spec, 'screen')}) under ASHA (grace {spec.grace_period}, "
         f"reduction factor {spec.reduction_factor:g}, up to episode {spec.max_episodes}), reported every "
@@ -414,7 +431,7 @@ def search(spec: TuneSpec, jobs: int, address: str | None, command: str, log=pri
         log(f"search {spec.name}: base preset {spec.preset}, on {where}; out {spec.out}")
         screened, asha = screen(spec, goals, log)
         record.update(screen=screened, asha=asha or earlier_record(spec).get("asha"))
-        if incomplete(spec, "screen", spec.samples):
+        if incomplete(spec, "screen", spec.points):
             write_record(spec, record)
             log("interrupted: run the same command again to resume the search")
             return 130

@@ -210,8 +210,9 @@ def point_of(config: dict, settings: dict, root: Path) -> Point:
     from tb3_studies.tune_spec import decode
     config = decode(config, settings["choice_fields"])
     overrides = tuple((k, config[k]) for k in settings["fields"])
-    label = point_label(settings["preset"], config["algorithm"], overrides)
-    return Point(Config(label, settings["preset"], config["algorithm"], overrides), tuple(settings["seeds"]),
+    preset = config.get("preset", settings["preset"])  # a candidate's own preset, else the search's base one
+    label = point_label(preset, config["algorithm"], overrides)
+    return Point(Config(label, preset, config["algorithm"], overrides), tuple(settings["seeds"]),
                  settings["save_every"], settings["validation_goals"], root)
 
 

@@ -114,9 +114,10 @@ def draw(spec: TuneSpec, points: list[dict], out_png, cols: int = 3, cell=(420, 
         plot.enableAutoRange(axis="y", enable=False)
         if i == 0:
             plot.addLegend(offset=(5, 5))
-        choices = [value_text(v) for v in args] if kind == "choice" and args else None
-        if choices is None and kind == "choice":
-            choices = sorted({value_text(c[field]) for c, _ in rows})
+        choices = None
+        if kind == "choice":  # the space's values (a candidate's own value after them), or the algorithms seen
+            choices = [value_text(v) for v in args] if args else sorted({value_text(c[field]) for c, _ in rows})
+            choices += sorted({value_text(c[field]) for c, _ in rows} - set(choices))
         if choices:
             plot.getAxis("bottom").setTicks([[(k, t) for k, t in enumerate(choices)]])
             plot.setXRange(-0.5, len(choices) - 0.5)

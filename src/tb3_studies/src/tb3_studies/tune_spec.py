@@ -11,6 +11,8 @@
       network.hidden: {choice: [[64, 64], [256, 256]]}
       learning.target.copy_every_episodes: {randint: [1, 5]}   # both ends included
     samples: 12                             # points the searcher draws
+    candidates:                             # optional: presets screened as they are, beside the drawn points
+      - {preset: stage_1_ros2, algorithm: d2qn}   # its own values of the space's fields; it may win like any point
     searcher: random                        # random: Tune's BasicVariantGenerator
     search_seed: 0                          # its random state: the same spec draws the same points
     asha:                                   # the scheduler of the screen
@@ -41,15 +43,15 @@ from tb3_studies.trial import DEFAULT_VALIDATION_GOALS
 from turtlebot3_dqn.learning.algorithms import ALGORITHMS
 from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
 
-FIELDS = ("name", "preset", "tuned", "algorithms", "space", "samples", "searcher", "search_seed", "asha", "seeds",
-          "validation_goals", "out", "rung_timeout_minutes")
+FIELDS = ("name", "preset", "tuned", "algorithms", "space", "samples", "candidates", "searcher", "search_seed",
+          "asha", "seeds", "validation_goals", "out", "rung_timeout_minutes")
 ASHA_FIELDS = ("max_episodes", "grace_period", "reduction_factor", "report_every")
 STAGES = ("screen", "rerun", "confirm")
 DEFAULT_SEEDS = {"screen": 3, "rerun": 5, "confirm": 10}
 DISTRIBUTIONS = ("loguniform", "uniform", "choice", "randint")
 SEARCHERS = ("random",)
 
-__all__ = ["SpecError", "TuneSpec", "Dimension", "load_tune_spec", "decode"]
+__all__ = ["SpecError", "TuneSpec", "Dimension", "Candidate", "load_tune_spec", "decode"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +71,19 @@ class Dimension:
         lo, hi = self.args
         return {"loguniform": tune.loguniform, "uniform": tune.uniform}[self.kind](lo, hi) \
             if self.kind != "randint" else tune.randint(lo, hi + 1)  # Tune's randint leaves the high end out
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A preset the screen trains as it is (spec field `candidates`), with an algorithm."""
+    preset: str
+    algorithm: str
+
+
+def _get(tree, dotted: str):
+    for k in dotted.split("."):
+        tree = tree[k]
+    return tree
 
 
 def decode(config: dict, choice_fields) -> dict:
@@ -99,11 +114,30 @@ class TuneSpec:
     out: Path = Path("training/tune")
     rung_timeout: float = 240 * 60.0  # seconds
     tuned: str = ""  # the winner's preset name (OUT/<tuned>.yaml)
+    candidates: tuple = ()  # Candidate per preset screened as it is
+
+    def candidate_configs(self) -> list[dict]:
+        """The candidates as Tune configs (points to evaluate): preset, algorithm and, for every field of the space,
+        the candidate preset's own value (a choice's as JSON text, as Dimension.to_tune gives it)."""
+        out = []
+        for c in self.candidates:
+            own = load_task(c.preset).to_dict()
+            config = {"preset": c.preset, "algorithm": c.algorithm}
+            for d in self.space:
+                v = _plain(_get(own, d.field))
+                config[d.field] = json.dumps(v) if d.kind == "choice" else v
+            out.append(config)
+        return out
 
     @property
     def kept(self) -> int:
-        """Points the re-run takes: the best third of the screen's."""
-        return max(1, math.ceil(self.samples / 3))
+        """Points the re-run takes: the best third of the screen's (the drawn points and the candidates)."""
+        return max(1, math.ceil(self.points / 3))
+
+    @property
+    def points(self) -> int:
+        """The screen's points: the drawn ones and the candidates."""
+        return self.samples + len(self.candidates)
 
     @property
     def choice_fields(self) -> list[str]:
@@ -161,6 +195,30 @@ def _dimension(key, value, task_of, where: str) -> Dimension:
         except TaskError as e:
             raise SpecError(f"{at}: the value {v!r} makes no valid task: {e}") from None
     return Dimension(key, kind, tuple(args))
+
+
+def _candidate(c, i: int, dims, where: str) -> Candidate:
+    """candidates[i]: a goal preset with an algorithm, holding every field of the space."""
+    at = f"{where}: candidates[{i}]"
+    if not isinstance(c, dict) or set(c) != {"preset", "algorithm"}:
+        raise SpecError(f"{at}: must be {{preset, algorithm}}, got {c!r}")
+    if c["algorithm"] not in ALGORITHMS:
+        raise SpecError(f"{at}.algorithm: must be one of {', '.join(ALGORITHMS)}, got {c['algorithm']!r}")
+    preset = c["preset"]
+    if not isinstance(preset, str) or not preset:
+        raise SpecError(f"{at}.preset: must be a preset name or .yaml path, got {preset!r}")
+    if preset.endswith((".yaml", ".yml")):
+        preset = str(workspace_path(preset))
+    try:
+        task = load_task(preset)
+    except TaskError as e:
+        raise SpecError(f"{at}.preset: {e}") from None
+    if not task.has_goal:
+        raise SpecError(f"{at}.preset: {preset} is a wander task; the search chooses by success on goals")
+    for d in dims:
+        if not _has_field(task.to_dict(), d.field):
+            raise SpecError(f"{at}.preset: {preset} has no field {d.field} of the space")
+    return Candidate(preset, c["algorithm"])
 
 
 def _int_at_least(data: dict, key: str, lo: int, at: str, default=None) -> int:
@@ -247,9 +305,12 @@ def load_tune_spec(path) -> TuneSpec:
     timeout = data.get("rung_timeout_minutes", 240)
     if not _number(timeout) or timeout <= 0:
         raise SpecError(f"{where}: rung_timeout_minutes: must be a number > 0, got {timeout!r}")
+    if not isinstance(data.get("candidates") or [], list):
+        raise SpecError(f"{where}: candidates: must be a list of {{preset, algorithm}}, got {data['candidates']!r}")
+    candidates = tuple(_candidate(c, i, dims, where) for i, c in enumerate(data.get("candidates") or []))
     tuned = data.get("tuned", f"{Path(preset).stem}_tuned")
     if not isinstance(tuned, str) or not tuned or "/" in tuned or tuned.endswith((".yaml", ".yml")):
         raise SpecError(f"{where}: tuned: must be a preset name (no '/' or .yaml), got {tuned!r}")
     return TuneSpec(name, path, preset, tuple(algorithms), tuple(dims), samples, searcher, search_seed,
                     max_episodes, grace, float(rf), report_every, seeds, validation_goals, workspace_path(out),
-                    float(timeout) * 60, tuned)
+                    float(timeout) * 60, tuned, candidates)
