@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from tb3_sim_bullet.harness import WORKSPACE
-from tb3_studies import sweep
+from tb3_studies import sweep, sweep_report
 from tb3_studies.progress import Progress
 from tb3_studies.trial import Config, Trial
 
@@ -171,6 +171,21 @@ def test_a_set_grid_keeps_every_seed_in_its_group_under_its_label(tmp_path):
         assert f"- **{label} seed {seed}** (group {label}): " in summary, summary[:1500]
     rows = (out / "report" / "eval" / "summary.csv").read_text()
     assert label in rows and "stage_1-d3qn-max_steps," not in rows
+    # the report's test table: the seed-level IQM and the seeds reaching 95 %, from the three trials' results
+    rates = [json.loads(p.read_text())["test"]["success"] for p in sorted(out.glob("*/result.json"))]
+    assert len(rates) == 3
+    iqm, reached = sweep_report.seed_level_cells(rates)
+    assert f"| {label} | 3 | 6 | {iqm} | {reached} | " in (out / "report" / "report.md").read_text()
+
+
+def test_the_seed_level_cells_give_the_iqm_with_its_interval_and_the_seeds_at_95_percent():
+    iqm, reached = sweep_report.seed_level_cells([1.0, 0.96, 0.94, 0.5, 1.0])
+    assert reached == "3 of 5"  # 0.95 and more: 1.0, 0.96, 1.0
+    assert iqm.startswith("96.7 % [") and iqm.endswith("]")  # the middle three of five: (0.94 + 0.96 + 1.0) / 3
+    lo, hi = (float(x) for x in iqm.split("[")[1].rstrip("]").split(", "))
+    assert lo <= 96.7 <= hi <= 100.0
+    iqm, reached = sweep_report.seed_level_cells([0.95, 0.2])
+    assert reached == "1 of 2" and "too few for a bootstrap interval" in iqm
 
 
 def test_smoke_mode_cuts_every_shipped_sweep_and_experiment_to_a_pipeline_check():

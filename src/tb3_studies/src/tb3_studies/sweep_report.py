@@ -4,7 +4,8 @@
 episode, average max Q and goals per attempt: the mean over seeds of a moving average, the range over seeds as a
 band) and writes the evaluation package's report of the test runs into <report>/eval. `body` gives the markdown
 that follows a report's own heading: the training table, the curves, success on the test goals per configuration
-with a 95 % t interval across seeds, the grouped comparison (paired by goal and seed, Holm-adjusted; only between
+(the IQM over seeds with its stratified bootstrap interval, the seeds reaching 95 %, and the mean with a 95 % t
+interval across seeds), the grouped comparison (paired by goal and seed, Holm-adjusted; only between
 configurations that ran the same test goals; labelled as about these trained models), one line per trial, and the
 trials that failed.
 """
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tb3_eval_gui import seed_level
 from tb3_eval_gui.groups import Group, GroupSpec, load_groups
 from tb3_eval_gui.report import write_report as write_eval_report
 from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
@@ -28,6 +30,17 @@ WINDOW = 20  # episodes in the curves' moving average
 FINAL = 50  # episodes in the "final reward" window
 FLATTEN_WINDOW = 50  # episodes in the moving average whose rise `flatten_episode` measures
 FLATTEN_SHARE = 0.9  # share of the moving average's rise after which the curve counts as flat
+SEED_TARGET = 0.95  # a seed "solves" the test goals at this success rate (the tuned presets' target)
+
+
+def seed_level_cells(rates) -> tuple[str, str]:
+    """The test table's seed-level cells of one configuration's per-seed success rates: the IQM over seeds with its
+    95 % stratified bootstrap interval (or why there is none), and how many seeds reach SEED_TARGET."""
+    est = seed_level.estimate(seed_level.iqm, list(rates))
+    iqm = f"{100 * est.value:.1f} %" + (f" [{100 * est.low:.1f}, {100 * est.high:.1f}]" if est.has_interval
+                                         else f" ({est.note})")
+    reached = sum(1 for r in rates if r >= SEED_TARGET - 1e-12)
+    return iqm, f"{reached} of {len(rates)}"
 
 
 def flatten_episode(scores, window: int = FLATTEN_WINDOW, share: float = FLATTEN_SHARE) -> int | None:
@@ -140,13 +153,15 @@ def body(ev: Evidence, failed: dict) -> list[str]:
         lines += wander_lines(ev)
     if ev.aggs:
         lines += ["", "## Test goals (tb3_drl run folders, in process)", "",
-                  "| config | runs | episodes | success, mean over seeds (95 % CI across seeds) | pooled success "
-                  "(Wilson 95 %) | collisions | timeouts |", "|---|---|---|---|---|---|---|"]
+                  "| config | runs | episodes | success, IQM over seeds (95 % stratified bootstrap) | seeds at "
+                  f"{100 * SEED_TARGET:.0f} % or more | success, mean over seeds (95 % CI across seeds) | pooled "
+                  "success (Wilson 95 %) | collisions | timeouts |", "|---|---|---|---|---|---|---|---|---|"]
     for name, a in ev.aggs.items():
         s, p = a.success_seeds, a.success
-        lines.append(f"| {name} | {a.runs} | {a.episodes} | {100 * s.mean:.1f} % [{100 * s.ci_low:.1f}, "
-                     f"{100 * s.ci_high:.1f}] | {100 * p.rate:.1f} % [{100 * p.ci_low:.1f}, {100 * p.ci_high:.1f}] | "
-                     f"{a.collisions} | {a.timeouts} |")
+        iqm, reached = seed_level_cells([r.success.rate for r in a.per_seed])
+        lines.append(f"| {name} | {a.runs} | {a.episodes} | {iqm} | {reached} | {100 * s.mean:.1f} % "
+                     f"[{100 * s.ci_low:.1f}, {100 * s.ci_high:.1f}] | {100 * p.rate:.1f} % [{100 * p.ci_low:.1f}, "
+                     f"{100 * p.ci_high:.1f}] | {a.collisions} | {a.timeouts} |")
     if ev.comps:
         lines += ["", "Success differences (a - b; mean over seeds of the per-seed difference, t interval across "
                       "seeds; exact McNemar on all goal pairs, Holm-adjusted over the whole comparison). About these "
