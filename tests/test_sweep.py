@@ -248,3 +248,43 @@ def test_a_trial_another_runner_finished_meanwhile_is_skipped_not_run_again(tmp_
     assert second["result"] == json.loads(before["result.json"])
     assert {p.name: p.read_bytes() for p in trial.root.iterdir() if p.is_file()} == before  # the log too
     assert sweep.describe(trial, second).startswith("x_s0: finished earlier, skipped")
+
+
+def test_a_fast_trial_trains_with_train_fast_and_a_plan_without_the_field_stays_the_default_one(tmp_path):
+    """`fast: true` (sweep or experiment spec) makes each trial train with train.py --fast: its log shows the command
+    and the checkpoint's recorded training command has --fast; a trial plan written before the field existed reads
+    as fast false, so its finished result still counts."""
+    from tb3_studies.trial import _identity, train_step
+    trial = Trial(Config("x", "stage_1", "dqn"), 0, tmp_path / "x_s0", episodes=2, save_every=1, fast=True)
+    lines = []
+    train_step(trial, lines.append)
+    assert lines[-1].startswith("train: python -m turtlebot3_dqn.train ") and lines[-1].endswith(" --overwrite")
+    assert " --fast " in lines[-1], lines
+    meta = json.loads(trial.checkpoint("latest").with_suffix(".json").read_text())
+    assert meta["episode"] == 2 and "--fast" in meta["training_command"], meta
+    old = {k: v for k, v in Trial(Config("x", "stage_1", "dqn"), 0, tmp_path, episodes=2).to_dict().items()
+           if k != "fast"}
+    assert _identity(old) == _identity(Trial(Config("x", "stage_1", "dqn"), 0, tmp_path, episodes=2).to_dict())
+    assert _identity(old) != _identity(trial.to_dict())
+
+
+def test_fast_in_a_sweep_or_an_experiment_spec_reaches_every_trial(tmp_path):
+    from tb3_studies import experiment
+    from tb3_studies.sweep_spec import SpecError, load_sweep_spec
+    spec = tmp_path / "s.yaml"
+    spec.write_text("presets: [stage_1]\nalgorithms: [dqn]\nseeds: [0]\nepisodes: 1\nfast: true\n")
+    assert load_sweep_spec(spec).fast is True
+    spec.write_text("presets: [stage_1]\nalgorithms: [dqn]\nseeds: [0]\nepisodes: 1\nfast: 1\n")
+    with pytest.raises(SpecError, match=r"fast: must be true or false, got 1"):
+        load_sweep_spec(spec)
+    exp = tmp_path / "e.yaml"
+    text = ("name: x\npaper: p\nclaim: c\nclaim_best: a\npaper_numbers: n\nepisodes: 5\nseeds: [0, 1]\n{}configs:\n"
+            "  - {{label: a, preset: stage_1, algorithm: dqn}}\n  - {{label: b, preset: stage_2, algorithm: dqn}}\n")
+    exp.write_text(text.format("fast: true\n"))
+    trials = experiment.experiment_trials(experiment.load_spec(exp), tmp_path / "work")
+    assert len(trials) == 4 and all(t.fast for t in trials)
+    exp.write_text(text.format(""))
+    assert not any(t.fast for t in experiment.experiment_trials(experiment.load_spec(exp), tmp_path / "work"))
+    exp.write_text(text.format("fast: 1\n"))
+    with pytest.raises(experiment.ExperimentError, match=r"fast: must be bool, got 1"):
+        experiment.load_spec(exp)

@@ -5,9 +5,10 @@
 
 An experiment is a YAML file in experiments/ (or a path): name, paper, claim, claim_best (the label the claim says
 is best), paper_numbers, episodes, seeds, configs [{label, preset, algorithm, optional episodes (this
-configuration's training length, instead of the experiment's)}], optional test_goals (use the first
-N goals of the task's test goals) and claim_metric (what the claim is about, `seed_verdict.MEASURES`: test_success,
-the default of goal tasks; coverage, the default and only choice of wander tasks; episodes_to_positive_reward).
+configuration's training length, instead of the experiment's)}], optional fast (true: train with train.py
+--fast), test_goals (use the first N goals of the task's test goals) and claim_metric (what the claim is about,
+`seed_verdict.MEASURES`: test_success, the default of goal tasks; coverage, the default and only choice of wander
+tasks; episodes_to_positive_reward).
 It is a sweep (sweep.py) with its configurations listed, not a grid, run on the local runner (each trial a process
 of its own, `--jobs` at a time; no Ray): every trial (config x seed) trains in process into
 WORK/<label>_s<seed>/train and its last checkpoint is evaluated in process (the run folder of tb3_drl.py) on the
@@ -72,6 +73,7 @@ class Spec:
     plateau_reference: int = 0  # the episode where the paper says its training curve flattens (0: none)
     claim_metric: str = sv.TEST_SUCCESS  # seed_verdict.MEASURES: what the claim's verdict compares across seeds
     config_episodes: tuple = ()  # ((label, episodes), ...): configurations trained longer or shorter than `episodes`
+    fast: bool = False  # train with train.py --fast (the same rule, about 2.3x the throughput, other bits)
 
     def episodes_of(self, label: str) -> int:
         return dict(self.config_episodes).get(label, self.episodes)
@@ -86,15 +88,15 @@ def load_spec(name_or_path) -> Spec:
     data = read_yaml_mapping(path, "experiment", ExperimentError)
     fields = {"name": str, "paper": str, "claim": str, "claim_best": str, "paper_numbers": str, "episodes": int,
               "seeds": list, "configs": list, "test_goals": int, "test_world": str, "test_episodes": int,
-              "plateau_reference": int, "claim_metric": str}
-    optional = ("test_goals", "test_world", "test_episodes", "plateau_reference", "claim_metric")
+              "plateau_reference": int, "claim_metric": str, "fast": bool}
+    optional = ("test_goals", "test_world", "test_episodes", "plateau_reference", "claim_metric", "fast")
     for k in data:
         if k not in fields:
             raise ExperimentError(f"{path}: {k}: unknown field (fields: {', '.join(fields)})")
     for k, typ in fields.items():
         if k in optional and k not in data:
             continue
-        if not isinstance(data.get(k), typ) or isinstance(data.get(k), bool):
+        if not isinstance(data.get(k), typ) or (typ is not bool and isinstance(data.get(k), bool)):
             raise ExperimentError(f"{path}: {k}: must be {typ.__name__}, got {data.get(k)!r}")
     if data["episodes"] < 1:
         raise ExperimentError(f"{path}: episodes: must be >= 1, got {data['episodes']!r}")
@@ -126,7 +128,7 @@ def load_spec(name_or_path) -> Spec:
                 data["episodes"], tuple(data["seeds"]), tuple(configs), int(data.get("test_goals", 0)),
                 str(data.get("test_world", "")), int(data.get("test_episodes", 10)),
                 int(data.get("plateau_reference", 0)), checked_claim_metric(path, data, goal_tasks),
-                tuple(config_episodes))
+                tuple(config_episodes), bool(data.get("fast", False)))
 
 
 def checked_claim_metric(path: Path, data: dict, goal_tasks: list) -> str:
@@ -148,7 +150,7 @@ def experiment_trials(spec: Spec, work: Path) -> list:
     return [t for c in spec.configs
             for t in plan_trials([c], spec.seeds, work, episodes=spec.episodes_of(c.label), save_every=SAVE_EVERY,
                                  select="last", test_goals=spec.test_goals or None, test_world=spec.test_world,
-                                 test_episodes=spec.test_episodes)]
+                                 test_episodes=spec.test_episodes, fast=spec.fast)]
 
 
 def write_report(spec: Spec, trials: list, report: Path, failed: dict) -> Path:

@@ -13,6 +13,7 @@
     test_goals: null                        # null: the task's test goals; N: their first N; or a goals file
     out: training/sweeps/lr_stage1          # default training/sweeps/<name>
     trial_timeout_minutes: 720              # a trial still running then is stopped and reported failed
+    fast: false                             # true: train with train.py --fast (2.3x the throughput, other bits)
 
 Relative paths are relative to the workspace. Every configuration is a point of the grid (its label names the
 preset, the algorithm and each `set` value: `stage_1-dqn-lr=1.0e-3`); a trial is a configuration x seed. A field
@@ -34,9 +35,9 @@ from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
 
 DEFAULTS = {"save_every": 50, "select": "validation", "validation_goals": DEFAULT_VALIDATION_GOALS,
-            "test_goals": None, "trial_timeout_minutes": 720}
+            "test_goals": None, "trial_timeout_minutes": 720, "fast": False}
 FIELDS = ("name", "presets", "algorithms", "seeds", "set", "episodes", "save_every", "select", "validation_goals",
-          "test_goals", "out", "trial_timeout_minutes")
+          "test_goals", "out", "trial_timeout_minutes", "fast")
 
 
 class SpecError(ValueError):
@@ -57,6 +58,7 @@ class SweepSpec:
     out: Path
     trial_timeout: float  # seconds
     grid: dict  # {"presets": [...], "algorithms": [...], "set": {field: [values]}}: what the report lists
+    fast: bool = False  # trials train with train.py --fast
 
 
 
@@ -173,6 +175,9 @@ def load_sweep_spec(path) -> SweepSpec:
     out = data.get("out", f"training/sweeps/{name}")
     if not isinstance(out, str) or not out:
         raise SpecError(f"{where}: out: must be a folder, got {out!r}")
+    fast = data.get("fast", DEFAULTS["fast"])
+    if not isinstance(fast, bool):
+        raise SpecError(f"{where}: fast: must be true or false, got {fast!r}")
 
     keys = list(grid_set)
     short = short_names(keys)
@@ -190,4 +195,4 @@ def load_sweep_spec(path) -> SweepSpec:
                      data.get("save_every", DEFAULTS["save_every"]), select,
                      _goals(data, "validation_goals", where, allow_none=False),
                      _goals(data, "test_goals", where, allow_none=True), workspace_path(out), float(timeout) * 60,
-                     {"presets": presets, "algorithms": algorithms, "set": dict(grid_set)})
+                     {"presets": presets, "algorithms": algorithms, "set": dict(grid_set)}, fast)

@@ -97,6 +97,7 @@ class Trial:
     test_goals: int | str | None = None  # None: the task's test goals; N: their first N; or a goals file
     test_world: str = ""  # wander tasks: the world of the test episodes ("": the task's own)
     test_episodes: int = 10  # wander tasks: test episodes, each from the spawn pose, the task's step limit long
+    fast: bool = False  # train with train.py --fast (the same rule, 2.3x the throughput, other bits)
 
     @property
     def name(self) -> str:
@@ -227,7 +228,7 @@ def train_step(trial: Trial, log) -> None:
         return
     argv = ["--preset", trial.config.preset, "--algo", trial.config.algorithm, "--seed", str(trial.seed),
             "--episodes", str(trial.episodes), "--save-dir", str(trial.train_dir), "--save-every",
-            str(trial.save_every), *trial.config.set_args()]
+            str(trial.save_every), *trial.config.set_args(), *(["--fast"] if trial.fast else [])]
     # resume from the last checkpoint; without one, what an attempt killed before its first checkpoint left (the
     # trial's own training.csv and event files) is replaced
     argv += ["--resume", str(trial.checkpoint("latest"))] if done else ["--overwrite"]
