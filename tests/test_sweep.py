@@ -262,6 +262,13 @@ def test_a_fast_trial_trains_with_train_fast_and_a_plan_without_the_field_stays_
     assert " --fast " in lines[-1], lines
     meta = json.loads(trial.checkpoint("latest").with_suffix(".json").read_text())
     assert meta["episode"] == 2 and "--fast" in meta["training_command"], meta
+    # the same folder planned without --fast: refused, naming the folder, not trained on nor evaluated
+    from tb3_studies.trial import TrialFailure
+    before = trial.checkpoint("latest").read_bytes()
+    slow = Trial(Config("x", "stage_1", "dqn"), 0, tmp_path / "x_s0", episodes=3, save_every=1)
+    with pytest.raises(TrialFailure, match=r"holds a training made with --fast, and the plan says fast: false"):
+        train_step(slow, lines.append)
+    assert trial.checkpoint("latest").read_bytes() == before
     old = {k: v for k, v in Trial(Config("x", "stage_1", "dqn"), 0, tmp_path, episodes=2).to_dict().items()
            if k != "fast"}
     assert _identity(old) == _identity(Trial(Config("x", "stage_1", "dqn"), 0, tmp_path, episodes=2).to_dict())

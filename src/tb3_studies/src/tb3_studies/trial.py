@@ -221,8 +221,23 @@ def goals_file(trial: Trial, which: str) -> Path:
     return out
 
 
+def trained_fast(trial: Trial) -> bool | None:
+    """Whether the trial's existing training ran with --fast (its latest checkpoint's training command); None when
+    there is none."""
+    try:
+        meta = json.loads(trial.checkpoint("latest").with_suffix(".json").read_text())
+    except (OSError, ValueError):
+        return None
+    return "--fast" in str(meta.get("training_command", "")).split()
+
+
 def train_step(trial: Trial, log) -> None:
     done = trial.trained_to()
+    fast = trained_fast(trial) if done else None
+    if fast is not None and fast != trial.fast:
+        raise TrialFailure("train", f": {trial.train_dir} holds a training made {'with' if fast else 'without'} "
+                                    f"--fast, and the plan says fast: {str(trial.fast).lower()}; results of the two "
+                                    f"are not comparable: use another output folder (--work / --out) or set fast back")
     if done >= trial.episodes:
         log(f"train: the training is at episode {done} already")
         return
