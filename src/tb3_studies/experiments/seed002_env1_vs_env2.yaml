@@ -12,7 +12,8 @@
 # censored. Cost on this 2-core machine, two trials at a time: the smoke run trained at 150-220 steps/s per process
 # at a load of 8; an episode has at most 501 steps, so a trial takes at most ~55 min (501,000 steps) and the 20
 # trials, ten rounds of two, at most ~9 h of wall time; about half that is likely (the smoke's episodes ended in a
-# collision after 24-173 steps, and a quieter machine trains faster).
+# collision after 24-173 steps, and a quieter machine trains faster). Those figures are of train.py's default update;
+# the trials train with --fast (fast: true), 2.32x its throughput side by side (docs/speed.md): at most ~4 h.
 # Run: make experiment NAME=seed002_env1_vs_env2
 name: seed002_env1_vs_env2
 paper: "Research and Apply Deep Reinforcement Learning Technology to Control Mobile Robot"
@@ -21,6 +22,7 @@ claim_metric: episodes_to_positive_reward
 claim_best: env1
 paper_numbers: "none: the direction only (training curves of the two environments)"
 episodes: 1000
+fast: true
 seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
 configs:
   - {label: env1, preset: seed002_env1, algorithm: dqn}
