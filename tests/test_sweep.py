@@ -295,3 +295,37 @@ def test_fast_in_a_sweep_or_an_experiment_spec_reaches_every_trial(tmp_path):
     exp.write_text(text.format("fast: 1\n"))
     with pytest.raises(experiment.ExperimentError, match=r"fast: must be bool, got 1"):
         experiment.load_spec(exp)
+
+
+def test_extra_test_goals_are_tested_into_their_own_folders_and_reported_seed_level(tmp_path):
+    """A trial with extra_test_goals drives its chosen checkpoint to each file's goals too (eval_<stem>/); the
+    report gets a table per file. A bad or doubled file is refused at the spec, naming the field."""
+    from tb3_studies.sweep_spec import SpecError, load_sweep_spec
+    from tb3_studies.trial import run
+    extra = tmp_path / "far_goals.txt"
+    extra.write_text("# x y\n1.0 1.0\n-1.0 -1.0\n")
+    trial = Trial(Config("x", "stage_1", "dqn"), 0, tmp_path / "x_s0", episodes=1, save_every=1,
+                  validation_goals=2, test_goals=2, extra_test_goals=(str(extra),))
+    trial.write_plan()
+    result = run(trial, log=lambda m: None)
+    far = result["test"]["extra"]["far_goals"]
+    assert far["episodes"] == 2 and far["run"] == str(tmp_path / "x_s0" / "eval_far_goals"), far
+    assert (tmp_path / "x_s0" / "eval_far_goals" / "episodes.txt").is_file() and result["test"]["episodes"] == 2
+    assert Trial.from_dict(json.loads(trial.plan_path.read_text())) == trial  # the plan round-trips (a tuple)
+    ev = sweep_report.Evidence(trials=[trial], results={trial.name: result})
+    lines = sweep_report.extra_test_lines(ev)
+    assert "Also tested on `far_goals.txt`" in lines[1]
+    iqm, reached = sweep_report.seed_level_cells([far["success"]])
+    assert lines[-1].startswith(f"| x | 1 | 2 | {iqm} | {reached} | ")
+    spec = tmp_path / "s.yaml"
+    base = "presets: [stage_1]\nalgorithms: [dqn]\nseeds: [0]\nepisodes: 1\n"
+    spec.write_text(base + f"extra_test_goals: [{extra}]\n")
+    assert load_sweep_spec(spec).extra_test_goals == (str(extra),)
+    spec.write_text(base + "extra_test_goals: [nowhere.txt]\n")
+    with pytest.raises(SpecError, match=r"extra_test_goals\[0\]: .*nowhere.txt"):
+        load_sweep_spec(spec)
+    (tmp_path / "d").mkdir()
+    (tmp_path / "d" / "far_goals.txt").write_text(extra.read_text())
+    spec.write_text(base + f"extra_test_goals: [{extra}, {tmp_path / 'd' / 'far_goals.txt'}]\n")
+    with pytest.raises(SpecError, match="two files share a name"):
+        load_sweep_spec(spec)

@@ -47,7 +47,8 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     from tb3_studies.sweep_spec import load_sweep_spec
     from turtlebot3_dqn.tasks.preset import load_task
     spec = tmp_path / "s1.yaml"  # with a candidate screened as it is: the ROS 2 branch's agent and reward
-    spec.write_text(SPEC.format(out=tmp_path / "out") + "candidates: [{preset: stage_1_ros2, algorithm: d2qn}]\n")
+    spec.write_text(SPEC.format(out=tmp_path / "out") + "candidates: [{preset: stage_1_ros2, algorithm: d2qn}]\n"
+                    "extra_test_goals: [goals_stage_4_free.txt]\n")
     res = run_tune(spec, "--smoke", "--jobs", "2")
     log = res.stdout + res.stderr
     assert res.returncode == 0, log
@@ -100,6 +101,8 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     algo = winner["config"]["algorithm"]  # the winner's algorithm first, then the search's other one
     assert confirm.seeds == (4, 5) and confirm.grid["algorithms"] == [algo, {"d2qn": "d3qn", "d3qn": "d2qn"}[algo]]
     assert confirm.grid["presets"] == [str(preset)] and confirm.test_goals is None
+    assert confirm.extra_test_goals == (str(WORKSPACE / "goals_stage_4_free.txt"),)  # tested there too
+    assert "extra_test_goals: [goals_stage_4_free.txt]" in (out / "confirm.yaml").read_text()  # repo-relative
     assert f"python -m tb3_studies.sweep {out / 'confirm.yaml'}" in res.stdout
     # the report: the per-stage tables, and the sensitivity of the screened points to each field, with its figure
     md = (out / "search.md").read_text()

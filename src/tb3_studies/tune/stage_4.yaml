@@ -37,4 +37,5 @@ search_seed: 0
 asha: {max_episodes: 500, grace_period: 100, reduction_factor: 3, report_every: 100}
 seeds: {screen: 3, rerun: 5, confirm: 10}
 validation_goals: 40
+extra_test_goals: [goals_stage_4_free.txt]   # the confirmation also tests there
 out: training/tune/stage_4

@@ -132,6 +132,30 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
     return ev
 
 
+def extra_test_lines(ev: Evidence) -> list[str]:
+    """A table per extra goals file (Trial.extra_test_goals): each configuration's success there, seed-level."""
+    by_set: dict[str, dict[str, list[dict]]] = {}  # goals file stem -> config label -> the trials' tests there
+    for t in ev.trials:
+        r = ev.results.get(t.name)
+        for stem, test in ((r or {}).get("test", {}).get("extra") or {}).items():
+            by_set.setdefault(stem, {}).setdefault(t.config.label, []).append(test)
+    lines: list[str] = []
+    for stem, configs in by_set.items():
+        lines += ["", f"Also tested on `{stem}.txt` (each trial's chosen checkpoint, every goal from the spawn point; "
+                      f"run folders eval_{stem}/):", "",
+                  "| config | runs | episodes | success, IQM over seeds (95 % stratified bootstrap) | seeds at "
+                  f"{100 * SEED_TARGET:.0f} % or more | success, mean over seeds (95 % CI across seeds) | collisions "
+                  "| timeouts |", "|---|---|---|---|---|---|---|---|"]
+        for label, tests in configs.items():
+            rates = [x["success"] for x in tests]
+            iqm, reached = seed_level_cells(rates)
+            m, lo, hi = t_interval(rates)
+            ci = f"{100 * m:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]" if len(rates) > 1 else f"{100 * m:.1f} %"
+            lines.append(f"| {label} | {len(tests)} | {sum(x['episodes'] for x in tests)} | {iqm} | {reached} | {ci} | "
+                         f"{sum(x['collisions'] for x in tests)} | {sum(x['timeouts'] for x in tests)} |")
+    return lines
+
+
 def body(ev: Evidence, failed: dict) -> list[str]:
     lines = ["## Training (in process, lockstep)", "",
              f"| config | preset | algorithm | seeds | reward, last {FINAL} episodes (mean, 95 % CI across seeds) | "
@@ -162,6 +186,7 @@ def body(ev: Evidence, failed: dict) -> list[str]:
         lines.append(f"| {name} | {a.runs} | {a.episodes} | {iqm} | {reached} | {100 * s.mean:.1f} % "
                      f"[{100 * s.ci_low:.1f}, {100 * s.ci_high:.1f}] | {100 * p.rate:.1f} % [{100 * p.ci_low:.1f}, "
                      f"{100 * p.ci_high:.1f}] | {a.collisions} | {a.timeouts} |")
+    lines += extra_test_lines(ev)
     if ev.comps:
         lines += ["", "Success differences (a - b; mean over seeds of the per-seed difference, t interval across "
                       "seeds; exact McNemar on all goal pairs, Holm-adjusted over the whole comparison). About these "

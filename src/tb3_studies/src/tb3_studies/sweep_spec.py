@@ -14,6 +14,7 @@
     out: training/sweeps/lr_stage1          # default training/sweeps/<name>
     trial_timeout_minutes: 720              # a trial still running then is stopped and reported failed
     fast: false                             # true: train with train.py --fast (2.3x the throughput, other bits)
+    extra_test_goals: [goals_stage_4_free.txt]   # optional: goals files the chosen checkpoint is also tested on
 
 Relative paths are relative to the workspace. Every configuration is a point of the grid (its label names the
 preset, the algorithm and each `set` value: `stage_1-dqn-lr=1.0e-3`); a trial is a configuration x seed. A field
@@ -35,9 +36,9 @@ from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
 
 DEFAULTS = {"save_every": 50, "select": "validation", "validation_goals": DEFAULT_VALIDATION_GOALS,
-            "test_goals": None, "trial_timeout_minutes": 720, "fast": False}
+            "test_goals": None, "trial_timeout_minutes": 720, "fast": False, "extra_test_goals": []}
 FIELDS = ("name", "presets", "algorithms", "seeds", "set", "episodes", "save_every", "select", "validation_goals",
-          "test_goals", "out", "trial_timeout_minutes", "fast")
+          "test_goals", "out", "trial_timeout_minutes", "fast", "extra_test_goals")
 
 
 class SpecError(ValueError):
@@ -59,6 +60,7 @@ class SweepSpec:
     trial_timeout: float  # seconds
     grid: dict  # {"presets": [...], "algorithms": [...], "set": {field: [values]}}: what the report lists
     fast: bool = False  # trials train with train.py --fast
+    extra_test_goals: tuple = ()  # goals files (absolute) each trial's chosen checkpoint is also tested on
 
 
 
@@ -94,6 +96,26 @@ def _goals(data: dict, key: str, where: str, allow_none: bool):
         return str(path)
     raise SpecError(f"{where}: {key}: must be a number of goals >= 1 or a goals file"
                     + (", or null (the task's test goals)" if allow_none else "") + f", got {v!r}")
+
+
+def extra_goals(data: dict, where: str) -> tuple:
+    """extra_test_goals: a list of goals files (absolute paths), their names' stems distinct (each its eval_<stem>/)."""
+    v = data.get("extra_test_goals", DEFAULTS["extra_test_goals"])
+    if not isinstance(v, list) or not all(isinstance(x, str) and x for x in v):
+        raise SpecError(f"{where}: extra_test_goals: must be a list of goals files, got {v!r}")
+    out = []
+    for i, name in enumerate(v):
+        path = workspace_path(name)
+        try:
+            load_goals(path)
+        except GoalsFileError as e:
+            raise SpecError(f"{where}: extra_test_goals[{i}]: {e}") from None
+        out.append(str(path))
+    stems = [Path(x).stem for x in out]
+    if len(set(stems)) != len(stems):
+        raise SpecError(f"{where}: extra_test_goals: two files share a name ({', '.join(stems)}): each is tested "
+                        f"into eval_<name>/")
+    return tuple(out)
 
 
 def _has_field(tree, dotted: str) -> bool:
@@ -178,6 +200,7 @@ def load_sweep_spec(path) -> SweepSpec:
     fast = data.get("fast", DEFAULTS["fast"])
     if not isinstance(fast, bool):
         raise SpecError(f"{where}: fast: must be true or false, got {fast!r}")
+    extra = extra_goals(data, where)
 
     keys = list(grid_set)
     short = short_names(keys)
@@ -195,4 +218,4 @@ def load_sweep_spec(path) -> SweepSpec:
                      data.get("save_every", DEFAULTS["save_every"]), select,
                      _goals(data, "validation_goals", where, allow_none=False),
                      _goals(data, "test_goals", where, allow_none=True), workspace_path(out), float(timeout) * 60,
-                     {"presets": presets, "algorithms": algorithms, "set": dict(grid_set)}, fast)
+                     {"presets": presets, "algorithms": algorithms, "set": dict(grid_set)}, fast, extra)

@@ -98,6 +98,7 @@ class Trial:
     test_world: str = ""  # wander tasks: the world of the test episodes ("": the task's own)
     test_episodes: int = 10  # wander tasks: test episodes, each from the spawn pose, the task's step limit long
     fast: bool = False  # train with train.py --fast (the same rule, 2.3x the throughput, other bits)
+    extra_test_goals: tuple = ()  # goals files the chosen checkpoint is also tested on, each into eval_<stem>/
 
     @property
     def name(self) -> str:
@@ -144,6 +145,7 @@ class Trial:
     def from_dict(cls, d: dict) -> Trial:
         values: dict[str, Any] = dict(d)  # the JSON values, with the config and the root as their types
         values["config"], values["root"] = Config.from_dict(d["config"]), Path(d["root"])
+        values["extra_test_goals"] = tuple(d.get("extra_test_goals", ()))
         return cls(**values)
 
     def write_plan(self) -> Path:
@@ -285,12 +287,19 @@ def _stale(eval_dir: Path, model: Path, goals: Path | None = None, wander: dict 
         return False
 
 
-def _evaluate(trial: Trial, opts: dict, log) -> None:
-    """The in-process evaluation of a trial's checkpoint into eval/; TrialFailure with its error otherwise."""
+def extra_eval_dir(trial: Trial, goals: str) -> Path:
+    """The run folder of the test on an extra goals file: eval_<its stem>/."""
+    return trial.root / f"eval_{Path(goals).stem}"
+
+
+def _evaluate(trial: Trial, opts: dict, log, eval_dir: Path | None = None) -> None:
+    """The in-process evaluation of a trial's checkpoint into eval/ (or `eval_dir`); TrialFailure with its error
+    otherwise."""
     from turtlebot3_dqn.runs import inprocess_run as evaluate  # here, not at the top: it imports pybullet
     offset = _log_size(trial)
+    out = eval_dir or trial.eval_dir
     try:
-        rc = evaluate.run(dict(opts, out=str(trial.eval_dir), label=trial.config.label), seed=0, log=log,
+        rc = evaluate.run(dict(opts, out=str(out), label=trial.config.label), seed=0, log=log,
                           command=f"python -m tb3_studies.trial {trial.plan_path}")
     except (RunSetupError, OSError, ValueError) as e:
         raise TrialFailure("evaluate", f": {' '.join(str(e).split())}") from None
@@ -323,12 +332,21 @@ def evaluate_step(trial: Trial, episode: int, log) -> dict:
         goals = goals_file(trial, "test")
     except (OSError, ValueError) as e:
         raise TrialFailure("evaluate", f": {' '.join(str(e).split())}") from None
+    test = _goal_test(trial, model, goals, trial.eval_dir, log)
+    if trial.extra_test_goals:
+        test["extra"] = {Path(g).stem: _goal_test(trial, model, WORKSPACE / g, extra_eval_dir(trial, g), log)
+                         for g in trial.extra_test_goals}
+    return test
+
+
+def _goal_test(trial: Trial, model: Path, goals: Path, eval_dir: Path, log) -> dict:
+    """The checkpoint driven to every goal of `goals` from the spawn point, into `eval_dir`; its outcome counts."""
     _evaluate(trial, {"model": str(model), "goals": str(goals), "reset_each_episode": True,
-                      "overwrite": _stale(trial.eval_dir, model, goals)}, log)
-    outcomes = [e.outcome for e in read_episodes(trial.eval_dir / "episodes.txt")]
+                      "overwrite": _stale(eval_dir, model, goals)}, log, eval_dir)
+    outcomes = [e.outcome for e in read_episodes(eval_dir / "episodes.txt")]
     return {"success": outcomes.count("goal") / len(outcomes), "goals": outcomes.count("goal"),
             "collisions": outcomes.count("collision"), "timeouts": outcomes.count("timeout"),
-            "episodes": len(outcomes), "run": str(trial.eval_dir), "goals_file": str(goals),
+            "episodes": len(outcomes), "run": str(eval_dir), "goals_file": str(goals),
             "goals_sha256": sha256_of(goals)}
 
 

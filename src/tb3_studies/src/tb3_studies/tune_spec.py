@@ -22,6 +22,7 @@
       report_every: 50                      # a checkpoint, a validation and a report to Tune every N episodes
     seeds: {screen: 3, rerun: 5, confirm: 10}   # per stage of the budget; each stage's seeds are fresh ones
     validation_goals: 40                    # N goals of the base task's respawn sampler, seed 1
+    extra_test_goals: [goals_stage_4_free.txt]   # optional: the confirmation also tests on these goals files
     out: training/tune/stage_1              # default training/tune/<name>
     rung_timeout_minutes: 240               # a rung (training and validation) still running then fails its point
 
@@ -38,13 +39,13 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from tb3_sim_bullet.paths import workspace_path
-from tb3_studies.sweep_spec import SpecError, _has_field, _is_int, _list
+from tb3_studies.sweep_spec import SpecError, _has_field, _is_int, _list, extra_goals
 from tb3_studies.trial import DEFAULT_VALIDATION_GOALS
 from turtlebot3_dqn.learning.algorithms import ALGORITHMS
 from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
 
 FIELDS = ("name", "preset", "tuned", "algorithms", "space", "samples", "candidates", "searcher", "search_seed",
-          "asha", "seeds", "validation_goals", "out", "rung_timeout_minutes")
+          "asha", "seeds", "validation_goals", "out", "rung_timeout_minutes", "extra_test_goals")
 ASHA_FIELDS = ("max_episodes", "grace_period", "reduction_factor", "report_every")
 STAGES = ("screen", "rerun", "confirm")
 DEFAULT_SEEDS = {"screen": 3, "rerun": 5, "confirm": 10}
@@ -115,6 +116,7 @@ class TuneSpec:
     rung_timeout: float = 240 * 60.0  # seconds
     tuned: str = ""  # the winner's preset name (OUT/<tuned>.yaml)
     candidates: tuple = ()  # Candidate per preset screened as it is
+    extra_test_goals: tuple = ()  # goals files (absolute) the confirmation also tests on
 
     def candidate_configs(self) -> list[dict]:
         """The candidates as Tune configs (points to evaluate): preset, algorithm and, for every field of the space,
@@ -156,7 +158,7 @@ class TuneSpec:
     def identity(self) -> dict:
         """What a search folder was made for (the spec's values, not its path): a restart must match it."""
         d = asdict(self)
-        d.pop("path"), d.pop("out"), d.pop("rung_timeout"), d.pop("tuned")
+        d.pop("path"), d.pop("out"), d.pop("rung_timeout"), d.pop("tuned"), d.pop("extra_test_goals")
         return json.loads(json.dumps(d, default=str))
 
     def digest(self) -> str:
@@ -313,4 +315,4 @@ def load_tune_spec(path) -> TuneSpec:
         raise SpecError(f"{where}: tuned: must be a preset name (no '/' or .yaml), got {tuned!r}")
     return TuneSpec(name, path, preset, tuple(algorithms), tuple(dims), samples, searcher, search_seed,
                     max_episodes, grace, float(rf), report_every, seeds, validation_goals, workspace_path(out),
-                    float(timeout) * 60, tuned, candidates)
+                    float(timeout) * 60, tuned, candidates, extra_goals(data, where))
