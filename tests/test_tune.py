@@ -107,6 +107,8 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     # the report: the per-stage tables, and the sensitivity of the screened points to each field, with its figure
     md = (out / "search.md").read_text()
     assert "## screen" in md and "## Sensitivity" in md and "![validation success" in md, md
+    assert "| validation IQM | mean | preset | algorithm | learning.optimizer.lr |" in md, md  # the candidate's column
+    assert md.count("| stage_1_ros2 | d2qn |") == 1 + (record["kept"] == [cand["label"]]), md
     assert "| learning.optimizer.lr | loguniform | " in md and "| algorithm | choice | " in md, md
     assert (out / "sensitivity.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # the search never ran a test goal: no evaluation folder, no test goals file

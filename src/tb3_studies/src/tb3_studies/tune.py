@@ -373,17 +373,17 @@ def write_record(spec: TuneSpec, record: dict) -> Path:
     """OUT/search.json and OUT/search.md (a table per stage)."""
     atomic_write(spec.out / "search.json", json.dumps(record, indent=2, default=str) + "\n", fsync=False)
     lines = [f"# Search {spec.name}", "", f"From `{shown(spec.path)}`; `{record['command']}`.", ""]
-    fields = [d.field for d in spec.space]
+    keys = list(config_keys(spec))  # with candidates, the preset first
     for stage in ("screen", "rerun"):
         points = record.get(stage) or []
         if not points:
             continue
-        lines += [f"## {stage}", "", "| point | status | episodes | validation IQM | mean | "
-                  + " | ".join(["algorithm", *fields]) + " |", "|---" * (6 + len(fields)) + "|"]
+        lines += [f"## {stage}", "", "| point | status | episodes | validation IQM | mean | " + " | ".join(keys)
+                  + " |", "|---" * (5 + len(keys)) + "|"]
         for p in points:
             iqm = "-" if p["iqm"] is None else pct(p["iqm"])
             mean = "-" if p["mean"] is None else pct(p["mean"])
-            values = [str(p["config"][k]) for k in ("algorithm", *fields)]
+            values = [str(p["config"][k]) for k in keys]
             lines.append(f"| {p['label']} | {p['status']} | {p['episodes']} | {iqm} | {mean} | "
                          + " | ".join(values) + " |")
         lines.append("")
