@@ -354,18 +354,22 @@ class TestRealTime:
             c.wait_connected()
         for c in cs.values():
             c.clear()
+        # a window of 8 s of sim time (2 s of wall time at real_time_factor 4), however long a loaded machine takes
         t0 = time.monotonic()
-        time.sleep(2.0)
+        cs["clock"].wait_for(lambda m: len(m) >= 2 and stamp(m[-1]) - stamp(m[0]) >= 8.0, "8 s of sim time",
+                             timeout=240.0)
         wall = time.monotonic() - t0
         got = {n: list(c.msgs) for n, c in cs.items()}
         for c in cs.values():
             c.close()
         odom = [round(stamp(m) * 30) for m in got["odom"]]
-        assert len(odom) > 60 and odom == list(range(odom[0], odom[0] + len(odom)))  # 30 Hz, none skipped
+        assert len(odom) > 200 and odom == list(range(odom[0], odom[0] + len(odom)))  # 30 Hz, none skipped
         scans = [stamp(m) for m in got["scan"]]
-        assert len(scans) >= 10 and all(abs(b - a - 0.2) < 1e-6 for a, b in zip(scans, scans[1:]))  # 5 Hz
+        assert len(scans) >= 35 and all(abs(b - a - 0.2) < 1e-6 for a, b in zip(scans, scans[1:]))  # 5 Hz
         sim_span = stamp(got["clock"][-1]) - stamp(got["clock"][0])
-        assert 0.6 * 4.0 < sim_span / wall < 1.3 * 4.0  # real_time_factor 4
+        # real_time_factor 4 is a ceiling: the loop never runs ahead of it. There is no floor: a busy machine slows
+        # it (it fell to 2.3x beside stress-ng --cpu 2), and then it restarts its pacing instead of rushing on
+        assert sim_span / wall < 1.3 * 4.0
         assert abs(len(got["states"]) - len(got["odom"])) <= 3 and abs(len(got["clock"]) - len(odom)) <= 3
         tf = got["tf"][-1].transforms
         assert [(t.header.frame_id, t.child_frame_id) for t in tf] == [("odom", "base_footprint"),
