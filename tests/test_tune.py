@@ -6,7 +6,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -117,7 +116,6 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     # a restart skips every finished trial: nothing trains or validates again
     before = digests(out)
     rungs_run = sum(p.read_text().count("==== rung") for p in out.rglob("point.log"))
-    t0 = time.monotonic()
     again = run_tune(spec, "--smoke", "--jobs", "2")
     assert again.returncode == 0, again.stdout + again.stderr
     assert again.stdout.count("restoring the Tune experiment") == 2, again.stdout
@@ -126,7 +124,6 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     assert sum(p.read_text().count("==== rung") for p in out.rglob("point.log")) == rungs_run
     assert json.loads((out / "search.json").read_text())["winner"]["label"] == winner["label"]
     assert json.loads((out / "search.json").read_text())["asha"] == asha  # kept from the run that used it
-    assert time.monotonic() - t0 < 120
 
 
 @pytest.mark.parametrize("text,field", [

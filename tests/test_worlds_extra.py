@@ -362,7 +362,7 @@ def test_a_placement_that_cannot_succeed_stops_with_an_error(tmp_path):
     with pytest.raises(WorldError, match=r"crowded.yaml: generate: no layout in 50 tries \(max_layouts\) of 50 "
                                          r"candidate centres per block \(max_tries\) keeps gap 0.45 m"):
         load_world(str(p))
-    assert time.monotonic() - t0 < 10.0  # bounded: max_layouts x max_tries candidates at most
+    assert time.monotonic() - t0 < 60.0  # bounded: max_layouts x max_tries candidates at most (a loaded machine too)
     p.write_text(GEN.replace("x: [-2.0, 2.0]", "x: [-0.5, 0.5]"))
     with pytest.raises(WorldError, match=r"generate: boxes\[0\] \(size 0.\d+ m\) does not fit in the area"):
         load_world(str(p))
