@@ -199,6 +199,21 @@ def _dimension(key, value, task_of, where: str) -> Dimension:
     return Dimension(key, kind, tuple(args))
 
 
+def _goal_preset(preset, at: str):
+    """(the preset's name or absolute .yaml path, its task) of a spec's preset field `at`; a goal task only."""
+    if not isinstance(preset, str) or not preset:
+        raise SpecError(f"{at}: must be a preset name or .yaml path, got {preset!r}")
+    if preset.endswith((".yaml", ".yml")):
+        preset = str(workspace_path(preset))
+    try:
+        task = load_task(preset)
+    except TaskError as e:
+        raise SpecError(f"{at}: {e}") from None
+    if not task.has_goal:
+        raise SpecError(f"{at}: {preset} is a wander task; the search chooses by success on goals")
+    return preset, task
+
+
 def _candidate(c, i: int, dims, where: str) -> Candidate:
     """candidates[i]: a goal preset with an algorithm, holding every field of the space."""
     at = f"{where}: candidates[{i}]"
@@ -206,17 +221,7 @@ def _candidate(c, i: int, dims, where: str) -> Candidate:
         raise SpecError(f"{at}: must be {{preset, algorithm}}, got {c!r}")
     if c["algorithm"] not in ALGORITHMS:
         raise SpecError(f"{at}.algorithm: must be one of {', '.join(ALGORITHMS)}, got {c['algorithm']!r}")
-    preset = c["preset"]
-    if not isinstance(preset, str) or not preset:
-        raise SpecError(f"{at}.preset: must be a preset name or .yaml path, got {preset!r}")
-    if preset.endswith((".yaml", ".yml")):
-        preset = str(workspace_path(preset))
-    try:
-        task = load_task(preset)
-    except TaskError as e:
-        raise SpecError(f"{at}.preset: {e}") from None
-    if not task.has_goal:
-        raise SpecError(f"{at}.preset: {preset} is a wander task; the search chooses by success on goals")
+    preset, task = _goal_preset(c["preset"], f"{at}.preset")
     for d in dims:
         if not _has_field(task.to_dict(), d.field):
             raise SpecError(f"{at}.preset: {preset} has no field {d.field} of the space")
@@ -244,17 +249,7 @@ def load_tune_spec(path) -> TuneSpec:
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name or "/" in name:
         raise SpecError(f"{where}: name: must be a name without '/', got {name!r}")
-    preset = data["preset"]
-    if not isinstance(preset, str) or not preset:
-        raise SpecError(f"{where}: preset: must be a preset name or .yaml path, got {preset!r}")
-    if preset.endswith((".yaml", ".yml")):
-        preset = str(workspace_path(preset))
-    try:
-        task = load_task(preset)
-    except TaskError as e:
-        raise SpecError(f"{where}: preset: {e}") from None
-    if not task.has_goal:
-        raise SpecError(f"{where}: preset: {preset} is a wander task; the search chooses by success on goals")
+    preset, task = _goal_preset(data["preset"], f"{where}: preset")
     algorithms = _list(data, "algorithms", where, lambda x: x in ALGORITHMS, f"one of {', '.join(ALGORITHMS)}")
     space = data["space"]
     if not isinstance(space, dict) or not space:
