@@ -52,8 +52,10 @@ def grid_goal_allowed(x: float, y: float, last: tuple[float, float]) -> bool:
     return not (abs(x - last[0]) < LAST_GOAL_MIN_SHIFT and abs(y - last[1]) < LAST_GOAL_MIN_SHIFT)
 
 
-class GridGoals:
-    """Stages 1-3: x, y drawn independently from {-1.2, -1.1, ..., 1.2} until `grid_goal_allowed`."""
+class _LastGoalSampler:
+    """A sampler whose next goal depends on the last one: its seeded rng and that goal are its whole state."""
+
+    kind = ""
 
     def __init__(self, seed=0, first=FIRST_GOAL):
         self.rng = _rng(seed)
@@ -64,6 +66,20 @@ class GridGoals:
         self.last = self.first
         return self.first
 
+    def state(self) -> dict:
+        return {"kind": self.kind, "rng": self.rng.bit_generator.state, "last": [float(v) for v in self.last]}
+
+    def restore(self, state: dict) -> None:
+        _check_kind(state, self.kind)
+        self.rng.bit_generator.state = state["rng"]
+        self.last = tuple(float(v) for v in state["last"])
+
+
+class GridGoals(_LastGoalSampler):
+    """Stages 1-3: x, y drawn independently from {-1.2, -1.1, ..., 1.2} until `grid_goal_allowed`."""
+
+    kind = "grid"
+
     def next(self) -> tuple[float, float]:
         while True:
             x = int(self.rng.integers(*GRID_STEPS)) / 10.0
@@ -71,14 +87,6 @@ class GridGoals:
             if grid_goal_allowed(x, y, self.last):
                 self.last = (x, y)
                 return x, y
-
-    def state(self) -> dict:
-        return {"kind": "grid", "rng": self.rng.bit_generator.state, "last": [float(v) for v in self.last]}
-
-    def restore(self, state: dict) -> None:
-        _check_kind(state, "grid")
-        self.rng.bit_generator.state = state["rng"]
-        self.last = tuple(float(v) for v in state["last"])
 
 
 class ListGoals:
@@ -138,21 +146,17 @@ class GoalSequence:
         self.index = int(state["index"])
 
 
-class FreeGoals:
+class FreeGoals(_LastGoalSampler):
     """Goals anywhere in the world (goals.sampler `free`): drawn uniformly from the free space reachable from the
     spawn point, FREE_CLEARANCE from every shape at its initial pose, at least FREE_MIN_FROM_SPAWN from the spawn and
     FREE_MIN_SHIFT from the last goal, rounded to 3 decimals. Not a reference sampler: the tuned stage-4 preset's,
     so that a policy is not trained on 13 points alone."""
 
-    def __init__(self, task: Task, seed=0, first=FIRST_GOAL):
-        self.rng = _rng(seed)
-        self.first = tuple(first)
-        self.last = self.first
-        self.space, self.start = free_space_of(task)
+    kind = "free"
 
-    def initial(self) -> tuple[float, float]:
-        self.last = self.first
-        return self.first
+    def __init__(self, task: Task, seed=0, first=FIRST_GOAL):
+        super().__init__(seed, first)
+        self.space, self.start = free_space_of(task)
 
     def next(self) -> tuple[float, float]:
         while True:
@@ -161,14 +165,6 @@ class FreeGoals:
                     and math.hypot(x - self.last[0], y - self.last[1]) >= FREE_MIN_SHIFT):
                 self.last = (x, y)
                 return x, y
-
-    def state(self) -> dict:
-        return {"kind": "free", "rng": self.rng.bit_generator.state, "last": [float(v) for v in self.last]}
-
-    def restore(self, state: dict) -> None:
-        _check_kind(state, "free")
-        self.rng.bit_generator.state = state["rng"]
-        self.last = tuple(float(v) for v in state["last"])
 
 
 def make_sampler(task: Task, seed=0):
