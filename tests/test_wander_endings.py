@@ -53,3 +53,34 @@ def test_probe_summarises_a_greedy_wander_episode_of_a_checkpoint(tmp_path, caps
 def test_probe_refuses_a_missing_checkpoint_naming_it(tmp_path, capsys):
     assert wp.main([str(tmp_path / "none.pt")]) == 2
     assert f"wander_probe: {tmp_path / 'none.pt'}: checkpoint file" in capsys.readouterr().err
+
+
+import wander_returns as wr  # noqa: E402
+
+
+def test_returns_of_wandering_and_stopping_policies_part_at_the_first_turn():
+    """seed 003 case 3 in its training world, one episode each: the approach-and-stop policy is the reactive one
+    until the first turn, so their returns from the first state differ by discount ** turn times the difference
+    from the turn; stopping from the spawn point never collides and lasts the step limit."""
+    from turtlebot3_dqn.tasks.preset import load_task
+
+    discounts = [0.8, 1.0]
+    r = wr.returns("seed003_case3", None, 1, discounts)
+    assert list(r) == ["reactive", "approach_stop", "stop", "random"]
+    (turn,) = r["reactive"]["first_turn"]
+    assert turn is not None and turn > 0
+    for i, g in enumerate(discounts):
+        diff_start = r["reactive"]["G"][i] - r["approach_stop"]["G"][i]
+        diff_turn = r["reactive"]["G_turn"][i] - r["approach_stop"]["G_turn"][i]
+        assert diff_start == pytest.approx(g ** turn * diff_turn, abs=1e-6)
+    assert r["reactive"]["G"][1] == pytest.approx(r["reactive"]["sum"])
+    max_steps = load_task("seed003_case3").termination.max_steps
+    assert r["stop"]["steps"] == r["approach_stop"]["steps"] == max_steps and r["stop"]["collisions"] == 0
+    text = wr.table(r, discounts, 1)
+    assert text.count("\n| ") == 4 and f"step [{turn}]" in text
+
+
+def test_returns_refuses_a_discount_outside_0_to_1(capsys):
+    with pytest.raises(SystemExit):
+        wr.main(["seed003_case3", "--discounts", "0.8", "1.5"])
+    assert "--discounts must lie in (0, 1], got [1.5]" in capsys.readouterr().err

@@ -41,6 +41,21 @@ def test_the_three_cases_are_the_reports_tables():
     assert [a for a, _w in c1.actions] == [0.26, 0.1, 0.1, 0.0, 0.0, 0.0]  # forward capped at the Waffle Pi's max
 
 
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_a_wandering_case_is_its_case_with_fast_rotations_and_discount_099_only(n):
+    """seed003_caseN_wander differs from seed003_caseN in the rotations (+-1.5 rad/s) and the discount alone;
+    case 3's is the task the fixes experiment trained as seed003_case3_fast_rotation_gamma099."""
+    printed, wander = load_task(f"seed003_case{n}").to_dict(), load_task(f"seed003_case{n}_wander").to_dict()
+    changed = {k for k in printed if printed[k] != wander[k]}
+    assert changed == {"name", "description", "actions", "learning"}
+    assert [w for _v, w in wander["actions"]] == [0.0, 0.1, -0.1, 1.5, -1.5, 0.0]
+    assert [v for v, _w in wander["actions"]] == [v for v, _w in printed["actions"]]
+    assert wander["learning"] == {**printed["learning"], "discount": 0.99}
+    if n == 3:
+        fixes = load_task("seed003_case3_fast_rotation_gamma099").to_dict()
+        assert {k for k in fixes if fixes[k] != wander[k]} == {"name", "description"}
+
 @pytest.mark.parametrize("body,message", [
     ("state: {extras: [heading]}\n", "state.extras: must not hold heading or distance: a wander task has no goal"),
     ("reward: {action_rewards: [0.5, 0.5]}\n", "reward.action_rewards: must give one number per action (6)"),
