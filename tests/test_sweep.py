@@ -297,6 +297,32 @@ def test_fast_in_a_sweep_or_an_experiment_spec_reaches_every_trial(tmp_path):
         experiment.load_spec(exp)
 
 
+def test_fast_refuses_at_the_spec_a_network_the_fast_path_cannot_train(tmp_path):
+    """seed004's dueling network (Table I: hidden layers in the value and advantage heads) has no fast path: a spec
+    with fast: true is refused when it is read, naming the configuration, before any trial starts; its DQN and
+    stage 1's dueling D3QN (heads without hidden layers) pass."""
+    from tb3_studies import experiment
+    from tb3_studies.sweep_spec import SpecError, load_sweep_spec
+    spec = tmp_path / "s.yaml"
+    spec.write_text("presets: [stage_1, seed004]\nalgorithms: [dqn, dueling_dqn]\nseeds: [0]\nepisodes: 1\n"
+                    "fast: true\n")
+    with pytest.raises(SpecError, match=r"s.yaml: fast: true, but seed004-dueling_dqn \(dueling_dqn on seed004\) "
+                                        r"cannot take the fast path: the fast path supports dueling heads without "
+                                        r"hidden layers only; leave fast out"):
+        load_sweep_spec(spec)
+    spec.write_text("presets: [stage_1, seed004]\nalgorithms: [dqn]\nseeds: [0]\nepisodes: 1\nfast: true\n")
+    assert len(load_sweep_spec(spec).configs) == 2
+    spec.write_text("presets: [stage_1]\nalgorithms: [d3qn]\nseeds: [0]\nepisodes: 1\nfast: true\n")
+    assert len(load_sweep_spec(spec).configs) == 1
+    exp = tmp_path / "e.yaml"
+    exp.write_text("name: x\npaper: p\nclaim: c\nclaim_best: a\npaper_numbers: n\nepisodes: 5\nseeds: [0]\n"
+                   "fast: true\nconfigs:\n  - {label: a, preset: seed004, algorithm: dqn}\n"
+                   "  - {label: b, preset: seed004, algorithm: dueling_dqn}\n")
+    with pytest.raises(experiment.ExperimentError, match=r"configs\[1\] \(b: dueling_dqn on seed004\) cannot take "
+                                                         r"the fast path"):
+        experiment.load_spec(exp)
+
+
 def test_extra_test_goals_are_tested_into_their_own_folders_and_reported_seed_level(tmp_path):
     """A trial with extra_test_goals drives its chosen checkpoint to each file's goals too (eval_<stem>/); the
     report gets a table per file. A bad or doubled file is refused at the spec, naming the field."""

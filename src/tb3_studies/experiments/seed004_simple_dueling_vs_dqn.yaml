@@ -1,6 +1,8 @@
-# Seed 004's comparison in its own simple world (worlds/seed004_simple.yaml: a 5 x 5 m room, 8 boxes on a ring, the robot in the middle):
-# the dueling network (Table I, Q = V + A) against the standard DQN (Table II), both with the plain DQN target, three
-# training seeds each, 500 episodes; the test goals are goals_seed004_simple.txt, each driven from the spawn point.
+# Seed 004's comparison in its own simple world (worlds/seed004_simple.yaml: a 5 x 5 m room, 8 boxes on a ring,
+# the robot in the middle): the dueling network (Table I, Q = V + A) against the standard DQN (Table II), both with
+# the plain DQN target, ten training seeds each (the first run, of 3 seeds, is committed in
+# docs/experiments/), 500 episodes; the test goals are goals_seed004_simple.txt, each driven from the spawn point.
+# Not `fast: true`: the fast path has no hidden layers in the dueling heads (Table I has them).
 # Run: make experiment NAME=seed004_simple_dueling_vs_dqn
 name: seed004_simple_dueling_vs_dqn
 paper: "Deep Reinforcement Learning Based Mobile Robot Navigation in Unknown Indoor Environments"
@@ -8,7 +10,7 @@ claim: "the dueling DQN gives more successful results than the standard DQN"
 claim_best: dueling
 paper_numbers: "none: the direction only, from the reward and average-Q curves of Figs. 6-9"
 episodes: 500
-seeds: [0, 1, 2]
+seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
 configs:
   - {label: dueling, preset: seed004_simple, algorithm: dueling_dqn}
   - {label: dqn, preset: seed004_simple, algorithm: dqn}

@@ -214,6 +214,10 @@ def load_sweep_spec(path) -> SweepSpec:
                             f"{label!r}; give the values in one spelling")
         labels[label] = pairs
         configs.append(Config(label, preset, algorithm, tuple((k, v) for k, v in pairs)))
+        refusal = configs[-1].fast_refusal() if fast else None
+        if refusal:
+            raise SpecError(f"{where}: fast: true, but {label} ({algorithm} on {preset}) cannot take the fast path: "
+                            f"{refusal}; leave fast out for this sweep")
     return SweepSpec(name, path, tuple(configs), tuple(seeds), data["episodes"],
                      data.get("save_every", DEFAULTS["save_every"]), select,
                      _goals(data, "validation_goals", where, allow_none=False),

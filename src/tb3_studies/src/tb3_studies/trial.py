@@ -60,6 +60,11 @@ class Config:
         """The trial's Task: resolved here, where the plan's preset name comes in."""
         return load_task(self.preset, dict(self.overrides) or None)
 
+    def fast_refusal(self) -> str | None:
+        """Why train.py --fast cannot train this configuration (None: it can)."""
+        from turtlebot3_dqn.learning.batched_q import fast_path_refusal
+        return fast_path_refusal(self.task(), self.algorithm)
+
     @classmethod
     def from_dict(cls, d: dict) -> Config:
         """From a plan's JSON (overrides as [key, value] lists)."""

@@ -225,7 +225,17 @@ def _candidate(c, i: int, dims, where: str) -> Candidate:
     for d in dims:
         if not _has_field(task.to_dict(), d.field):
             raise SpecError(f"{at}.preset: {preset} has no field {d.field} of the space")
+    _fast_path(task, c["algorithm"], at)
     return Candidate(preset, c["algorithm"])
+
+
+def _fast_path(task, algorithm: str, at: str) -> None:
+    """A search trains every point with train_multi, the fast path: a network it cannot train is refused here."""
+    from turtlebot3_dqn.learning.batched_q import fast_path_refusal
+    refusal = fast_path_refusal(task, algorithm)
+    if refusal:
+        raise SpecError(f"{at}: {algorithm} on {task.name} cannot take the fast path the search trains with: "
+                        f"{refusal}")
 
 
 def _int_at_least(data: dict, key: str, lo: int, at: str, default=None) -> int:
@@ -251,6 +261,8 @@ def load_tune_spec(path) -> TuneSpec:
         raise SpecError(f"{where}: name: must be a name without '/', got {name!r}")
     preset, task = _goal_preset(data["preset"], f"{where}: preset")
     algorithms = _list(data, "algorithms", where, lambda x: x in ALGORITHMS, f"one of {', '.join(ALGORITHMS)}")
+    for i, algorithm in enumerate(algorithms):
+        _fast_path(task, algorithm, f"{where}: algorithms[{i}]")
     space = data["space"]
     if not isinstance(space, dict) or not space:
         raise SpecError(f"{where}: space: must map dotted preset fields to distributions, got {space!r}")

@@ -43,6 +43,17 @@ def _layout(net) -> tuple[list, list]:
     return trunk, heads
 
 
+def fast_path_refusal(task, algorithm: str) -> str | None:
+    """Why the fast path cannot train `algorithm` on `task`, or None when it can: what BatchedQNetworks would refuse
+    of the network, found before a training starts (a plan of many trials checks it once, at its spec)."""
+    from turtlebot3_dqn.learning.agent import build_network
+    try:
+        _layout(build_network(algorithm, task.state_size, task.action_size, task.network))
+    except ValueError as e:
+        return str(e)
+    return None
+
+
 class _Views:
     """Per-layer views of a flat tensor of K networks in the layer-major layout: (W [K, out, in], b [K, out],
     W^T [K, in, out], b [K, 1, out]) (the transposed and unsqueezed views are made once: they stay views of the live,
