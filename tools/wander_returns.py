@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""What a wander task's reward pays for wandering: the return, from the first state of an episode, of policies
-that wander and of policies that stop, at the discounts a DQN might train with.
+"""What a wander task's reward pays for wandering: the return of policies that wander and of policies that stop,
+from an episode's first state and from the first obstacle, at the discounts a DQN might train with.
 
     python tools/wander_returns.py PRESET [--world wander_train] [--seeds 3] [--discounts 0.8 0.99 1]
                                    [--checkpoint CHECKPOINT.pt ...]
@@ -14,8 +14,8 @@ SEEDS-1):
 - `stop`: "stop" from the first step;
 - `random`: uniform over the actions (the random baseline, seeded by the episode's seed);
 - each `--checkpoint`: its greedy policy.
-One markdown row per policy: steps, collisions, the undiscounted sum and the return at each discount, means over the
-seeds.
+One markdown row per policy: steps, collisions, the undiscounted sum, and the return at each discount from the first
+state and from the reactive policy's first turn (where turning away and stopping part), means over the seeds.
 """
 from __future__ import annotations
 
@@ -96,20 +96,17 @@ def returns(preset: str, world: str | None, seeds: int, discounts, checkpoints=(
     env = TB3NavEnv(preset, world=world)
     try:
         made = policies(env.task, checkpoints)
-        first_turn = []
-        for seed in range(seeds):
-            reactive = made["reactive"](seed)
-            _, _, actions = episode_rewards(env, reactive, seed)
-            turns = [k for k, a in enumerate(actions) if a != reactive.forward]
-            first_turn.append(turns[0] if turns else None)
+        runs = {name: [episode_rewards(env, make(seed), seed) for seed in range(seeds)] for name, make in made.items()}
+        forward = made["reactive"](0).forward
+        first_turn = [next((k for k, a in enumerate(actions) if a != forward), None)
+                      for _, _, actions in runs["reactive"]]
         out = {}
-        for name, make in made.items():
-            runs = [episode_rewards(env, make(seed), seed) for seed in range(seeds)]
-            late = [r[t:] for (r, _, _), t in zip(runs, first_turn) if t is not None and t < len(r)]
-            out[name] = {"steps": float(np.mean([len(r) for r, _, _ in runs])),
-                         "collisions": sum(c for _, c, _ in runs),
-                         "sum": float(np.mean([r.sum() for r, _, _ in runs])),
-                         "G": [float(np.mean([discounted(r, g) for r, _, _ in runs])) for g in discounts],
+        for name, episodes in runs.items():
+            late = [r[t:] for (r, _, _), t in zip(episodes, first_turn) if t is not None and t < len(r)]
+            out[name] = {"steps": float(np.mean([len(r) for r, _, _ in episodes])),
+                         "collisions": sum(c for _, c, _ in episodes),
+                         "sum": float(np.mean([r.sum() for r, _, _ in episodes])),
+                         "G": [float(np.mean([discounted(r, g) for r, _, _ in episodes])) for g in discounts],
                          "G_turn": [float(np.mean([discounted(r, g) for r in late])) if late else None
                                     for g in discounts],
                          "first_turn": first_turn}

@@ -121,8 +121,8 @@ def load_spec(name_or_path) -> Spec:
         except ValueError as e:
             raise ExperimentError(f"{path}: configs[{i}].preset: {e}") from None
         configs.append(Config(str(c["label"]), str(c["preset"]), str(c["algorithm"])))
-    for i, c in enumerate(configs):
-        refusal = c.fast_refusal() if data.get("fast") else None
+    for i, c in enumerate(configs if data.get("fast") else ()):
+        refusal = c.fast_refusal()
         if refusal:
             raise ExperimentError(f"{path}: fast: true, but configs[{i}] ({c.label}: {c.algorithm} on {c.preset}) "
                                   f"cannot take the fast path: {refusal}; leave fast out for this experiment")
