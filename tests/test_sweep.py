@@ -298,28 +298,32 @@ def test_fast_in_a_sweep_or_an_experiment_spec_reaches_every_trial(tmp_path):
 
 
 def test_fast_refuses_at_the_spec_a_network_the_fast_path_cannot_train(tmp_path):
-    """seed004's dueling network (Table I: hidden layers in the value and advantage heads) has no fast path: a spec
-    with fast: true is refused when it is read, naming the configuration, before any trial starts; its DQN and
-    stage 1's dueling D3QN (heads without hidden layers) pass."""
+    """A dueling network with two hidden layers in a head has no fast path: a spec with fast: true is refused when
+    it is read, naming the configuration, before any trial starts; its DQN, seed004's dueling network (Table I: one
+    hidden layer in each head) and stage 1's dueling D3QN (heads without hidden layers) pass."""
     from tb3_studies import experiment
     from tb3_studies.sweep_spec import SpecError, load_sweep_spec
+    deep = tmp_path / "deep_heads.yaml"
+    deep.write_text("extends: seed004\nnetwork: {dueling: {value: [64, 32]}}\n")
     spec = tmp_path / "s.yaml"
-    spec.write_text("presets: [stage_1, seed004]\nalgorithms: [dqn, dueling_dqn]\nseeds: [0]\nepisodes: 1\n"
+    spec.write_text(f"presets: [stage_1, {deep}]\nalgorithms: [dqn, dueling_dqn]\nseeds: [0]\nepisodes: 1\n"
                     "fast: true\n")
-    with pytest.raises(SpecError, match=r"s.yaml: fast: true, but seed004-dueling_dqn \(dueling_dqn on seed004\) "
-                                        r"cannot take the fast path: the fast path supports dueling heads without "
-                                        r"hidden layers only; leave fast out"):
+    with pytest.raises(SpecError, match=r"s.yaml: fast: true, but deep_heads-dueling_dqn \(dueling_dqn on "
+                                        r".*deep_heads.yaml\) cannot take the fast path: the fast path supports "
+                                        r"dueling heads with no hidden layer or one each, got 2 in the value head "
+                                        r"and 1 in the advantage head; leave fast out"):
         load_sweep_spec(spec)
-    spec.write_text("presets: [stage_1, seed004]\nalgorithms: [dqn]\nseeds: [0]\nepisodes: 1\nfast: true\n")
+    spec.write_text(f"presets: [stage_1, {deep}]\nalgorithms: [dqn]\nseeds: [0]\nepisodes: 1\nfast: true\n")
     assert len(load_sweep_spec(spec).configs) == 2
-    spec.write_text("presets: [stage_1]\nalgorithms: [d3qn]\nseeds: [0]\nepisodes: 1\nfast: true\n")
-    assert len(load_sweep_spec(spec).configs) == 1
+    spec.write_text("presets: [stage_1, seed004]\nalgorithms: [d3qn, dueling_dqn]\nseeds: [0]\nepisodes: 1\n"
+                    "fast: true\n")
+    assert len(load_sweep_spec(spec).configs) == 4
     exp = tmp_path / "e.yaml"
     exp.write_text("name: x\npaper: p\nclaim: c\nclaim_best: a\npaper_numbers: n\nepisodes: 5\nseeds: [0]\n"
-                   "fast: true\nconfigs:\n  - {label: a, preset: seed004, algorithm: dqn}\n"
-                   "  - {label: b, preset: seed004, algorithm: dueling_dqn}\n")
-    with pytest.raises(experiment.ExperimentError, match=r"configs\[1\] \(b: dueling_dqn on seed004\) cannot take "
-                                                         r"the fast path"):
+                   f"fast: true\nconfigs:\n  - {{label: a, preset: seed004, algorithm: dueling_dqn}}\n"
+                   f"  - {{label: b, preset: {deep}, algorithm: dueling_dqn}}\n")
+    with pytest.raises(experiment.ExperimentError, match=r"configs\[1\] \(b: dueling_dqn on .*deep_heads.yaml\) "
+                                                         r"cannot take the fast path"):
         experiment.load_spec(exp)
 
 

@@ -36,7 +36,12 @@ def fill(agents, n=300):
 
 @pytest.mark.parametrize("algo,optimizer,more", [
     ("d3qn", "rmsprop", {}), ("dqn", "rmsprop", {}), ("d3qn", "adam", {}), ("d2qn", "sgd", {}),
-    ("dueling_dqn", "rmsprop", {"network.activation": "elu", "network.dueling.aggregation": "sum"})])
+    ("dueling_dqn", "rmsprop", {"network.activation": "elu", "network.dueling.aggregation": "sum"}),
+    # seed 004's Table I shape: a trunk, then a hidden layer in each head (here of unequal widths)
+    ("dueling_dqn", "rmsprop", {"network.dueling.trunk": [32], "network.dueling.value": [16],
+                                "network.dueling.advantage": [24], "network.dueling.aggregation": "sum"}),
+    ("d3qn", "adam", {"network.dueling.trunk": [32, 32], "network.dueling.value": [8],
+                      "network.dueling.advantage": [8], "network.activation": "elu"})])
 def test_fast_update_is_the_autograd_update(algo, optimizer, more):
     """Without dropout (the only randomness that differs) the hand-written update follows autograd + torch.optim
     to float rounding, before and after the switch to the target network."""
@@ -105,3 +110,33 @@ def test_train_multi_is_reproducible_and_writes_normal_save_dirs(tmp_path):
 def test_fast_path_refuses_what_it_does_not_implement():
     with pytest.raises(ValueError, match="extra_terminal_rows"):
         FastAgent(load_task("stage_1", {"learning.extra_terminal_rows": True}), "d3qn", 0)
+    with pytest.raises(ValueError, match="one each, got 2 in the value head and 1 in the advantage head"):
+        FastAgent(load_task("seed004", {"network.dueling.value": [64, 32]}), "dueling_dqn", 0)
+    with pytest.raises(ValueError, match="one each, got 1 in the value head and 0 in the advantage head"):
+        FastAgent(load_task("stage_1", {"network.dueling.value": [16]}), "d3qn", 0)
+
+
+def test_hidden_dueling_heads_keep_their_blocks_and_own_parameters():
+    """With a hidden layer in each dueling head, V reads only the value head's hidden units and A only the
+    advantage head's: after updates with dropout, the flat block layer's off-block entries are still exactly zero,
+    and the agent's modules (what checkpoints save) hold the live weights."""
+    task = load_task("seed004", {"network.dropout": 0.2, "network.dueling.value": [48]})  # 128 -> 48 + 64 units
+    fast = FastAgent(task, "dueling_dqn", 3)
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        fast.remember(rng.random(39).astype(np.float32), int(rng.integers(7)), float(rng.normal()),
+                      rng.random(39).astype(np.float32), bool(rng.random() < 0.1))
+    before = {k: v.clone() for k, v in fast.online.state_dict().items()}
+    for _ in range(20):
+        fast.train_step()
+    net = fast.networks
+    w = net.views.layers[-1][0][0]
+    assert w.shape == (8, 112)
+    assert torch.count_nonzero(w[:1, 48:]) == 0 and torch.count_nonzero(w[1:, :48]) == 0
+    assert torch.equal(w[:1, :48], fast.online.value[2].weight) and torch.equal(w[1:, 48:],
+                                                                                 fast.online.advantage[2].weight)
+    after = fast.online.state_dict()
+    assert all(not torch.equal(before[k], after[k]) for k in after), "every layer learns"
+    x = torch.as_tensor(rng.random((1, 39)).astype(np.float32))
+    fast.online.eval()
+    assert np.allclose(net.q_rows(x.numpy()), fast.online(x).detach().numpy(), atol=1e-6)

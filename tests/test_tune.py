@@ -145,10 +145,10 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     ("candidates: [{preset: stage_9, algorithm: dqn}]\n", "candidates[0].preset: no task preset 'stage_9'"),
     ("candidates: [{preset: stage_1_ros2, algorithm: d4qn}]\n", "candidates[0].algorithm: must be one of"),
     ("candidates: [{preset: seed003_case3, algorithm: dqn}]\n", "candidates[0].preset: seed003_case3 is a wander"),
-    ("candidates: [{preset: seed004, algorithm: dueling_dqn}]\n",
-     "candidates[0]: dueling_dqn on seed004 cannot take the fast path the search trains with: the fast path supports "
-     "dueling heads without hidden layers only"),
-    ("preset: seed004\n", "algorithms[0]: d3qn on seed004 cannot take the fast path"),
+    ("candidates: [{preset: {tmp}/deep_heads.yaml, algorithm: dueling_dqn}]\n",
+     "candidates[0]: dueling_dqn on deep_heads cannot take the fast path the search trains with: the fast path "
+     "supports dueling heads with no hidden layer or one each, got 2 in the value head"),
+    ("preset: {tmp}/deep_heads.yaml\n", "algorithms[0]: d3qn on deep_heads cannot take the fast path"),
     ("asha: {max_episodes: 100, grace_period: 200, reduction_factor: 3}\n", "asha.grace_period: 200 is past"),
     ("asha: {max_episodes: 100, grace_period: 10, reduction_factor: 1}\n", "asha.reduction_factor: must be a number > 1"),
     ("asha: {max_episodes: 100, grace_period: 30, reduction_factor: 3, report_every: 20}\n",
@@ -164,7 +164,9 @@ def test_a_bad_search_spec_is_an_error_naming_the_file_and_the_field(tmp_path, c
             "asha": "asha: {max_episodes: 100, grace_period: 50, reduction_factor: 3}\n"}
     key = text.split(":")[0]
     spec = tmp_path / "bad.yaml"
-    spec.write_text("".join(v for k, v in base.items() if k != key) + text)
+    # a preset the fast path cannot train: two hidden layers in seed 004's value head
+    (tmp_path / "deep_heads.yaml").write_text("extends: seed004\nnetwork: {dueling: {value: [64, 32]}}\n")
+    spec.write_text("".join(v for k, v in base.items() if k != key) + text.replace("{tmp}", str(tmp_path)))
     assert tune.main([str(spec)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"tune: {spec}: {field}"), err

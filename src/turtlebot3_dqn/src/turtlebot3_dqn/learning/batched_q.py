@@ -14,7 +14,11 @@ by y, full-row MSE, one optimiser step with dropout on; RMSprop / Adam / SGD wit
 not bit-identical to the autograd path (other summation orders: a ~1e-7 relative difference per update), which is
 why this path is opt-in (`train --fast`, `train_multi`). Dropout masks come from one torch.Generator per network,
 seeded with the agent's seed, and every op works slice by slice, so network k's numbers do not depend on K.
-Not supported (ValueError): hidden layers in the dueling value / advantage heads, `extra_terminal_rows`.
+Dueling heads with one hidden layer each (seed 004's Table I) are two stacked layers: the heads' hidden layers side
+by side as one layer [K, h_v + h_a, H], then V and A as one block layer [K, 1 + A, h_v + h_a] whose off-block
+entries are zero and get a zero gradient (so every optimiser leaves them exactly zero).
+Not supported (ValueError): more than one hidden layer in a dueling head, or hidden layers in one head only;
+`extra_terminal_rows`.
 """
 from __future__ import annotations
 
@@ -31,22 +35,27 @@ def _linears(module: nn.Module) -> list:
     return [m for m in module.modules() if isinstance(m, nn.Linear)]
 
 
-def _layout(net) -> tuple[list, list]:
-    """(trunk Linear layers, head Linear layers); a dueling head is value then advantage, used as one layer."""
+def _layout(net) -> tuple[list, list, list]:
+    """(trunk Linear layers, the heads' hidden Linear layers, their output Linear layers); the dueling heads are value
+    then advantage, each list used as one layer."""
     trunk = _linears(net.trunk)
-    if net.dueling:
-        heads = [net.value, net.advantage]
-        if not all(isinstance(h, nn.Linear) for h in heads):
-            raise ValueError("the fast path supports dueling heads without hidden layers only")
-    else:
-        heads = [net.head]
-    return trunk, heads
+    if not net.dueling:
+        return trunk, [], [net.head]
+    value, advantage = _linears(net.value), _linears(net.advantage)
+    if len(value) != len(advantage) or len(value) > 2:
+        raise ValueError(f"the fast path supports dueling heads with no hidden layer or one each, got "
+                         f"{len(value) - 1} in the value head and {len(advantage) - 1} in the advantage head")
+    if len(value) == 1:
+        return trunk, [], value + advantage
+    return trunk, [value[0], advantage[0]], [value[1], advantage[1]]
 
 
 def fast_path_refusal(task, algorithm: str) -> str | None:
     """Why the fast path cannot train `algorithm` on `task`, or None when it can: what BatchedQNetworks would refuse
     of the network, found before a training starts (a plan of many trials checks it once, at its spec)."""
     from turtlebot3_dqn.learning.agent import build_network
+    if task.learning.extra_terminal_rows:
+        return "the fast path does not support learning.extra_terminal_rows"
     try:
         _layout(build_network(algorithm, task.state_size, task.action_size, task.network))
     except ValueError as e:
@@ -94,9 +103,19 @@ class BatchedQNetworks:
         self.keep = 1.0 - a0.task.network.dropout
         self.discount = c.discount
         self.opt = c.optimizer
-        trunk, heads = _layout(a0.online)
+        trunk, hidden, heads = _layout(a0.online)
         self.shapes = [(m.out_features, m.in_features) for m in trunk]
-        self.shapes.append((sum(h.out_features for h in heads), heads[0].in_features))
+        self.n_trunk = len(trunk)
+        if hidden:  # the heads' hidden layers, side by side
+            self.shapes.append((sum(m.out_features for m in hidden), hidden[0].in_features))
+        self.shapes.append((sum(h.out_features for h in heads), sum(h.in_features for h in heads) if hidden
+                            else heads[0].in_features))
+        # the block layer's 0/1 pattern (None without hidden head layers): V reads the value hidden units only
+        self.head_mask = None
+        if hidden:
+            self.head_mask = torch.zeros(self.shapes[-1])
+            self.head_mask[:1, :hidden[0].out_features] = 1.0
+            self.head_mask[1:, hidden[0].out_features:] = 1.0
         self.size = sum(o * i + o for o, i in self.shapes)  # parameters per network
         self.params, self.target, self.grad = (torch.zeros(self.k * self.size) for _ in range(3))
         self.views = _Views(self.params, self.shapes, self.k)
@@ -115,16 +134,20 @@ class BatchedQNetworks:
     @staticmethod
     def _adopt(net: nn.Module, views: _Views, row: int) -> None:
         """Copy net's weights into network `row` of `views` and make its parameters views of them."""
-        trunk, heads = _layout(net)
-        groups = [[m] for m in trunk] + [heads]  # the dueling heads: value then advantage rows of one layer
-        for group, (w, b, _, _) in zip(groups, views.layers):
-            o = 0
+        trunk, hidden, heads = _layout(net)
+        groups = [[m] for m in trunk] + ([hidden] if hidden else []) + [heads]  # value then advantage rows
+        for layer, (group, (w, b, _, _)) in enumerate(zip(groups, views.layers)):
+            block = bool(hidden) and layer == len(groups) - 1  # V and A each read their own hidden units
+            if block:
+                w[row] = 0.0
+            o = c = 0
             for m in group:
-                n = m.out_features
-                w[row, o:o + n] = m.weight.detach()
+                n, cols = m.out_features, (slice(c, c + m.in_features) if block else slice(None))
+                w[row, o:o + n, cols] = m.weight.detach()
                 b[row, o:o + n] = m.bias.detach()
-                m.weight.data, m.bias.data = w[row, o:o + n], b[row, o:o + n]
+                m.weight.data, m.bias.data = w[row, o:o + n, cols], b[row, o:o + n]
                 o += n
+                c += m.in_features
 
     def _gather(self, views: _Views, idx) -> torch.Tensor:
         """A flat tensor of the networks `idx` (in the same layout) from `views`."""
@@ -166,10 +189,11 @@ class BatchedQNetworks:
             return g * h.sign()  # h = relu(z) >= 0: sign is the 0/1 derivative (cheaper than where(z > 0, ...))
         return g * torch.where(h > 0, 1.0, h + 1.0)  # elu (alpha 1): d/dz = exp(z) = h + 1 for z <= 0
 
-    def _trunk(self, views, x, cache=None):
-        """Trunk output [K, B, H] of inputs x [K, B, n]; `cache` collects (input, output) per layer."""
+    def _trunk(self, views, x, cache=None, layers=None):
+        """Trunk output [K, B, H] of inputs x [K, B, n]; `cache` collects (input, output) per layer. `layers`: other
+        hidden layers to run (the heads' hidden layer)."""
         h = x
-        for _, _, w_t, b_row in views.layers[:-1]:
+        for _, _, w_t, b_row in (views.layers[:self.n_trunk] if layers is None else layers):
             a = self._act(torch.baddbmm(b_row, h, w_t))
             if cache is not None:
                 cache.append((h, a))
@@ -196,8 +220,11 @@ class BatchedQNetworks:
             views.q_version = views.flat._version
         return views.q_layer
 
-    def _head(self, views, h):
-        """Q [K, B, A] from trunk outputs h [K, B, H]."""
+    def _head(self, views, h, cache=None):
+        """Q [K, B, A] from trunk outputs h [K, B, H] (through the heads' hidden layer, if any, caching its input and
+        output in `cache`)."""
+        if self.head_mask is not None:
+            h = self._trunk(views, h, cache, views.layers[self.n_trunk:-1])
         _, w_t, b_row = self._q_layer(views)
         return torch.baddbmm(b_row, h, w_t)
 
@@ -259,7 +286,7 @@ class BatchedQNetworks:
         n = a.shape[1]
         masks = None
         if self.keep < 1.0:  # inverted dropout, as torch: keep with probability `keep`, scale by 1 / keep
-            width = self.shapes[-1][1]
+            width = self.shapes[self.n_trunk - 1][0] if self.n_trunk else self.shapes[0][1]  # the trunk's
             scale = np.float32(1.0 / self.keep)
             masks = torch.from_numpy(np.stack([np.multiply(self.generators[lane].random((n, width), np.float32)
                                                            < self.keep, scale, dtype=np.float32) for lane in lanes]))
@@ -268,7 +295,8 @@ class BatchedQNetworks:
         cache: list[tuple[torch.Tensor, torch.Tensor]] = []
         h = self._trunk(views, s_both, cache)
         h_fit = h[:, :n] * masks if masks is not None else h[:, :n]
-        q_all = self._head(views, torch.cat([h, h_fit], 1))
+        head_cache: list[tuple[torch.Tensor, torch.Tensor]] = []
+        q_all = self._head(views, torch.cat([h, h_fit], 1), head_cache)
         q, q_next_online, q_fit = q_all[:, :n], q_all[:, n:2 * n], q_all[:, 2 * n:]
         q_next = q_next_online
         if any(use_target):
@@ -291,8 +319,18 @@ class BatchedQNetworks:
         if self.dueling:  # dQ -> d(V, A), the head layer's outputs
             g_adv = g - g.mean(dim=2, keepdim=True) if self.mean_aggregation else g
             g = torch.cat([g.sum(dim=2, keepdim=True), g_adv], 2)
-        torch.bmm(g.transpose(1, 2), h_fit, out=g_w)
+        head_in = h_fit
+        if self.head_mask is not None:  # the block layer reads the fit part of the heads' hidden layer
+            head_in = head_cache[0][1][:, 2 * n:]
+        torch.bmm(g.transpose(1, 2), head_in, out=g_w)
         torch.sum(g, 1, out=g_b)
+        if self.head_mask is not None:
+            g_w.mul_(self.head_mask)  # the off-block weights stay exactly zero
+            gz = self._act_backward(gh, head_in)
+            g_w, g_b = gviews.layers[-2][:2]
+            torch.bmm(gz.transpose(1, 2), h_fit, out=g_w)
+            torch.sum(gz, 1, out=g_b)
+            gh = torch.bmm(gz, views.layers[-2][0])
         if masks is not None:
             gh.mul_(masks)
         for i in range(len(cache) - 1, -1, -1):
