@@ -11,6 +11,7 @@ import torch
 from turtlebot3_dqn import train as train_cli
 from turtlebot3_dqn.learning import multi_seed as train_multi
 from turtlebot3_dqn.learning.agent import Agent
+from turtlebot3_dqn.learning.batched_q import fast_path_refusal
 from turtlebot3_dqn.learning.checkpoint import load_checkpoint
 from turtlebot3_dqn.learning.fast_agent import FastAgent
 from turtlebot3_dqn.tasks.preset import load_task
@@ -110,6 +111,10 @@ def test_train_multi_is_reproducible_and_writes_normal_save_dirs(tmp_path):
 def test_fast_path_refuses_what_it_does_not_implement():
     with pytest.raises(ValueError, match="extra_terminal_rows"):
         FastAgent(load_task("stage_1", {"learning.extra_terminal_rows": True}), "d3qn", 0)
+    # what a spec checks before any trial starts: the same refusals, as text
+    assert "extra_terminal_rows" in fast_path_refusal(load_task("stage_1", {"learning.extra_terminal_rows": True}),
+                                                      "dqn")
+    assert fast_path_refusal(load_task("seed004"), "dueling_dqn") is None
     with pytest.raises(ValueError, match="one each, got 2 in the value head and 1 in the advantage head"):
         FastAgent(load_task("seed004", {"network.dueling.value": [64, 32]}), "dueling_dqn", 0)
     with pytest.raises(ValueError, match="one each, got 1 in the value head and 0 in the advantage head"):
