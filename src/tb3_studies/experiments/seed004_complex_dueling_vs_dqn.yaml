@@ -2,7 +2,8 @@
 # and one moving box): the dueling network (Table I, Q = V + A) against the standard DQN (Table II), both with the
 # plain DQN target, ten training seeds each (the first run, of 3 seeds, is committed in
 # docs/experiments/), 500 episodes; the test goals are goals_seed004_complex.txt, each driven from the spawn point.
-# Not `fast: true`: the fast path has no hidden layers in the dueling heads (Table I has them).
+# Not `fast: true`: the committed 10-seed run (docs/experiments/) trained without it, when the fast path had no
+# hidden layers in the dueling heads; a run with it needs its own work folder (--work).
 # Run: make experiment NAME=seed004_complex_dueling_vs_dqn
 name: seed004_complex_dueling_vs_dqn
 paper: "Deep Reinforcement Learning Based Mobile Robot Navigation in Unknown Indoor Environments"
