@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from tb3_studies import experiment
-from tb3_studies.reward_onset import Onset, episodes_to_positive_reward, first_positive_episode
-from tb3_studies.seed_verdict import COVERAGE, MEASURES, ONSET, TEST_SUCCESS, Scores, judge, markdown_lines
+from tb3_studies.reward_onset import Onset, episodes_to_plateau, episodes_to_positive_reward, first_positive_episode
+from tb3_studies.seed_verdict import COVERAGE, MEASURES, ONSET, PLATEAU, TEST_SUCCESS, Scores, judge, markdown_lines
 
 HEADER = "episode,score,max_q,epsilon,steps,goals,outcome,sim_seconds,wall_seconds\n"
 
@@ -40,6 +40,27 @@ def test_first_positive_average_reward_on_a_hand_made_training_csv(tmp_path):
     (tmp_path / "bad.csv").write_text("episode,score\n1,2\n")
     with pytest.raises(ValueError, match=r"bad\.csv: not a training CSV"):
         episodes_to_positive_reward(tmp_path / "bad.csv", 1)
+
+
+def test_episodes_to_the_plateau_on_a_hand_made_training_csv(tmp_path):
+    # a ramp from 0 to 100 over episodes 1-200, then flat to 400: the 50-episode average rises from 12.31 (episode
+    # 50: the mean of episodes 1-50) to 100; 90 % of that rise is 91.23, first reached at episode 208 (the mean of
+    # 159..208: the ramp's last 42 values and 8 at 100)
+    ramp = list(np.linspace(0, 100, 200)) + [100.0] * 200
+    path = training_csv(tmp_path / "ramp.csv", ramp)
+    found = episodes_to_plateau(path, 400)
+    assert found == Onset(208, False), found
+    flat = training_csv(tmp_path / "flat.csv", [3.0] * 150)
+    assert episodes_to_plateau(flat, 150) == Onset(150, True)  # no rise: censored at the episode count
+    with pytest.raises(ValueError, match=r"flat\.csv: 150 episodes, but the experiment trains 200"):
+        episodes_to_plateau(flat, 200)
+    # a plateau measure is judged like the onset: lower is better, 50 episodes practical
+    j = judge("env1", scores(PLATEAU, env1=[300, 320, 340, 360, 380], env2=[600, 620, 640, 660, 680]))
+    assert j.verdict.startswith("holds: env1 is better than every other configuration on episodes to the plateau"), \
+        j.verdict
+    text = "\n".join(markdown_lines(judge("env1", scores(ONSET, env1=[1, 2, 3, 4, 5], env2=[1, 2, 3, 4, 5])), [j]))
+    assert "Also measured (not judged): **episodes to the plateau**" in text
+    assert "| env1 vs env2 | 5, 5 | -300 [" in text, text  # the pairs of a training measure beside the claim
 
 
 def scores(measure, **configs):
@@ -103,10 +124,10 @@ def test_the_claims_measure_in_a_spec(tmp_path):
               "  - {label: b, preset: seed003_case3, algorithm: dqn}\n")
     assert experiment.load_spec(spec_file(tmp_path, configs=wander)).claim_metric == COVERAGE
     with pytest.raises(experiment.ExperimentError, match=r"spec\.yaml: claim_metric: 'coverage' is not one of "
-                                                          r"test_success, episodes_to_positive_reward \(for goal"):
+                                                          r"test_success, episodes_to_positive_reward, episodes_to_plateau \(for goal"):
         experiment.load_spec(spec_file(tmp_path, "claim_metric: coverage\n"))
     with pytest.raises(experiment.ExperimentError, match=r"claim_metric: 'test_success' is not one of coverage, "
-                                                          r"episodes_to_positive_reward \(for wander tasks\)"):
+                                                          r"episodes_to_positive_reward, episodes_to_plateau \(for wander tasks\)"):
         experiment.load_spec(spec_file(tmp_path, "claim_metric: test_success\n", configs=wander))
     mixed = "  - {label: a, preset: stage_1, algorithm: dqn}\n  - {label: b, preset: seed003_case3, algorithm: dqn}\n"
     with pytest.raises(experiment.ExperimentError, match="configs: mixes goal and wander tasks"):
@@ -135,6 +156,7 @@ def test_seed002_smoke_experiment_reports_the_episodes_to_a_positive_reward(tmp_
         | env1 | 1 (1 censored) | 3 | 3 | s0 3 (censored) |
         | env2 | 1 (1 censored) | 3 | 3 | s0 3 (censored) |""") in report
     assert "Also measured (not judged): **test-goal success**" in report
+    assert "Also measured (not judged): **episodes to the plateau**" in report  # 3 episodes: no curve, censored
     assert "Not compared (no other configuration ran their test goals): env1, env2." in report
 
 

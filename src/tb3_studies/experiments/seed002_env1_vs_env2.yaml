@@ -14,6 +14,7 @@
 # trials, ten rounds of two, at most ~9 h of wall time; about half that is likely (the smoke's episodes ended in a
 # collision after 24-173 steps, and a quieter machine trains faster). Those figures are of train.py's default update;
 # the trials train with --fast (fast: true), 2.32x its throughput side by side (docs/speed.md): at most ~4 h.
+# Measured 2026-12-21: 30 min (1,137-2,553 env steps/s per trial), nothing else running; docs/experiments.md.
 # Run: make experiment NAME=seed002_env1_vs_env2
 name: seed002_env1_vs_env2
 paper: "Research and Apply Deep Reinforcement Learning Technology to Control Mobile Robot"

@@ -197,14 +197,15 @@ def plateau_line(spec: Spec, ev) -> str:
 
 
 def claim_verdict(spec: Spec, trials: list, results: dict) -> tuple[sv.Judgement, list[sv.Judgement]]:
-    """The claim's verdict across training seeds on the spec's claim_metric (seed_verdict.judge), and the test's
-    own measure beside it when the claim is about training (shown, not judged)."""
+    """The claim's verdict across training seeds on the spec's claim_metric (seed_verdict.judge), and, when the
+    claim is about training, the test's own measure and the other training measure beside it (shown, not judged)."""
     claim = sv.judge(spec.claim_best, sv.trial_scores(spec.claim_metric, trials, results))
-    if spec.claim_metric != sv.ONSET:
+    if spec.claim_metric not in sv.TRAINING_MEASURES:
         return claim, []
     wander = not spec.configs[0].task().has_goal
-    test = sv.trial_scores(sv.COVERAGE if wander else sv.TEST_SUCCESS, trials, results)
-    return claim, [sv.judge(spec.claim_best, test)]
+    others = [sv.COVERAGE if wander else sv.TEST_SUCCESS] + [m for m in sv.TRAINING_MEASURES
+                                                             if m != spec.claim_metric]
+    return claim, [sv.judge(spec.claim_best, sv.trial_scores(m, trials, results)) for m in others]
 
 
 def smoke_experiment(spec: Spec) -> Spec:

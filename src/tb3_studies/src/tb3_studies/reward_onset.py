@@ -1,8 +1,9 @@
-"""How much training a task needs: the first episode at which the moving average of the total episode reward turns
-positive (seed 002's "env 2 needs more training than env 1"), read from a trial's training.csv.
+"""How much training a task needs, read from a trial's training.csv: the first episode at which the moving average of
+the total episode reward turns positive (seed 002's "env 2 needs more training than env 1"), and the episode where
+the training curve flattens (`flatten_episode`, the experiments' plateau).
 
 The average is over ONSET_WINDOW episodes and defined from the window's last episode on (the average at episode e
-is the mean of episodes e - window + 1 .. e, as `sweep_report.flatten_episode` counts), "positive" is > 0, and the
+is the mean of episodes e - window + 1 .. e, as `flatten_episode` counts), "positive" is > 0, and the
 episode is the training.csv's `episode` number. A training whose average never turns positive is **censored**: its
 value is the number of episodes the experiment trains (a lower bound of the true one) and `Onset.censored` says
 so. The seed-level statistics take it as that value: P(better) is a rank statistic, so a censored seed ranks last
@@ -21,6 +22,8 @@ from turtlebot3_dqn.learning.curves import read_training_csv
 ONSET_WINDOW = 50  # episodes in the moving average
 # a difference smaller than one window is inside the smoothing of the measure itself: no practical difference
 ONSET_PRACTICAL = 50.0
+FLATTEN_WINDOW = 50  # episodes in the moving average whose rise `flatten_episode` measures
+FLATTEN_SHARE = 0.9  # share of the moving average's rise after which the curve counts as flat
 
 
 @dataclass(frozen=True)
@@ -48,3 +51,29 @@ def episodes_to_positive_reward(path, episodes: int, window: int = ONSET_WINDOW)
         raise ValueError(f"{Path(path)}: {len(cols['score'])} episodes, but the experiment trains {episodes}")
     first = first_positive_episode(cols["episode"][:episodes], cols["score"][:episodes], window)
     return Onset(episodes, True) if first is None else Onset(first, False)
+
+
+def flatten_episode(scores, window: int = FLATTEN_WINDOW, share: float = FLATTEN_SHARE) -> int | None:
+    """The episode where the training curve flattens: the first episode at which the moving average of the reward
+    over `window` episodes has made `share` of its rise from its first value (episode `window`) to its final value
+    (the last episode). None when the curve does not rise (its final average is not above its first) or is shorter
+    than two windows."""
+    x = np.asarray(scores, dtype=float)
+    if len(x) < 2 * window:
+        return None
+    ma = np.convolve(x, np.ones(window) / window, mode="valid")  # ma[k]: episodes k+1 .. k+window
+    rise = ma[-1] - ma[0]
+    if not rise > 0:
+        return None
+    return int(np.argmax(ma >= ma[0] + share * rise)) + window
+
+
+def episodes_to_plateau(path, episodes: int) -> Onset:
+    """Where a trial's training curve (training.csv at `path`, its first `episodes` episodes) flattens, by
+    `flatten_episode`; censored at `episodes` when the curve does not rise (it never got anywhere to flatten at).
+    ValueError (naming the file) as `episodes_to_positive_reward`."""
+    cols = read_training_csv(path)
+    if len(cols["score"]) < episodes:
+        raise ValueError(f"{Path(path)}: {len(cols['score'])} episodes, but the experiment trains {episodes}")
+    found = flatten_episode(cols["score"][:episodes])
+    return Onset(episodes, True) if found is None else Onset(int(cols["episode"][found - 1]), False)

@@ -3,7 +3,8 @@ training seeds (the training seed is the unit), never from goals pooled over a f
 
 Every finished trial gives one score of the claim's measure (`MEASURES`): its success rate on the test goals, its
 coverage over all its test episodes (wander tasks), or the first episode at which its 50-episode average reward
-turns positive (`reward_onset`; censored at the episode count). The trials of a configuration are independent
+turns positive (`reward_onset`; censored at the episode count), or the episode where its training curve flattens
+(`reward_onset.episodes_to_plateau`; censored when it does not rise). The trials of a configuration are independent
 samples of it, and `tb3_eval_gui.seed_level` does the statistics: per configuration the IQM with its 95 %
 stratified-bootstrap interval, per pair the IQM difference with its interval and P(a better than b). The claimed
 configuration (`claim_best`) is better than another only when that interval excludes 0 AND the difference reaches
@@ -21,9 +22,18 @@ import numpy as np
 
 from tb3_eval_gui import seed_level as sl
 from tb3_eval_gui.metrics import COVERAGE_PRACTICAL, SUCCESS_PRACTICAL
-from tb3_studies.reward_onset import ONSET_PRACTICAL, ONSET_WINDOW, episodes_to_positive_reward
+from tb3_studies.reward_onset import (
+    FLATTEN_SHARE,
+    FLATTEN_WINDOW,
+    ONSET_PRACTICAL,
+    ONSET_WINDOW,
+    episodes_to_plateau,
+    episodes_to_positive_reward,
+)
 
 TEST_SUCCESS, COVERAGE, ONSET = "test_success", "coverage", "episodes_to_positive_reward"
+PLATEAU = "episodes_to_plateau"
+TRAINING_MEASURES = {ONSET: episodes_to_positive_reward, PLATEAU: episodes_to_plateau}  # read from training.csv
 
 
 @dataclass(frozen=True)
@@ -62,6 +72,10 @@ MEASURES = {
     ONSET: Measure(ONSET, "episodes to a positive average reward", f"the first training episode at which the "
                    f"{ONSET_WINDOW}-episode moving average of the total episode reward is > 0; a training where it "
                    f"never is counts as the episode count (censored)", False, ONSET_PRACTICAL, False),
+    PLATEAU: Measure(PLATEAU, "episodes to the plateau", f"the first training episode at which the "
+                     f"{FLATTEN_WINDOW}-episode moving average of the total episode reward has made "
+                     f"{FLATTEN_SHARE:.0%} of its rise from episode {FLATTEN_WINDOW} to the last; a curve that does "
+                     f"not rise counts as the episode count (censored)", False, ONSET_PRACTICAL, False),
 }
 
 
@@ -70,7 +84,7 @@ class Scores:
     """One measure's per-seed scores: label -> {seed: score}, in configuration order."""
     measure: Measure
     by_config: dict[str, dict[int, float]]
-    censored: dict[str, list[int]] = field(default_factory=dict)  # label -> censored seeds (the onset)
+    censored: dict[str, list[int]] = field(default_factory=dict)  # label -> censored seeds (training measures)
     notes: list[str] = field(default_factory=list)  # trials left out, and why
 
     def array(self, label: str) -> np.ndarray:
@@ -87,9 +101,9 @@ def trial_scores(measure: str, trials: list, results: dict) -> Scores:
         r = results.get(t.name)
         if r is None:
             continue
-        if measure == ONSET:
+        if measure in TRAINING_MEASURES:
             try:
-                onset = episodes_to_positive_reward(t.train_dir / "training.csv", t.episodes)
+                onset = TRAINING_MEASURES[measure](t.train_dir / "training.csv", t.episodes)
             except ValueError as e:
                 out.notes.append(f"{t.name} left out: {e}")
                 continue
@@ -167,6 +181,23 @@ def config_table(j: Judgement) -> list[str]:
     return lines
 
 
+def pairs_table(j: Judgement) -> list[str]:
+    """Per pair of configurations: the IQM difference, P(better) and what the rule says of it."""
+    if not j.comparisons:
+        return []
+    m = j.scores.measure
+    lines = ["", "| a vs b | seeds a, b | IQM a - b [95 % CI] | P(a better than b) [95 % CI] | Welch p | verdict |",
+             "|---|---|---|---|---|---|"]
+    for c in j.comparisons:
+        p = c.p_improvement
+        pci = f"{p.value:.2f} [{p.low:.2f}, {p.high:.2f}]" if p.has_interval else f"{p.value:.2f}"
+        welch = f"{c.welch_p:.2g}" if math.isfinite(c.welch_p) else "n/a"
+        verdict = c.verdict if c.verdict != sl.NO_DIFFERENCE else f"{c.verdict} ({c.why})"
+        lines.append(f"| {c.x} vs {c.y} | {c.runs[0]}, {c.runs[1]} | {m.interval(c.iqm_diff, True)} | {pci} | "
+                     f"{welch} | {verdict} |")
+    return lines
+
+
 def markdown_lines(j: Judgement, secondary: tuple | list = ()) -> list[str]:
     """The report's seed-level section: the claim's measure per configuration and per pair, then the other measures
     per configuration (shown, not judged)."""
@@ -179,19 +210,10 @@ def markdown_lines(j: Judgement, secondary: tuple | list = ()) -> list[str]:
              f"{sl.MIN_RUNS} seeds a configuration. A configuration is better than another only when the interval of "
              f"the IQM difference excludes 0 AND the difference reaches the practical threshold, "
              f"{m.threshold_text()}.", ""] + config_table(j)
-    if j.comparisons:
-        lines += ["", "| a vs b | seeds a, b | IQM a - b [95 % CI] | P(a better than b) [95 % CI] | Welch p | "
-                      "verdict |", "|---|---|---|---|---|---|"]
-        for c in j.comparisons:
-            p = c.p_improvement
-            pci = f"{p.value:.2f} [{p.low:.2f}, {p.high:.2f}]" if p.has_interval else f"{p.value:.2f}"
-            welch = f"{c.welch_p:.2g}" if math.isfinite(c.welch_p) else "n/a"
-            verdict = c.verdict if c.verdict != sl.NO_DIFFERENCE else f"{c.verdict} ({c.why})"
-            lines.append(f"| {c.x} vs {c.y} | {c.runs[0]}, {c.runs[1]} | {m.interval(c.iqm_diff, True)} | {pci} | "
-                         f"{welch} | {verdict} |")
+    lines += pairs_table(j)
     for s in secondary:
         lines += ["", f"Also measured (not judged): **{s.scores.measure.title}**, {s.scores.measure.definition}.",
-                  ""] + config_table(s)
+                  ""] + config_table(s) + (pairs_table(s) if s.scores.measure.name in TRAINING_MEASURES else [])
     notes = j.scores.notes + [n for s in secondary for n in s.scores.notes]
     if notes:
         lines += [""] + [f"- {n}" for n in notes]

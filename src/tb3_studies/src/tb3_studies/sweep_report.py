@@ -23,13 +23,12 @@ from tb3_eval_gui.report import write_report as write_eval_report
 from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
 from tb3_eval_gui.stats import describe
 from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
+from tb3_studies.reward_onset import FLATTEN_SHARE, FLATTEN_WINDOW, flatten_episode  # noqa: F401 (re-exported)
 from tb3_studies.trial import Config, Trial, finished_result
 from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
 
 WINDOW = 20  # episodes in the curves' moving average
 FINAL = 50  # episodes in the "final reward" window
-FLATTEN_WINDOW = 50  # episodes in the moving average whose rise `flatten_episode` measures
-FLATTEN_SHARE = 0.9  # share of the moving average's rise after which the curve counts as flat
 SEED_TARGET = 0.95  # a seed "solves" the test goals at this success rate (the tuned presets' target)
 
 
@@ -41,21 +40,6 @@ def seed_level_cells(rates) -> tuple[str, str]:
                                          else f" ({est.note})")
     reached = sum(1 for r in rates if r >= SEED_TARGET - 1e-12)
     return iqm, f"{reached} of {len(rates)}"
-
-
-def flatten_episode(scores, window: int = FLATTEN_WINDOW, share: float = FLATTEN_SHARE) -> int | None:
-    """The episode where the training curve flattens: the first episode at which the moving average of the reward
-    over `window` episodes has made `share` of its rise from its first value (episode `window`) to its final value
-    (the last episode). None when the curve does not rise (its final average is not above its first) or is shorter
-    than two windows."""
-    x = np.asarray(scores, dtype=float)
-    if len(x) < 2 * window:
-        return None
-    ma = np.convolve(x, np.ones(window) / window, mode="valid")  # ma[k]: episodes k+1 .. k+window
-    rise = ma[-1] - ma[0]
-    if not rise > 0:
-        return None
-    return int(np.argmax(ma >= ma[0] + share * rise)) + window
 
 
 def t_interval(values) -> tuple[float, float, float]:
