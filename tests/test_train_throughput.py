@@ -145,3 +145,37 @@ def test_hidden_dueling_heads_keep_their_blocks_and_own_parameters():
     x = torch.as_tensor(rng.random((1, 39)).astype(np.float32))
     fast.online.eval()
     assert np.allclose(net.q_rows(x.numpy()), fast.online(x).detach().numpy(), atol=1e-6)
+
+
+def test_adam_lanes_at_different_steps_each_keep_their_own_bias_correction():
+    """train_multi's seeds may start learning at different ticks (a goal ends one seed's episode sooner, a resume):
+    an Adam update of networks at different step counts gives each network exactly the numbers it gets alone (the
+    ROS 2 branch's preset, Adam, stopped a search with "Adam's bias correction needs the networks of one update at
+    the same step")."""
+    task = load_task("stage_1", {"network.dropout": 0, "learning.optimizer.name": "adam"})
+    pair = FastAgent.group(task, "d2qn", [0, 1])
+    alone = [FastAgent(task, "d2qn", 0), FastAgent(task, "d2qn", 1)]
+    fill(pair + alone)
+    batches = {}
+    for a in pair + alone:
+        a.global_step = 3000
+
+    def batch(agent, key):  # the same minibatch for a network and its twin
+        if key not in batches:
+            batches[key] = agent.minibatch()
+        return batches[key]
+    nets = pair[0].networks
+    for i in range(3):  # seed 0 alone learns for 3 updates first
+        b, t = batch(pair[0], ("s0", i))
+        nets.update([b], [t], [0])
+        alone[0].networks.update([b], [t])
+    for i in range(4):  # then both, at steps 4.. and 1..
+        b0, t0 = batch(pair[0], ("s0", 3 + i))
+        b1, t1 = batch(pair[1], ("s1", i))
+        nets.update([b0, b1], [t0, t1])
+        alone[0].networks.update([b0], [t0])
+        alone[1].networks.update([b1], [t1])
+    assert list(nets.steps) == [7, 4]
+    for k in (0, 1):
+        for (name, p), q in zip(pair[k].online.state_dict().items(), alone[k].online.state_dict().values()):
+            assert torch.equal(p, q), (k, name)

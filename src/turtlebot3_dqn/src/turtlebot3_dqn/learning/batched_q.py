@@ -130,6 +130,7 @@ class BatchedQNetworks:
         self.steps = np.zeros(self.k, np.int64)  # optimiser steps per network (Adam's bias correction)
         self.last_diff = None  # Q - target of the last update, [K', B, A] (the loss, on demand)
         self.last_lanes = None
+        self.lane_cache: dict[int, torch.Tensor] = {}  # _lane_of's maps, by number of networks
 
     @staticmethod
     def _adopt(net: nn.Module, views: _Views, row: int) -> None:
@@ -346,6 +347,15 @@ class BatchedQNetworks:
             self._scatter(self.views, idx, params)
         self.last_diff, self.last_lanes = diff, lanes
 
+    def _lane_of(self, k: int) -> torch.Tensor:
+        """The network (0..k-1) of each entry of a flat tensor of k networks in the layer-major layout."""
+        cache = self.lane_cache
+        if k not in cache:
+            lanes = torch.arange(k)
+            cache[k] = torch.cat([part for out, inp in self.shapes for part in
+                                  (lanes.repeat_interleave(out * inp), lanes.repeat_interleave(out))])
+        return cache[k]
+
     def _step(self, params, grad, lanes, idx) -> None:
         """torch.optim's RMSprop / Adam / SGD (single-tensor) formulas on the flat parameters of networks `lanes`
         (idx: their indices when not all)."""
@@ -359,15 +369,21 @@ class BatchedQNetworks:
             sq.mul_(o.alpha).addcmul_(grad, grad, value=1 - o.alpha)
             params.addcdiv_(grad, sq.sqrt().add_(o.eps), value=-o.lr)
         elif o.name == "adam":
-            step = int(self.steps[lanes[0]])
-            if (self.steps[lanes] != step).any():  # lanes train together from the same tick, so never here
-                raise RuntimeError("Adam's bias correction needs the networks of one update at the same step")
             m, v = state
             b1, b2 = o.betas
             m.lerp_(grad, 1 - b1)
             v.mul_(b2).addcmul_(grad, grad, value=1 - b2)
-            denom = (v.sqrt() / (1 - b2 ** step) ** 0.5).add_(o.eps)
-            params.addcdiv_(m, denom, value=-o.lr / (1 - b1 ** step))
+            steps = self.steps[lanes]
+            if (steps == steps[0]).all():
+                denom = (v.sqrt() / (1 - b2 ** int(steps[0])) ** 0.5).add_(o.eps)
+                params.addcdiv_(m, denom, value=-o.lr / (1 - b1 ** int(steps[0])))
+            else:  # seeds that started learning at different ticks (a goal-ended episode, a resume): each its own
+                lane_of = self._lane_of(len(lanes))  # bias correction, with the very ops of the shared case
+                for step in np.unique(steps):
+                    denom = (v.sqrt() / (1 - b2 ** int(step)) ** 0.5).add_(o.eps)
+                    mine = torch.isin(lane_of, torch.from_numpy(np.flatnonzero(steps == step)))
+                    params.copy_(torch.where(mine, torch.addcdiv(params, m, denom, value=-o.lr / (1 - b1 ** int(step))),
+                                             params))
         else:
             buf, = state
             if o.momentum:
