@@ -8,13 +8,13 @@ so checkpoints, `greedy_action` and evaluation see the live weights), and one up
 tensor ops: the forward passes with `baddbmm`, the MSE gradient written out by hand (ReLU/ELU, dropout, the
 dueling aggregation), and the optimiser applied to the whole flat tensor at once.
 
-The update rule is agent.py's: targets from the dropout-free online network (evaluator: online while
-global_step <= online_until_step, then the target network), the online Q row with the taken action's entry replaced
-by y, full-row MSE, one optimiser step with dropout on; RMSprop / Adam / SGD with torch's formulas (Adam's bias
-correction from each network's own step count: train_multi's seeds may start learning at different ticks). The numbers are
-not bit-identical to the autograd path (other summation orders: a ~1e-7 relative difference per update), which is
-why this path is opt-in (`train --fast`, `train_multi`). Dropout masks come from one torch.Generator per network,
-seeded with the agent's seed, and every op works slice by slice, so network k's numbers do not depend on K.
+The update rule is agent.py's: targets from the dropout-free online network (evaluator: online while global_step <=
+online_until_step, then the target network), the online Q row with the taken action's entry replaced by y, full-row
+MSE, one optimiser step with dropout on; RMSprop / Adam / SGD with torch's formulas (Adam's bias correction from
+each network's own step count: train_multi's seeds may start learning at different ticks). The numbers are not bit-
+identical to the autograd path (other summation orders: a ~1e-7 relative difference per update), which is why this
+path is opt-in (`train --fast`, `train_multi`). Dropout masks come from one torch.Generator per network, seeded with
+the agent's seed, and every op works slice by slice, so network k's numbers do not depend on K.
 Dueling heads with one hidden layer each (seed 004's Table I) are two stacked layers: the heads' hidden layers side
 by side as one layer [K, h_v + h_a, H], then V and A as one block layer [K, 1 + A, h_v + h_a] whose off-block
 entries are zero and get a zero gradient (so every optimiser leaves them exactly zero).
