@@ -101,21 +101,20 @@ def main() -> int:
         if top in med and bottom in med:
             result[f"ratio_{top}_over_{bottom}"] = med[top] / med[bottom]
     update = ROOT / "bench" / "results" / "update.json"
-    if set(NAMES) > set(names):
-        print(f"{STAGE['preset']} {a.algo}, {a.episodes} episodes, {a.rounds} rounds (medians): " + ", ".join(
-            f"{n} {med[n]:.0f}" for n in names) + " env steps/s" + "".join(
-            f"; {k[6:].replace('_over_', ' / ')} = {v:.2f}x" for k, v in result.items() if k.startswith("ratio_")))
-    elif update.exists():
+    if "multi" in med and update.exists():
         u = json.loads(update.read_text())
         floor = u["pins"]["avx2 (pinned)"]["floor_us"]
         result["arithmetic_ceiling_steps_per_s"] = 1e6 / floor
         result["multi_over_ceiling"] = med["multi"] / result["arithmetic_ceiling_steps_per_s"]
-    if set(NAMES) == set(names):
-        print(f"{STAGE['preset']} {a.algo}, {a.episodes} episodes, {a.rounds} rounds (medians): fast / default = "
-              f"{result['ratio_fast_over_default']:.2f}x ({med['fast']:.0f} / {med['default']:.0f} steps/s); "
-              f"train_multi K={a.k} / {a.k} separate processes 2 at a time = "
+    head = f"{STAGE['preset']} {a.algo}, {a.episodes} episodes, {a.rounds} rounds (medians): "
+    if names == NAMES:
+        print(head + f"fast / default = {result['ratio_fast_over_default']:.2f}x ({med['fast']:.0f} / "
+              f"{med['default']:.0f} steps/s); train_multi K={a.k} / {a.k} separate processes 2 at a time = "
               f"{result['ratio_multi_over_separate']:.2f}x ({med['multi']:.0f} / {med['separate']:.0f} aggregate "
               f"steps/s); train_multi / default = {result['ratio_multi_over_default']:.2f}x")
+    else:
+        print(head + ", ".join(f"{n} {med[n]:.0f}" for n in names) + " env steps/s" + "".join(
+            f"; {k[6:].replace('_over_', ' / ')} = {v:.2f}x" for k, v in result.items() if k.startswith("ratio_")))
     if "multi_over_ceiling" in result:
         print(f"arithmetic ceiling (one update per seed-step at the FLOP floor of {u['stage']}): "
               f"{result['arithmetic_ceiling_steps_per_s']:.0f} seed-steps/s; train_multi reaches "

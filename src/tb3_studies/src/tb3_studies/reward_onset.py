@@ -43,13 +43,19 @@ def first_positive_episode(episodes, scores, window: int = ONSET_WINDOW) -> int 
     return int(np.asarray(episodes)[hits[0] + window - 1]) if len(hits) else None
 
 
-def episodes_to_positive_reward(path, episodes: int, window: int = ONSET_WINDOW) -> Onset:
-    """The onset of a trial's training.csv at `path`, censored at `episodes` (the experiment's episode count).
-    ValueError (naming the file) when it is not a training CSV or holds fewer episodes than that."""
+def _first_episodes(path, episodes: int):
+    """(episode numbers, total rewards) of the first `episodes` episodes of the training.csv at `path`."""
     cols = read_training_csv(path)
     if len(cols["score"]) < episodes:
         raise ValueError(f"{Path(path)}: {len(cols['score'])} episodes, but the experiment trains {episodes}")
-    first = first_positive_episode(cols["episode"][:episodes], cols["score"][:episodes], window)
+    return cols["episode"][:episodes], cols["score"][:episodes]
+
+
+def episodes_to_positive_reward(path, episodes: int, window: int = ONSET_WINDOW) -> Onset:
+    """The onset of a trial's training.csv at `path`, censored at `episodes` (the experiment's episode count).
+    ValueError (naming the file) when it is not a training CSV or holds fewer episodes than that."""
+    numbers, scores = _first_episodes(path, episodes)
+    first = first_positive_episode(numbers, scores, window)
     return Onset(episodes, True) if first is None else Onset(first, False)
 
 
@@ -72,8 +78,6 @@ def episodes_to_plateau(path, episodes: int) -> Onset:
     """Where a trial's training curve (training.csv at `path`, its first `episodes` episodes) flattens, by
     `flatten_episode`; censored at `episodes` when the curve does not rise (it never got anywhere to flatten at).
     ValueError (naming the file) as `episodes_to_positive_reward`."""
-    cols = read_training_csv(path)
-    if len(cols["score"]) < episodes:
-        raise ValueError(f"{Path(path)}: {len(cols['score'])} episodes, but the experiment trains {episodes}")
-    found = flatten_episode(cols["score"][:episodes])
-    return Onset(episodes, True) if found is None else Onset(int(cols["episode"][found - 1]), False)
+    numbers, scores = _first_episodes(path, episodes)
+    found = flatten_episode(scores)
+    return Onset(episodes, True) if found is None else Onset(int(numbers[found - 1]), False)

@@ -30,6 +30,7 @@ from torch import nn
 from turtlebot3_dqn.learning.agent import ALGORITHMS
 
 DROPOUT_STREAM = 7  # the dropout generator of seed s is default_rng([s, 7]), apart from the agent's own rng
+NO_EXTRA_TERMINAL_ROWS = "the fast path does not support learning.extra_terminal_rows"
 
 
 def _linears(module: nn.Module) -> list:
@@ -56,7 +57,7 @@ def fast_path_refusal(task, algorithm: str) -> str | None:
     of the network, found before a training starts (a plan of many trials checks it once, at its spec)."""
     from turtlebot3_dqn.learning.agent import build_network
     if task.learning.extra_terminal_rows:
-        return "the fast path does not support learning.extra_terminal_rows"
+        return NO_EXTRA_TERMINAL_ROWS
     try:
         _layout(build_network(algorithm, task.state_size, task.action_size, task.network))
     except ValueError as e:
@@ -95,7 +96,7 @@ class BatchedQNetworks:
         a0 = agents[0]
         c = a0.config
         if c.extra_terminal_rows:
-            raise ValueError("the fast path does not support learning.extra_terminal_rows")
+            raise ValueError(NO_EXTRA_TERMINAL_ROWS)
         self.k = len(agents)
         self.double = ALGORITHMS[a0.algorithm][0] == "double"
         self.dueling = a0.online.dueling
@@ -107,16 +108,15 @@ class BatchedQNetworks:
         trunk, hidden, heads = _layout(a0.online)
         self.shapes = [(m.out_features, m.in_features) for m in trunk]
         self.n_trunk = len(trunk)
-        if hidden:  # the heads' hidden layers, side by side
+        self.head_mask = None  # the block layer's 0/1 pattern: V reads the value hidden units only
+        if hidden:  # the heads' hidden layers side by side, then the block layer
             self.shapes.append((sum(m.out_features for m in hidden), hidden[0].in_features))
-        self.shapes.append((sum(h.out_features for h in heads), sum(h.in_features for h in heads) if hidden
-                            else heads[0].in_features))
-        # the block layer's 0/1 pattern (None without hidden head layers): V reads the value hidden units only
-        self.head_mask = None
-        if hidden:
+            self.shapes.append((sum(h.out_features for h in heads), sum(h.in_features for h in heads)))
             self.head_mask = torch.zeros(self.shapes[-1])
             self.head_mask[:1, :hidden[0].out_features] = 1.0
             self.head_mask[1:, hidden[0].out_features:] = 1.0
+        else:
+            self.shapes.append((sum(h.out_features for h in heads), heads[0].in_features))
         self.size = sum(o * i + o for o, i in self.shapes)  # parameters per network
         self.params, self.target, self.grad = (torch.zeros(self.k * self.size) for _ in range(3))
         self.views = _Views(self.params, self.shapes, self.k)
