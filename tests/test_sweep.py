@@ -359,3 +359,13 @@ def test_extra_test_goals_are_tested_into_their_own_folders_and_reported_seed_le
     spec.write_text(base + f"extra_test_goals: [{extra}, {tmp_path / 'd' / 'far_goals.txt'}]\n")
     with pytest.raises(SpecError, match="two files share a name"):
         load_sweep_spec(spec)
+
+
+def test_a_report_shows_paths_inside_the_workspace_relative_to_it():
+    """A committed report holds repo-relative paths: a sweep's preset, goals and output folder under the workspace
+    are shown relative to it; a preset name and a path outside the workspace as they are."""
+    from tb3_studies.trial import shown
+    assert shown(WORKSPACE / "training" / "tune" / "stage_4" / "stage_4_tuned.yaml") == \
+        "training/tune/stage_4/stage_4_tuned.yaml"
+    assert shown(f"{WORKSPACE}/goals_stage_4_free.txt") == "goals_stage_4_free.txt"
+    assert shown("stage_4_tuned") == "stage_4_tuned" and shown("/somewhere/else.yaml") == "/somewhere/else.yaml"

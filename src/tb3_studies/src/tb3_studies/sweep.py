@@ -32,7 +32,7 @@ with ctrl_c_exits_130("sweep", __name__):  # Ctrl-C during torch's and scipy's i
     from tb3_studies.progress import Progress, minutes
     from tb3_studies.sweep_report import body, collect
     from tb3_studies.sweep_spec import SpecError, SweepSpec, load_sweep_spec
-    from tb3_studies.trial import Trial, finished_result
+    from tb3_studies.trial import Trial, finished_result, shown
     from tb3_studies.trial_runners import LocalRunner, RayRunner, RunnerError, head_port_warning
     from turtlebot3_dqn.guard import Interrupts
 
@@ -149,26 +149,27 @@ def write_report(spec, trials: list, report: Path, failed: dict, command: str) -
     sets = "; ".join(f"`{k}` in {v}" for k, v in grid["set"].items()) or "none"
     if spec.select == "validation":
         vg = spec.validation_goals
-        vg = vg if isinstance(vg, str) else f"{vg} goals of the task's respawn sampler, seed 1"
+        vg = shown(vg) if isinstance(vg, str) else f"{vg} goals of the task's respawn sampler, seed 1"
         chosen = (f"the checkpoint (every {spec.save_every} episodes and the last) with the best success on the "
                   f"validation goals ({vg}; then fewer collisions, then the earlier episode: tools/ship_models.py's "
                   f"rule)")
     else:
         chosen = "the last checkpoint"
     tg = spec.test_goals
-    test = tg if isinstance(tg, str) else (f"the first {tg} of the task's test goals" if tg else
+    test = shown(tg) if isinstance(tg, str) else (f"the first {tg} of the task's test goals" if tg else
                                            "the task's test goals")
+    presets = ", ".join(map(shown, grid["presets"]))
     lines = [f"# Sweep {spec.name}", "",
              f"{len(spec.configs)} configurations x {len(spec.seeds)} seeds ({', '.join(map(str, spec.seeds))}) x "
-             f"{spec.episodes} episodes = {len(trials)} trials, from `{spec.path}`. Grid: presets "
-             f"{', '.join(grid['presets'])}; algorithms {', '.join(grid['algorithms'])}; preset fields: {sets}.", "",
+             f"{spec.episodes} episodes = {len(trials)} trials, from `{shown(spec.path)}`. Grid: presets "
+             f"{presets}; algorithms {', '.join(grid['algorithms'])}; preset fields: {sets}.", "",
              f"Each trial trains in process, evaluates {chosen} on {test}, every goal from the spawn point.", "",
-             f"Reproduce (or resume): `{command}`. Training curves: `tensorboard --logdir {spec.out}`.", "",
+             f"Reproduce (or resume): `{command}`. Training curves: `tensorboard --logdir {shown(spec.out)}`.", "",
              "## Configurations", "", "| config | preset | algorithm | preset fields set (train.py --set) |",
              "|---|---|---|---|"]
     for c in spec.configs:
         overrides = ", ".join(f"`{k}={v}`" for k, v in c.overrides) or "-"
-        lines.append(f"| {c.label} | {c.preset} | {c.algorithm} | {overrides} |")
+        lines.append(f"| {c.label} | {shown(c.preset)} | {c.algorithm} | {overrides} |")
     lines += [""] + body(ev, failed)
     out = report / "report.md"
     out.write_text("\n".join(lines).rstrip() + "\n")

@@ -24,7 +24,7 @@ from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
 from tb3_eval_gui.stats import describe
 from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
 from tb3_studies.reward_onset import FLATTEN_SHARE, FLATTEN_WINDOW, flatten_episode  # noqa: F401 (re-exported)
-from tb3_studies.trial import Config, Trial, finished_result
+from tb3_studies.trial import Config, Trial, finished_result, shown
 from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
 
 WINDOW = 20  # episodes in the curves' moving average
@@ -146,7 +146,7 @@ def body(ev: Evidence, failed: dict) -> list[str]:
              f"reward range (min .. max) | average max Q, last {FINAL} episodes |",
              "|---|---|---|---|---|---|---|"]
     for c, n, (m, lo, hi), rmin, rmax, (qm, qlo, qhi) in ev.rows:
-        lines.append(f"| {c.label} | {c.preset} | {c.algorithm} | {n} | {m:.1f} [{lo:.1f}, {hi:.1f}] | "
+        lines.append(f"| {c.label} | {shown(c.preset)} | {c.algorithm} | {n} | {m:.1f} [{lo:.1f}, {hi:.1f}] | "
                      f"{rmin:.0f} .. {rmax:.0f} | {qm:.2f} [{qlo:.2f}, {qhi:.2f}] |")
     if ev.flatten:
         lines += ["", f"Where each training curve flattens (the first episode at which the {FLATTEN_WINDOW}-episode "

@@ -44,6 +44,18 @@ DEFAULT_VALIDATION_GOALS = 40  # tools/ship_models.py's --val-goals
 VALIDATION_SEED = 1  # the respawn sampler's seed for validation goals (goals.txt is seed 0: the test set)
 
 
+def shown(path) -> str:
+    """A path as the reports and logs show it: relative to the workspace when inside it (a committed report then
+    holds repo-relative paths); a preset name or a path outside stays as it is."""
+    text = str(path)
+    if "/" not in text:
+        return text
+    try:
+        return str(Path(text).resolve().relative_to(WORKSPACE))
+    except ValueError:
+        return text
+
+
 @dataclass(frozen=True)
 class Config:
     """What is trained: a preset with train.py's --set overrides ((dotted field, value), ...), and an algorithm."""

@@ -34,11 +34,10 @@ with ctrl_c_exits_130("tune", __name__):  # Ctrl-C during torch's import: one li
     import yaml
 
     from tb3_sim_bullet.atomicfile import atomic_write
-    from tb3_studies.trial import VALIDATION_SEED
+    from tb3_studies.trial import VALIDATION_SEED, shown
     from tb3_studies.trial_runners import RunnerError, head_port_warning, ray_error_line, start_ray, stop_ray
     from tb3_studies.tune_point import METRIC, TIME_ATTR, point_label, tune_trainable
     from tb3_studies.tune_spec import SpecError, TuneSpec, decode, load_tune_spec
-    from turtlebot3_dqn.runs.prepare import WORKSPACE
     from turtlebot3_dqn.tasks.goals import format_goals, generate_goals
     from turtlebot3_dqn.tasks.preset import load_task, preset_path, set_field
 
@@ -57,14 +56,6 @@ def smoke_spec(spec: TuneSpec) -> TuneSpec:
     return replace(spec, samples=SMOKE["samples"], seeds={"screen": n, "rerun": n, "confirm": n},
                    max_episodes=SMOKE["episodes"], grace_period=1, report_every=1,
                    validation_goals=SMOKE["goals"], out=spec.out.with_name(spec.out.name + "_smoke"))
-
-
-def shown(path: Path) -> str:
-    """A path as the files and lines show it: relative to the workspace when inside it."""
-    try:
-        return str(Path(path).resolve().relative_to(WORKSPACE))
-    except ValueError:
-        return str(path)
 
 
 def pct(x: float) -> str:
