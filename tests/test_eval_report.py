@@ -118,3 +118,23 @@ def test_report_seed_level_section(tmp_path):
     a, b = fx.two_runs(tmp_path / "plain", 4)
     names = [f.name for f in report.write_report(tmp_path / "plain_rep", [a, b], episodes=[0])]
     assert "seed_level.csv" not in names and "Seed-level" not in (tmp_path / "plain_rep" / "summary.md").read_text()
+
+
+def test_a_run_that_fails_gets_its_failures_on_one_map_and_a_clean_one_none(tmp_path):
+    """failures.png: one plot per run with a collision or a timeout (where it fails, on the world), none for a run
+    that reaches every goal; a report with no failure writes no failures.png."""
+    bad = fx.write_line_run(tmp_path / "bad", "d2qn", [1.0, 0.5, 1.2, 0.8], ["goal", "collision", "timeout", "goal"],
+                            [10.0] * 4)
+    good = fx.write_line_run(tmp_path / "good", "d3qn", [1.0] * 4, ["goal"] * 4, [10.0] * 4)
+    from tb3_eval_gui import render
+    from tb3_eval_gui.groups import GroupSpec, load_groups
+    groups, errors = load_groups([GroupSpec("d2qn", [str(bad)]), GroupSpec("d3qn", [str(good)])])
+    assert not errors
+    assert [m.label for m in render.failed_runs([m for g in groups for m in g.models])] == ["d2qn run 1"]
+    files = report.write_report(tmp_path / "r", [bad, good], episodes=[0])
+    assert "failures.png" in {f.name for f in files}
+    w, h = png_size(tmp_path / "r" / "failures.png")
+    assert (w, h) == (460, 460)  # one plot: only the failing run
+    assert "failures.png" in (tmp_path / "r" / "summary.md").read_text()
+    files = report.write_report(tmp_path / "clean", [good], episodes=[0])
+    assert "failures.png" not in {f.name for f in files} and not (tmp_path / "clean" / "failures.png").exists()

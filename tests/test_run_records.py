@@ -56,3 +56,12 @@ def test_committed_run_records_hold_no_machine_paths():
         assert str(WORKSPACE) not in meta["command"] and "/work/main" not in meta["command"], f
         if meta["model"]["path"].startswith("src/"):
             assert (WORKSPACE / meta["model"]["path"]).is_file(), f
+
+
+def test_shipped_model_records_hold_no_machine_paths():
+    """A shipped model's .json (its training command, selection record) is committed: no path of this checkout."""
+    save = WORKSPACE / "src" / "turtlebot3_dqn" / "save_model"
+    records = sorted(save.glob("*.json")) + sorted(save.glob("*/*.json"))
+    assert len(records) >= 8
+    for f in records:
+        assert str(WORKSPACE) + "/" not in f.read_text(), f

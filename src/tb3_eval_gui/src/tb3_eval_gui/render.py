@@ -1,5 +1,5 @@
-"""Offscreen PNG rendering with pyqtgraph: the paths of chosen episodes, the per-metric distributions and the
-seed-level performance profiles.
+"""Offscreen PNG rendering with pyqtgraph: the paths of chosen episodes, the map of where each run fails, the
+per-metric distributions and the seed-level performance profiles.
 
 A Qt module (like drawing and app): report imports it only when it draws, so its tables load without Qt."""
 from __future__ import annotations
@@ -175,6 +175,47 @@ def coverage_png(models, path, cols: int = 3, cell: int = 460, colours=None) -> 
         share = "n/a" if cmap is None else f"{m.wander.coverage:.1%} of {cmap.free_area:.2f} m^2"
         plot.setTitle(f"{m.label}: coverage {share}, {len(m.run.episodes)} episodes", size="9pt")
         view.fit()
+    app.processEvents()
+    export_png(win.scene(), path)
+    dispose(app, win)
+    return messages
+
+
+FAILURES = ("collision", "timeout")
+
+
+def failed_runs(models) -> list:
+    """The goal runs with an episode that ended in a collision or a timeout, in order."""
+    return [m for m in models if any(e.outcome in FAILURES for e in m.run.episodes)]
+
+
+def failures_png(models, path, cols: int = 3, cell: int = 460, colours=None) -> list[str]:
+    """One plot per run that failed somewhere: the world, the path of each failed episode, an x where a collision
+    ended it and a diamond where it timed out, and its goal; returns messages about paths that could not be drawn.
+    The whole test set's failures of a model on one map: where it fails, not which episode."""
+    shown = failed_runs(models)
+    c, r = _grid(max(1, len(shown)), cols)
+    app, win = _layout(c * cell, r * cell)
+    messages = []
+    for i, m in enumerate(shown):
+        col = colours[models.index(m)] if colours else colour(i)
+        plot = win.addPlot(row=i // c, col=i % c)
+        view = EpisodeView(plot, legend=False)
+        view.set_world(m.run.world)
+        entries, undrawn = [], []
+        failed = [e for e in m.run.episodes if e.outcome in FAILURES]
+        for ep in failed:
+            try:
+                entries.append((f"{ep.number}", col, ep, m.run.steps(ep.number)))
+            except ValueError as exc:
+                undrawn.append(str(exc))
+        view.set_episode(entries)
+        plot.setAspectLocked(True)
+        counts = ", ".join(f"{sum(e.outcome == o for e in failed)} {o}s" for o in FAILURES)
+        plot.setTitle(f"{m.label}<br>{counts} in {len(m.run.episodes)} episodes", size="9pt")
+        view.fit()
+        if undrawn:
+            messages.append(f"failures.png: {m.label}: {len(undrawn)} path(s) not drawn, first: {undrawn[0]}")
     app.processEvents()
     export_png(win.scene(), path)
     dispose(app, win)

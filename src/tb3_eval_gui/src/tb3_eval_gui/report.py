@@ -1,5 +1,5 @@
-"""Headless report: summary.csv, summary.md, episodes.csv, paths.png and distributions.png in one folder (with
-seed_level.csv and seed_profile.png when two groups' runs record their training seeds); for wander runs (no goal)
+"""Headless report: summary.csv, summary.md, episodes.csv, paths.png, distributions.png and, when a run fails
+somewhere, failures.png in one folder (with seed_level.csv and seed_profile.png when two groups' runs record their training seeds); for wander runs (no goal)
 wander.csv, wander_runs.csv, wander_episodes.csv, coverage.png (and wander_paired.csv) instead of the goal files,
 both when the report holds both kinds."""
 from __future__ import annotations
@@ -282,6 +282,9 @@ def write_report(out, run_args, episodes=None, subset: str = "success", log=sys.
         write_wander_episodes_csv(wfiles[2], wander)
     files.append(out / "paths.png")
     messages += render.paths_png(models, episodes, files[-1], colours=cols)
+    if render.failed_runs(goal_models):
+        files.append(out / "failures.png")
+        messages += render.failures_png(goal_models, files[-1], colours=[colour_of[id(m)] for m in goal_models])
     if goal:
         files.append(out / "distributions.png")
         render.distributions_png(goal_models, files[-1], subset, colours=[colour_of[id(m)] for m in goal_models])
