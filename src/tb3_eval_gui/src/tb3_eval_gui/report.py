@@ -1,7 +1,7 @@
 """Headless report: summary.csv, summary.md, episodes.csv, paths.png, distributions.png and, when a run fails
 somewhere, failures.png in one folder (with seed_level.csv and seed_profile.png when two groups' runs record their
-training seeds); for wander runs (no goal) wander.csv, wander_runs.csv, wander_episodes.csv, coverage.png (and wander_paired.csv) instead of the goal files,
-both when the report holds both kinds."""
+training seeds); for wander runs (no goal) wander.csv, wander_runs.csv, wander_episodes.csv, coverage.png (and
+wander_paired.csv) instead of the goal files, both when the report holds both kinds."""
 from __future__ import annotations
 
 import csv
