@@ -3,6 +3,7 @@
 
     python tools/measure_models.py                       # every shipped save_model/stage_N_<algo>.pt
     python tools/measure_models.py --extra 3:d3qn:s1:training/stage_3_d3qn_s1/stage_3_275.pt ...
+    python tools/measure_models.py --only stage_4_tuned_d3qn stage_4_tuned_d2qn   # some shipped models
 
 Each model's episodes.txt and run.json are kept in save_model/eval/<name>/ (the step files are not: they are
 re-made by running the same command). One simulator per stage, started on a master of our own.
@@ -55,12 +56,16 @@ def main() -> int:
     ap.add_argument("--extra", nargs="*", default=[], help="STAGE:ALGO:TAG:PATH of more checkpoints to measure")
     ap.add_argument("--only-extra", action="store_true")
     ap.add_argument("--stages", default="", help="measure only the shipped models of these stages, e.g. 2,4")
+    ap.add_argument("--only", nargs="+", default=[], metavar="NAME", help="measure only these shipped models")
     a = ap.parse_args()
+    missing = [n for n in a.only if not (SAVE / f"{n}.pt").is_file()]
+    if missing:
+        ap.error(f"--only: no shipped model {', '.join(missing)} in {SAVE}")
     by_stage = {}
     if not a.only_extra:
         for pt in sorted(SAVE.glob("stage_*_*.pt")):
             stage = int(pt.stem.split("_")[1])
-            if a.stages and str(stage) not in a.stages.split(","):
+            if a.stages and str(stage) not in a.stages.split(",") or a.only and pt.stem not in a.only:
                 continue
             by_stage.setdefault(stage, []).append((pt.stem, pt))
     for spec in a.extra:
