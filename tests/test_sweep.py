@@ -327,30 +327,44 @@ def test_fast_refuses_at_the_spec_a_network_the_fast_path_cannot_train(tmp_path)
         experiment.load_spec(exp)
 
 
-def test_extra_test_goals_are_tested_into_their_own_folders_and_reported_seed_level(tmp_path):
-    """A trial with extra_test_goals drives its chosen checkpoint to each file's goals too (eval_<stem>/); the
-    report gets a table per file. A bad or doubled file is refused at the spec, naming the field."""
+def test_extra_test_goals_and_the_chained_test_get_their_own_folders_and_seed_level_tables(tmp_path):
+    """A trial with extra_test_goals drives its chosen checkpoint to each file's goals too (eval_<stem>/), and with
+    chained_test to the test goals one after the other (eval_chained/); the report gets a table for each. A bad or
+    doubled file, or a chained_test that is not a boolean, is refused at the spec, naming the field."""
     from tb3_studies.sweep_spec import SpecError, load_sweep_spec
     from tb3_studies.trial import run
     extra = tmp_path / "far_goals.txt"
     extra.write_text("# x y\n1.0 1.0\n-1.0 -1.0\n")
     trial = Trial(Config("x", "stage_1", "dqn"), 0, tmp_path / "x_s0", episodes=1, save_every=1,
-                  validation_goals=2, test_goals=2, extra_test_goals=(str(extra),))
+                  validation_goals=2, test_goals=2, extra_test_goals=(str(extra),), chained_test=True)
     trial.write_plan()
     result = run(trial, log=lambda m: None)
+    chained = result["test"]["chained"]  # the test goals again, one after the other, into eval_chained/
+    assert chained["episodes"] == 2 and chained["run"] == str(tmp_path / "x_s0" / "eval_chained"), chained
+    run_json = json.loads((tmp_path / "x_s0" / "eval_chained" / "run.json").read_text())
+    assert run_json["settings"]["reset_each_episode"] is False, run_json["settings"]
+    assert json.loads((tmp_path / "x_s0" / "eval" / "run.json").read_text())["settings"]["reset_each_episode"] is True
     far = result["test"]["extra"]["far_goals"]
     assert far["episodes"] == 2 and far["run"] == str(tmp_path / "x_s0" / "eval_far_goals"), far
     assert (tmp_path / "x_s0" / "eval_far_goals" / "episodes.txt").is_file() and result["test"]["episodes"] == 2
     assert Trial.from_dict(json.loads(trial.plan_path.read_text())) == trial  # the plan round-trips (a tuple)
     ev = sweep_report.Evidence(trials=[trial], results={trial.name: result})
     lines = sweep_report.extra_test_lines(ev)
-    assert "Also tested on `far_goals.txt`" in lines[1]
+    assert "Also tested on `far_goals.txt`" in lines[1] and sweep_report.CHAINED in lines
     iqm, reached = sweep_report.seed_level_cells([far["success"]])
+    assert lines[lines.index(sweep_report.CHAINED) - 2].startswith(f"| x | 1 | 2 | {iqm} | {reached} | ")
+    iqm, reached = sweep_report.seed_level_cells([chained["success"]])
     assert lines[-1].startswith(f"| x | 1 | 2 | {iqm} | {reached} | ")
     spec = tmp_path / "s.yaml"
     base = "presets: [stage_1]\nalgorithms: [dqn]\nseeds: [0]\nepisodes: 1\n"
     spec.write_text(base + f"extra_test_goals: [{extra}]\n")
     assert load_sweep_spec(spec).extra_test_goals == (str(extra),)
+    assert load_sweep_spec(spec).chained_test is False
+    spec.write_text(base + "chained_test: true\n")
+    assert load_sweep_spec(spec).chained_test is True
+    spec.write_text(base + "chained_test: yes please\n")
+    with pytest.raises(SpecError, match=r"chained_test: must be true or false, got 'yes please'"):
+        load_sweep_spec(spec)
     spec.write_text(base + "extra_test_goals: [nowhere.txt]\n")
     with pytest.raises(SpecError, match=r"extra_test_goals\[0\]: .*nowhere.txt"):
         load_sweep_spec(spec)

@@ -100,6 +100,7 @@ def test_a_smoke_search_on_local_ray_screens_reruns_writes_the_winner_and_resume
     algo = winner["config"]["algorithm"]  # the winner's algorithm first, then the search's other one
     assert confirm.seeds == (4, 5) and confirm.grid["algorithms"] == [algo, {"d2qn": "d3qn", "d3qn": "d2qn"}[algo]]
     assert confirm.grid["presets"] == [str(preset)] and confirm.test_goals is None
+    assert confirm.chained_test  # the reference's protocol too: the tuned presets' targets hold under both
     assert confirm.extra_test_goals == (str(WORKSPACE / "goals_stage_4_free.txt"),)  # tested there too
     assert "extra_test_goals: [goals_stage_4_free.txt]" in (out / "confirm.yaml").read_text()  # repo-relative
     assert f"python -m tb3_studies.sweep {out / 'confirm.yaml'}" in res.stdout

@@ -229,7 +229,8 @@ def main(argv=None) -> int:
     out = spec.out
     trials = plan_trials(spec.configs, spec.seeds, out, episodes=spec.episodes, save_every=spec.save_every,
                          select=spec.select, validation_goals=spec.validation_goals, test_goals=spec.test_goals,
-                         fast=spec.fast, extra_test_goals=spec.extra_test_goals)
+                         fast=spec.fast, extra_test_goals=spec.extra_test_goals,
+                         chained_test=spec.chained_test)
     command = "python -m tb3_studies.sweep " + shlex.join(sys.argv[1:] if argv is None else list(argv))
     print(f"sweep {spec.name}: {len(spec.configs)} configurations x {len(spec.seeds)} seeds = {len(trials)} trials, "
           f"{spec.episodes} episodes each, in {out}", flush=True)

@@ -116,17 +116,26 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
     return ev
 
 
+CHAINED = ("Also tested chained: the test goals driven one after the other, each from where the last one ended, "
+           "the simulation reset only after a failure (the reference's protocol and tb3_drl.py's; run folders "
+           "eval_chained/):")
+
+
 def extra_test_lines(ev: Evidence) -> list[str]:
-    """A table per extra goals file (Trial.extra_test_goals): each configuration's success there, seed-level."""
-    by_set: dict[str, dict[str, list[dict]]] = {}  # goals file stem -> config label -> the trials' tests there
+    """A table per extra goals file (Trial.extra_test_goals) and for the chained test (Trial.chained_test): each
+    configuration's success there, seed-level."""
+    by_set: dict[str, dict[str, list[dict]]] = {}  # caption -> config label -> the trials' tests there
     for t in ev.trials:
-        r = ev.results.get(t.name)
-        for stem, test in ((r or {}).get("test", {}).get("extra") or {}).items():
-            by_set.setdefault(stem, {}).setdefault(t.config.label, []).append(test)
+        test = (ev.results.get(t.name) or {}).get("test", {})
+        for stem, extra in (test.get("extra") or {}).items():
+            caption = (f"Also tested on `{stem}.txt` (each trial's chosen checkpoint, every goal from the spawn "
+                       f"point; run folders eval_{stem}/):")
+            by_set.setdefault(caption, {}).setdefault(t.config.label, []).append(extra)
+        if test.get("chained"):
+            by_set.setdefault(CHAINED, {}).setdefault(t.config.label, []).append(test["chained"])
     lines: list[str] = []
-    for stem, configs in by_set.items():
-        lines += ["", f"Also tested on `{stem}.txt` (each trial's chosen checkpoint, every goal from the spawn point; "
-                      f"run folders eval_{stem}/):", "",
+    for caption, configs in by_set.items():
+        lines += ["", caption, "",
                   "| config | runs | episodes | success, IQM over seeds (95 % stratified bootstrap) | seeds at "
                   f"{100 * SEED_TARGET:.0f} % or more | success, mean over seeds (95 % CI across seeds) | collisions "
                   "| timeouts |", "|---|---|---|---|---|---|---|---|"]

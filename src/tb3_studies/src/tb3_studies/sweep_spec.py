@@ -15,6 +15,7 @@
     trial_timeout_minutes: 720              # a trial still running then is stopped and reported failed
     fast: false                             # true: train with train.py --fast (2.3x the throughput, other bits)
     extra_test_goals: [goals_stage_4_free.txt]   # optional: goals files the chosen checkpoint is also tested on
+    chained_test: false                     # true: also test each goal from where the last one ended (eval_chained/)
 
 Relative paths are relative to the workspace. Every configuration is a point of the grid (its label names the
 preset, the algorithm and each `set` value: `stage_1-dqn-lr=1.0e-3`); a trial is a configuration x seed. A field
@@ -36,9 +37,10 @@ from turtlebot3_dqn.tasks.goals import GoalsFileError, load_goals
 from turtlebot3_dqn.tasks.preset import TaskError, load_task, read_yaml_mapping
 
 DEFAULTS = {"save_every": 50, "select": "validation", "validation_goals": DEFAULT_VALIDATION_GOALS,
-            "test_goals": None, "trial_timeout_minutes": 720, "fast": False, "extra_test_goals": []}
+            "test_goals": None, "trial_timeout_minutes": 720, "fast": False, "extra_test_goals": [],
+            "chained_test": False}
 FIELDS = ("name", "presets", "algorithms", "seeds", "set", "episodes", "save_every", "select", "validation_goals",
-          "test_goals", "out", "trial_timeout_minutes", "fast", "extra_test_goals")
+          "test_goals", "out", "trial_timeout_minutes", "fast", "extra_test_goals", "chained_test")
 
 
 class SpecError(ValueError):
@@ -61,6 +63,7 @@ class SweepSpec:
     grid: dict  # {"presets": [...], "algorithms": [...], "set": {field: [values]}}: what the report lists
     fast: bool = False  # trials train with train.py --fast
     extra_test_goals: tuple = ()  # goals files (absolute) each trial's chosen checkpoint is also tested on
+    chained_test: bool = False  # the test goals also driven one after the other, as the reference and tb3_drl.py do
 
 
 
@@ -201,6 +204,9 @@ def load_sweep_spec(path) -> SweepSpec:
     if not isinstance(fast, bool):
         raise SpecError(f"{where}: fast: must be true or false, got {fast!r}")
     extra = extra_goals(data, where)
+    chained = data.get("chained_test", DEFAULTS["chained_test"])
+    if not isinstance(chained, bool):
+        raise SpecError(f"{where}: chained_test: must be true or false, got {chained!r}")
 
     keys = list(grid_set)
     short = short_names(keys)
@@ -222,4 +228,4 @@ def load_sweep_spec(path) -> SweepSpec:
                      data.get("save_every", DEFAULTS["save_every"]), select,
                      _goals(data, "validation_goals", where, allow_none=False),
                      _goals(data, "test_goals", where, allow_none=True), workspace_path(out), float(timeout) * 60,
-                     {"presets": presets, "algorithms": algorithms, "set": dict(grid_set)}, fast, extra)
+                     {"presets": presets, "algorithms": algorithms, "set": dict(grid_set)}, fast, extra, chained)

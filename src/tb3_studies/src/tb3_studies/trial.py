@@ -116,6 +116,7 @@ class Trial:
     test_episodes: int = 10  # wander tasks: test episodes, each from the spawn pose, the task's step limit long
     fast: bool = False  # train with train.py --fast (the same rule, 2.3x the throughput, other bits)
     extra_test_goals: tuple = ()  # goals files the chosen checkpoint is also tested on, each into eval_<stem>/
+    chained_test: bool = False  # also drive the test goals one after the other (eval_chained/): see evaluate_step
 
     @property
     def name(self) -> str:
@@ -342,6 +343,11 @@ def wander_evaluate_step(trial: Trial, episode: int, log) -> dict:
 
 
 def evaluate_step(trial: Trial, episode: int, log) -> dict:
+    """The chosen checkpoint on the test goals, each from the spawn point (eval/: the same drive to a goal for every
+    model), on each extra goals file, and with chained_test the test goals driven one after the other, each from
+    where the last one ended and a reset only after a failure (eval_chained/: the reference's protocol and
+    tb3_drl.py's; with a goal list that repeats a few points, as stage 4's 13, it is the one that varies the
+    start)."""
     if not trial.config.task().has_goal:
         return wander_evaluate_step(trial, episode, log)
     model = trial.checkpoint(episode)
@@ -353,12 +359,15 @@ def evaluate_step(trial: Trial, episode: int, log) -> dict:
     if trial.extra_test_goals:
         test["extra"] = {Path(g).stem: _goal_test(trial, model, WORKSPACE / g, extra_eval_dir(trial, g), log)
                          for g in trial.extra_test_goals}
+    if trial.chained_test:
+        test["chained"] = _goal_test(trial, model, goals, trial.root / "eval_chained", log, from_spawn=False)
     return test
 
 
-def _goal_test(trial: Trial, model: Path, goals: Path, eval_dir: Path, log) -> dict:
-    """The checkpoint driven to every goal of `goals` from the spawn point, into `eval_dir`; its outcome counts."""
-    _evaluate(trial, {"model": str(model), "goals": str(goals), "reset_each_episode": True,
+def _goal_test(trial: Trial, model: Path, goals: Path, eval_dir: Path, log, from_spawn: bool = True) -> dict:
+    """The checkpoint driven to every goal of `goals` into `eval_dir`, each from the spawn point (from_spawn) or from
+    where the last one ended; its outcome counts."""
+    _evaluate(trial, {"model": str(model), "goals": str(goals), "reset_each_episode": from_spawn,
                       "overwrite": _stale(eval_dir, model, goals)}, log, eval_dir)
     outcomes = [e.outcome for e in read_episodes(eval_dir / "episodes.txt")]
     return {"success": outcomes.count("goal") / len(outcomes), "goals": outcomes.count("goal"),

@@ -334,12 +334,13 @@ def write_winner(spec: TuneSpec, winner: dict, kept: list[dict], command: str) -
     sweep = {"name": f"{tuned_name(spec)}_confirm", "presets": [shown(preset_file)], "algorithms": algorithms,
              "seeds": spec.stage_seeds("confirm"), "episodes": spec.max_episodes, "save_every": spec.report_every,
              "select": "validation", "validation_goals": shown(out / "validation_goals.txt"), "test_goals": None,
-             "out": shown(out / "confirm"), "trial_timeout_minutes": 720,
+             "out": shown(out / "confirm"), "trial_timeout_minutes": 720, "chained_test": True,
              **({"extra_test_goals": [shown(Path(g)) for g in spec.extra_test_goals]} if spec.extra_test_goals else {})}
     confirm_header = wrap([
         f"The confirmation of {shown(preset_file)}, written by the search `{command}`: {' and '.join(algorithms)} with "
         f"{spec.seeds['confirm']} seeds the search never used, each chosen on the search's validation goals and "
-        f"tested on the task's test goals. Run:"]) + [f"  {confirm}"]
+        f"tested on the task's test goals, each from the spawn point and chained (each from where the last one "
+        f"ended). Run:"]) + [f"  {confirm}"]
     atomic_write(confirm_file, "".join(f"# {line}\n" for line in confirm_header)
                  + yaml.safe_dump(sweep, sort_keys=False, default_flow_style=None), fsync=False)
     return preset_file, confirm_file, confirm
