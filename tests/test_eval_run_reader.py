@@ -313,3 +313,19 @@ def test_body_offsets_are_those_of_the_simulator_worlds(stage):
     assert len(tracked) in (2, 4)
     for label, model, offset in tracked:
         assert (model, tuple(offset)) in [(m, tuple(o)) for m, o in label_models(label)], label
+
+
+@pytest.mark.parametrize("obstacle,radius,beside", [((0.35, 0.0), 0.12, True), ((0.45, 0.0), 0.12, False),
+                                                    ((0.0, 0.40), 0.15, True), ((1.0, 1.0), 0.12, False)])
+def test_a_collision_beside_a_tracked_obstacle_is_told_from_one_elsewhere(obstacle, radius, beside):
+    """ends_beside_tracked: the robot's last position within 0.3 m of a tracked obstacle's surface (its run.json
+    radius); an episode without tracked obstacles is never beside one."""
+    import numpy as np
+    from tb3_eval_gui.geometry import ends_beside_tracked
+    from turtlebot3_dqn.runs.format import Steps
+    steps = Steps(robot=np.array([[1.0, 0.0], [0.0, 0.0]]), obstacles=np.array([[[5.0, 5.0]], [obstacle]]), t=None,
+                  labels=("obstacle_1",))
+    world = {"tracked": [{"label": "obstacle_1", "radius": radius}]}
+    assert ends_beside_tracked(steps, world) is beside
+    empty = Steps(robot=np.zeros((2, 2)), obstacles=np.zeros((2, 0, 2)), t=None, labels=())
+    assert ends_beside_tracked(empty, world) is False

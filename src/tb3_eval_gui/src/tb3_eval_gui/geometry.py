@@ -96,3 +96,23 @@ def world_bounds(world: dict | None, margin: float = 0.2) -> tuple[float, float,
         return -2.0 - margin, 2.0 + margin, -2.0 - margin, 2.0 + margin
     p = np.array(pts)
     return p[:, 0].min() - margin, p[:, 0].max() + margin, p[:, 1].min() - margin, p[:, 1].max() + margin
+
+
+TRACKED_CLEARANCE = 0.3  # m from a tracked obstacle's surface to the robot's centre: a collision this close is "at" it
+
+
+def ends_beside_tracked(steps, world: dict | None, clearance: float = TRACKED_CLEARANCE) -> bool:
+    """Whether an episode (its Steps) ends with the robot's centre within `clearance` of a tracked obstacle's
+    surface (run.json `tracked` radius, else DEFAULT_RADIUS). A collision ends when the lidar sees a surface within
+    the collision range (0.13 m for the Burger); 0.3 m adds a step's travel of robot and obstacle and spare, so a
+    collision that ends here met the tracked obstacle (stage 4: a moving cylinder), not a wall."""
+    if steps is None or len(steps) == 0 or steps.obstacles.ndim != 3 or steps.obstacles.shape[1] == 0:
+        return False
+    tracked = world.get("tracked", []) if isinstance(world, dict) else []
+    radii = {t.get("label"): float(t.get("radius", DEFAULT_RADIUS)) for t in tracked if isinstance(t, dict)}
+    x, y = steps.robot[-1]
+    for j, (ox, oy) in enumerate(steps.obstacles[-1]):
+        label = steps.labels[j] if j < len(steps.labels) else None
+        if math.hypot(x - ox, y - oy) - radii.get(label, DEFAULT_RADIUS) < clearance:
+            return True
+    return False

@@ -14,6 +14,7 @@ import pyqtgraph.exporters
 from PyQt5 import QtCore, QtWidgets
 
 from .drawing import EpisodeView, colour
+from .geometry import ends_beside_tracked
 from .metrics import METRICS
 
 
@@ -211,7 +212,11 @@ def failures_png(models, path, cols: int = 3, cell: int = 460, colours=None) -> 
                 undrawn.append(str(exc))
         view.set_episode(entries)
         plot.setAspectLocked(True)
+        beside = sum(ends_beside_tracked(steps, m.run.world) for _, _, ep, steps in entries
+                     if ep.outcome == "collision")
         counts = ", ".join(f"{sum(e.outcome == o for e in failed)} {o}s" for o in FAILURES)
+        if m.run.world and m.run.world.get("tracked"):
+            counts += f" ({beside} collisions beside a tracked obstacle)"
         plot.setTitle(f"{m.label}<br>{counts} in {len(m.run.episodes)} episodes", size="9pt")
         view.fit()
         if undrawn:
