@@ -10,6 +10,9 @@
 #   goals_stage_4_free.txt 96.5 % [95.3, 97.5] (IQM over seeds, 95 % stratified bootstrap).
 # D2QN on the same fields: goals_stage_4.txt 100.0 % [90.9, 100.0], 8 of 10 seeds at 95 % (seeds 8 and 9: 79.8 %
 #   and 81.8 %); goals_stage_4_free.txt 94.3 % [88.6, 96.5].
+# Those tests drive each goal from the spawn point. Chained (each goal from where the last one ended, the
+#   reference's protocol): D3QN 86.4 % [83.5, 88.2], D2QN 82.2 % [80.8, 83.3], no seed at 95 %; most collisions are
+#   with a moving cylinder (docs/experiments/stage_4_search/README.md).
 # Train: python -m turtlebot3_dqn.train --preset stage_4_tuned --algo d3qn --episodes 500 --fast
 # The reward, robot, sensor, actions, world and episode rules are stage 4's.
 extends: stage_4_free
