@@ -102,8 +102,9 @@ def preset_by_name(command: str, task: dict | None) -> str:
     return " ".join(words)
 
 
-def sweep_trials(sweep_dir: Path, algo: str = "") -> list[dict]:
-    """The finished trials (result.json) of a sweep folder, of `algo` if given; SelectionError if there are none."""
+def sweep_trials(sweep_dir: Path, algo: str = "", mixed_ok: bool = False) -> list[dict]:
+    """The finished trials (result.json) of a sweep folder, of `algo` if given; SelectionError if there are none, or
+    (unless mixed_ok) if they are of more than one algorithm."""
     results = []
     for path in sorted(sweep_dir.glob("*/result.json")):
         try:
@@ -117,7 +118,7 @@ def sweep_trials(sweep_dir: Path, algo: str = "") -> list[dict]:
     if not results:
         raise SelectionError(f"{sweep_dir}: no finished trial{f' of {algo}' if algo else ''} (no */result.json)")
     algos = sorted({r["trial"]["config"]["algorithm"] for r in results})
-    if len(algos) > 1:
+    if len(algos) > 1 and not mixed_ok:
         raise SelectionError(f"{sweep_dir}: trials of {', '.join(algos)}; say which with --algo")
     return results
 
@@ -131,9 +132,9 @@ def best_trial(results: list[dict]) -> dict:
 def ship_from_sweep(sweep_dir: Path, name: str, algo: str = "", dest: Path = SAVE_MODEL, png: bool = True,
                     command: str = "", do_ship: bool = True, log=print) -> dict:
     """Ship the best seed of a finished sweep (best_trial) as dest/<name>.*; returns its result.json."""
-    results = sweep_trials(sweep_dir, algo)
+    results = sorted(sweep_trials(sweep_dir, algo), key=lambda r: r["trial"]["seed"])
     best = best_trial(results)
-    for r in sorted(results, key=lambda r: r["trial"]["seed"]):
+    for r in results:
         v = r["validation"]
         log(f"seed {r['trial']['seed']}: validation {v['success']:.1%} ({v['collisions']} collisions, "
             f"{v['timeouts']} timeouts) at episode {v['episode']}" + ("  <- ships" if r is best else ""))
@@ -150,8 +151,7 @@ def ship_from_sweep(sweep_dir: Path, name: str, algo: str = "", dest: Path = SAV
                 "timeouts, the lower seed), each at its checkpoint chosen on the same validation goals",
         "validation_goals": repo_relative(str(best["trial"]["validation_goals"])),
         "chosen": {k: v[k] for k in ("success", "collisions", "timeouts", "episodes", "episode")},
-        "seeds": {str(r["trial"]["seed"]): r["validation"]["success"]
-                  for r in sorted(results, key=lambda r: r["trial"]["seed"])},
+        "seeds": {str(r["trial"]["seed"]): r["validation"]["success"] for r in results},
         "sweep": repo_relative(str(sweep_dir.resolve())),
         "command": command}
     csv_path = src.parent / "training.csv"

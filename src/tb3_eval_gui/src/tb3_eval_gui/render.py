@@ -185,21 +185,26 @@ def coverage_png(models, path, cols: int = 3, cell: int = 460, colours=None) -> 
 FAILURES = ("collision", "timeout")
 
 
+def has_failure(model) -> bool:
+    """Whether a run has an episode that ended in a collision or a timeout."""
+    return any(e.outcome in FAILURES for e in model.run.episodes)
+
+
 def failed_runs(models) -> list:
     """The goal runs with an episode that ended in a collision or a timeout, in order."""
-    return [m for m in models if any(e.outcome in FAILURES for e in m.run.episodes)]
+    return [m for m in models if has_failure(m)]
 
 
 def failures_png(models, path, cols: int = 3, cell: int = 460, colours=None) -> list[str]:
     """One plot per run that failed somewhere: the world, the path of each failed episode, an x where a collision
     ended it and a diamond where it timed out, and its goal; returns messages about paths that could not be drawn.
     The whole test set's failures of a model on one map: where it fails, not which episode."""
-    shown = failed_runs(models)
+    cols_of = colours or [colour(i) for i in range(len(models))]
+    shown = [(m, col) for m, col in zip(models, cols_of) if has_failure(m)]
     c, r = _grid(max(1, len(shown)), cols)
     app, win = _layout(c * cell, r * cell)
     messages = []
-    for i, m in enumerate(shown):
-        col = colours[models.index(m)] if colours else colour(i)
+    for i, (m, col) in enumerate(shown):
         plot = win.addPlot(row=i // c, col=i % c)
         view = EpisodeView(plot, legend=False)
         view.set_world(m.run.world)
