@@ -327,6 +327,23 @@ def test_fast_refuses_at_the_spec_a_network_the_fast_path_cannot_train(tmp_path)
         experiment.load_spec(exp)
 
 
+@pytest.mark.gui  # the evaluation report draws its figures with Qt (offscreen)
+def test_the_report_writes_an_evaluation_report_for_each_other_test(tmp_path):
+    """Beside report/eval/, the sweep report writes the evaluation report (summary, paths, failure maps) of the
+    chained test into report/eval_chained/ and of each extra goals file into report/eval_<stem>/."""
+    from tb3_studies.trial import run
+    extra = tmp_path / "far_goals.txt"
+    extra.write_text("# x y\n1.0 1.0\n-1.0 -1.0\n")
+    trial = Trial(Config("x", "stage_1", "dqn"), 0, tmp_path / "x_s0", episodes=1, save_every=1,
+                  validation_goals=2, test_goals=2, extra_test_goals=(str(extra),), chained_test=True)
+    trial.write_plan()
+    run(trial, log=lambda m: None)
+    sweep_report.collect([trial], tmp_path / "report", {})
+    for folder in ("eval", "eval_far_goals", "eval_chained"):
+        summary = (tmp_path / "report" / folder / "summary.md").read_text()
+        assert "| x |" in summary and (tmp_path / "report" / folder / "paths.png").is_file(), folder
+
+
 def test_extra_test_goals_and_the_chained_test_get_their_own_folders_and_seed_level_tables(tmp_path):
     """A trial with extra_test_goals drives its chosen checkpoint to each file's goals too (eval_<stem>/), and with
     chained_test to the test goals one after the other (eval_chained/); the report gets a table for each. A bad or
@@ -355,6 +372,10 @@ def test_extra_test_goals_and_the_chained_test_get_their_own_folders_and_seed_le
     assert lines[lines.index(sweep_report.CHAINED) - 2].startswith(f"| x | 1 | 2 | {iqm} | {reached} | ")
     iqm, reached = sweep_report.seed_level_cells([chained["success"]])
     assert lines[-1].startswith(f"| x | 1 | 2 | {iqm} | {reached} | ")
+    specs = sweep_report.other_test_specs(ev)  # each other test gets its own evaluation report beside eval/
+    assert {k: [(g.name, g.paths) for g in v] for k, v in specs.items()} == {
+        "eval_far_goals": [("x", (tmp_path / "x_s0" / "eval_far_goals",))],
+        "eval_chained": [("x", (tmp_path / "x_s0" / "eval_chained",))]}, specs
     spec = tmp_path / "s.yaml"
     base = "presets: [stage_1]\nalgorithms: [dqn]\nseeds: [0]\nepisodes: 1\n"
     spec.write_text(base + f"extra_test_goals: [{extra}]\n")

@@ -112,13 +112,27 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
             ev.uncompared.append(fam[0].name)
     if groups or wander:
         write_eval_report(report / "eval", specs, log=io.StringIO())  # GroupSpecs: a label may hold '='
-
+    for folder, folder_specs in other_test_specs(ev).items():  # their maps (failures.png) and seed-level summary
+        write_eval_report(report / folder, folder_specs, log=io.StringIO())
     return ev
+
+
+def other_test_specs(ev: Evidence) -> dict[str, list[GroupSpec]]:
+    """{report subfolder: a GroupSpec per configuration} for the tests beside the main one: each extra goals file
+    (eval_<stem>/) and the chained test (eval_chained/), from the finished trials' results."""
+    runs: dict[str, dict[str, list[Path]]] = {}  # folder -> config label -> run folders
+    for t in ev.trials:
+        test = (ev.results.get(t.name) or {}).get("test", {})
+        folders = [f"eval_{stem}" for stem in test.get("extra") or {}] + ["eval_chained"] * bool(test.get("chained"))
+        for folder in folders:
+            runs.setdefault(folder, {}).setdefault(t.config.label, []).append(t.root / folder)
+    return {folder: [GroupSpec(label, tuple(dirs)) for label, dirs in configs.items()]
+            for folder, configs in runs.items()}
 
 
 CHAINED = ("Also tested chained: the test goals driven one after the other, each from where the last one ended, "
            "the simulation reset only after a failure (the reference's protocol and tb3_drl.py's; run folders "
-           "eval_chained/):")
+           "eval_chained/, their report and failure maps in eval_chained/ beside this one):")
 
 
 def extra_test_lines(ev: Evidence) -> list[str]:
@@ -129,7 +143,8 @@ def extra_test_lines(ev: Evidence) -> list[str]:
         test = (ev.results.get(t.name) or {}).get("test", {})
         for stem, extra in (test.get("extra") or {}).items():
             caption = (f"Also tested on `{stem}.txt` (each trial's chosen checkpoint, every goal from the spawn "
-                       f"point; run folders eval_{stem}/):")
+                       f"point; run folders eval_{stem}/, their report and failure maps in eval_{stem}/ beside this "
+                       "one):")
             by_set.setdefault(caption, {}).setdefault(t.config.label, []).append(extra)
         if test.get("chained"):
             by_set.setdefault(CHAINED, {}).setdefault(t.config.label, []).append(test["chained"])
