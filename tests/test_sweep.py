@@ -327,17 +327,22 @@ def test_fast_refuses_at_the_spec_a_network_the_fast_path_cannot_train(tmp_path)
         experiment.load_spec(exp)
 
 
-@pytest.mark.gui  # the evaluation report draws its figures with Qt (offscreen)
-def test_the_report_writes_an_evaluation_report_for_each_other_test(tmp_path):
-    """Beside report/eval/, the sweep report writes the evaluation report (summary, paths, failure maps) of the
-    chained test into report/eval_chained/ and of each extra goals file into report/eval_<stem>/."""
+def trial_with_other_tests(tmp_path):
+    """A finished 1-episode trial tested on 2 goals, on an extra goals file (far_goals.txt) and chained."""
     from tb3_studies.trial import run
     extra = tmp_path / "far_goals.txt"
     extra.write_text("# x y\n1.0 1.0\n-1.0 -1.0\n")
     trial = Trial(Config("x", "stage_1", "dqn"), 0, tmp_path / "x_s0", episodes=1, save_every=1,
                   validation_goals=2, test_goals=2, extra_test_goals=(str(extra),), chained_test=True)
     trial.write_plan()
-    run(trial, log=lambda m: None)
+    return trial, run(trial, log=lambda m: None)
+
+
+@pytest.mark.gui  # the evaluation report draws its figures with Qt (offscreen)
+def test_the_report_writes_an_evaluation_report_for_each_other_test(tmp_path):
+    """Beside report/eval/, the sweep report writes the evaluation report (summary, paths, failure maps) of the
+    chained test into report/eval_chained/ and of each extra goals file into report/eval_<stem>/."""
+    trial, _ = trial_with_other_tests(tmp_path)
     sweep_report.collect([trial], tmp_path / "report", {})
     for folder in ("eval", "eval_far_goals", "eval_chained"):
         summary = (tmp_path / "report" / folder / "summary.md").read_text()
@@ -349,13 +354,8 @@ def test_extra_test_goals_and_the_chained_test_get_their_own_folders_and_seed_le
     chained_test to the test goals one after the other (eval_chained/); the report gets a table for each. A bad or
     doubled file, or a chained_test that is not a boolean, is refused at the spec, naming the field."""
     from tb3_studies.sweep_spec import SpecError, load_sweep_spec
-    from tb3_studies.trial import run
+    trial, result = trial_with_other_tests(tmp_path)
     extra = tmp_path / "far_goals.txt"
-    extra.write_text("# x y\n1.0 1.0\n-1.0 -1.0\n")
-    trial = Trial(Config("x", "stage_1", "dqn"), 0, tmp_path / "x_s0", episodes=1, save_every=1,
-                  validation_goals=2, test_goals=2, extra_test_goals=(str(extra),), chained_test=True)
-    trial.write_plan()
-    result = run(trial, log=lambda m: None)
     chained = result["test"]["chained"]  # the test goals again, one after the other, into eval_chained/
     assert chained["episodes"] == 2 and chained["run"] == str(tmp_path / "x_s0" / "eval_chained"), chained
     run_json = json.loads((tmp_path / "x_s0" / "eval_chained" / "run.json").read_text())

@@ -24,7 +24,7 @@ from tb3_eval_gui.seedstats import aggregate_group, compare_all_groups
 from tb3_eval_gui.stats import describe
 from tb3_eval_gui.wanderstats import aggregate_wander_group, compare_all_wander_groups, is_wander_group
 from tb3_studies.reward_onset import FLATTEN_SHARE, FLATTEN_WINDOW, flatten_episode  # noqa: F401 (re-exported)
-from tb3_studies.trial import Config, Trial, finished_result, shown
+from tb3_studies.trial import Config, Trial, extra_eval_dir, finished_result, shown
 from turtlebot3_dqn.learning.curves import draw_bands, read_training_csv
 
 WINDOW = 20  # episodes in the curves' moving average
@@ -113,19 +113,22 @@ def collect(trials: list, report: Path, failed: dict) -> Evidence:
     if groups or wander:
         write_eval_report(report / "eval", specs, log=io.StringIO())  # GroupSpecs: a label may hold '='
     for folder, folder_specs in other_test_specs(ev).items():  # their maps (failures.png) and seed-level summary
-        write_eval_report(report / folder, folder_specs, log=io.StringIO())
+        try:
+            write_eval_report(report / folder, folder_specs, log=io.StringIO())
+        except ValueError as e:  # none of its runs could be opened: say so beside the failed trials
+            ev.group_errors.append(f"report/{folder}: {e}")
     return ev
 
 
 def other_test_specs(ev: Evidence) -> dict[str, list[GroupSpec]]:
     """{report subfolder: a GroupSpec per configuration} for the tests beside the main one: each extra goals file
     (eval_<stem>/) and the chained test (eval_chained/), from the finished trials' results."""
-    runs: dict[str, dict[str, list[Path]]] = {}  # folder -> config label -> run folders
+    runs: dict[str, dict[str, list[Path]]] = {}  # report subfolder -> config label -> run folders
     for t in ev.trials:
         test = (ev.results.get(t.name) or {}).get("test", {})
-        folders = [f"eval_{stem}" for stem in test.get("extra") or {}] + ["eval_chained"] * bool(test.get("chained"))
-        for folder in folders:
-            runs.setdefault(folder, {}).setdefault(t.config.label, []).append(t.root / folder)
+        dirs = [extra_eval_dir(t, g) for g in t.extra_test_goals if Path(g).stem in (test.get("extra") or {})]
+        for run_dir in dirs + [t.chained_dir] * bool(test.get("chained")):
+            runs.setdefault(run_dir.name, {}).setdefault(t.config.label, []).append(run_dir)
     return {folder: [GroupSpec(label, tuple(dirs)) for label, dirs in configs.items()]
             for folder, configs in runs.items()}
 

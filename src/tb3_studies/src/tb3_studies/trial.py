@@ -131,6 +131,11 @@ class Trial:
         return self.root / "eval"
 
     @property
+    def chained_dir(self) -> Path:
+        """The run folder of the chained test (chained_test): the test goals one after the other."""
+        return self.root / "eval_chained"
+
+    @property
     def log_path(self) -> Path:
         return self.root / "trial.log"
 
@@ -360,7 +365,7 @@ def evaluate_step(trial: Trial, episode: int, log) -> dict:
         test["extra"] = {Path(g).stem: _goal_test(trial, model, WORKSPACE / g, extra_eval_dir(trial, g), log)
                          for g in trial.extra_test_goals}
     if trial.chained_test:
-        test["chained"] = _goal_test(trial, model, goals, trial.root / "eval_chained", log, from_spawn=False)
+        test["chained"] = _goal_test(trial, model, goals, trial.chained_dir, log, from_spawn=False)
     return test
 
 
